@@ -2,7 +2,8 @@
 //
 // `cpu::f32` and `cpu::f64` each `include!` this file after naming, for their precision:
 // `Real`, `Quat`, `Vec2`, `Vec3`, `Vec4`, `Mat2`, `Mat3`, `GIMBAL_EPS`, `ORTHOGONAL_TOL`, and the
-// helpers `widen_mat3` / `narrow_quat` (to and from f64). Nothing here names a precision.
+// helpers `widen_mat3` / `narrow_quat` (to and from f64) and `rotate_each_fast` (the row loop of
+// `rotate_each`, SIMD in f32). Nothing here names a precision.
 //
 // Every operation has the same shape: input slices, an output slice of the same length, a
 // `Result`. Quaternions stand for rotations: a non-unit quaternion is the rotation of q/|q|,
@@ -165,7 +166,7 @@ fn rotate_each_kernel<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Ve
 fn rotate_each_impl<const INVERSE: bool>(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
     check_len("quats", quats.len(), "vectors", vectors.len())?;
     check_len("vectors", vectors.len(), "out", out.len())?;
-    par_map2(quats, vectors, out, rotate_each_kernel::<INVERSE>, |row, q, v| {
+    par_map2(quats, vectors, out, rotate_each_fast::<INVERSE>, |row, q, v| {
         check_quat("quats", row, *q)?;
         check_vec3("vectors", row, *v)
     })

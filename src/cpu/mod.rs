@@ -3,7 +3,10 @@
 //! against.
 //!
 //! Both precisions run the same code (`batch.rs`, included into each module with its types), so
-//! the f32 and f64 results differ only by rounding.
+//! the f32 and f64 results differ only by rounding. The one exception is f32 `rotate_each`,
+//! whose row loop runs in SSE2 on x86-64 (`simd.rs`), bit for bit the same operations.
+
+mod simd;
 
 /// The f32 engine: glam's `Quat`, `Vec3` (packed, 12 bytes), `Mat3`.
 pub mod f32 {
@@ -23,6 +26,16 @@ pub mod f32 {
 
     fn narrow_quat(q: glam::DQuat) -> Quat {
         q.as_quat()
+    }
+
+    fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool {
+        super::simd::rotate_each::<INVERSE>(q, v, out, rotate_each_kernel::<INVERSE>)
+    }
+
+    /// The portable row loop of `rotate_each` (the SIMD kernel's twin), for tests.
+    #[doc(hidden)]
+    pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> bool {
+        rotate_each_kernel::<false>(quats, vectors, out)
     }
 
     include!("batch.rs");
@@ -45,6 +58,10 @@ pub mod f64 {
 
     fn narrow_quat(q: glam::DQuat) -> Quat {
         q
+    }
+
+    fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool {
+        rotate_each_kernel::<INVERSE>(q, v, out)
     }
 
     include!("batch.rs");
