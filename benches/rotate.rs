@@ -19,14 +19,23 @@ use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rayon::prelude::*;
 
+/// 10,000,000 under `cargo bench`; 4,096 when `cargo test --all-targets` runs the bench once as a
+/// test (no `--bench` argument); QUATFLUX_BENCH_N overrides both.
 fn n_from_env() -> usize {
-    std::env::var("QUATFLUX_BENCH_N").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000_000)
+    let benchmarking = std::env::args().any(|a| a == "--bench");
+    let default = if benchmarking { 10_000_000 } else { 4_096 };
+    std::env::var("QUATFLUX_BENCH_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
 }
 
 fn inputs(n: usize) -> (Vec<Quat>, Vec<Vec3>) {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
     let mut g = || rng.sample::<f32, _>(StandardNormal);
-    let q = (0..n).map(|_| Quat::from_xyzw(g(), g(), g(), g()).normalize()).collect();
+    let q = (0..n)
+        .map(|_| Quat::from_xyzw(g(), g(), g(), g()).normalize())
+        .collect();
     let v = (0..n).map(|_| Vec3::new(g(), g(), g())).collect();
     (q, v)
 }
@@ -38,8 +47,13 @@ fn naive(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) {
 }
 
 fn parallel_copy(src: &[u8], dst: &mut [u8]) {
-    let chunk = src.len().div_ceil(rayon::current_num_threads() * 4).max(1 << 20);
-    dst.par_chunks_mut(chunk).zip(src.par_chunks(chunk)).for_each(|(d, s)| d.copy_from_slice(s));
+    let chunk = src
+        .len()
+        .div_ceil(rayon::current_num_threads() * 4)
+        .max(1 << 20);
+    dst.par_chunks_mut(chunk)
+        .zip(src.par_chunks(chunk))
+        .for_each(|(d, s)| d.copy_from_slice(s));
 }
 
 fn bench(c: &mut Criterion) {
@@ -52,19 +66,32 @@ fn bench(c: &mut Criterion) {
     quatflux::cpu::f32::rotate_each(&q, &v, &mut out).unwrap();
     let mut want = vec![Vec3::ZERO; n];
     naive(&q, &v, &mut want);
-    let worst = out.iter().zip(&want).map(|(a, b)| (*a - *b).abs().max_element()).fold(0.0, f32::max);
+    let worst = out
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0, f32::max);
     assert!(worst < 1e-5, "rotate_each disagrees with glam by {worst}");
 
     let mut g = c.benchmark_group(format!("rotate_each_n{n}"));
-    g.sample_size(10).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(4));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
     g.throughput(Throughput::Bytes(rotate_bytes));
     let src = vec![0x5au8; rotate_bytes as usize / 2];
     let mut dst = vec![0u8; src.len()];
-    g.bench_function("copy", |b| b.iter(|| parallel_copy(black_box(&src), black_box(&mut dst))));
+    g.bench_function("copy", |b| {
+        b.iter(|| parallel_copy(black_box(&src), black_box(&mut dst)))
+    });
     drop((src, dst));
-    g.bench_function("cpu_naive", |b| b.iter(|| naive(black_box(&q), black_box(&v), black_box(&mut out))));
+    g.bench_function("cpu_naive", |b| {
+        b.iter(|| naive(black_box(&q), black_box(&v), black_box(&mut out)))
+    });
     g.bench_function("cpu", |b| {
-        b.iter(|| quatflux::cpu::f32::rotate_each(black_box(&q), black_box(&v), black_box(&mut out)).unwrap())
+        b.iter(|| {
+            quatflux::cpu::f32::rotate_each(black_box(&q), black_box(&v), black_box(&mut out))
+                .unwrap()
+        })
     });
     g.finish();
 }
@@ -72,30 +99,59 @@ fn bench(c: &mut Criterion) {
 /// Reads criterion's median estimates of this run and prints the ratios the README reports.
 fn summary() {
     let n = n_from_env();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("target/criterion/rotate_each_n{n}"));
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("target/criterion/rotate_each_n{n}"));
     let median = |name: &str| -> Option<f64> {
         let text = std::fs::read_to_string(dir.join(name).join("new/estimates.json")).ok()?;
         let at = text.find("\"median\"")?;
         let rest = &text[at..];
         let p = rest.find("\"point_estimate\":")? + "\"point_estimate\":".len();
-        rest[p..].split([',', '}']).next()?.trim().parse::<f64>().ok()
+        rest[p..]
+            .split([',', '}'])
+            .next()?
+            .trim()
+            .parse::<f64>()
+            .ok()
     };
-    let (Some(copy), Some(naive), Some(cpu)) = (median("copy"), median("cpu_naive"), median("cpu")) else {
-        eprintln!("summary: criterion estimates not found under {}", dir.display());
+    let (Some(copy), Some(naive), Some(cpu)) = (median("copy"), median("cpu_naive"), median("cpu"))
+    else {
+        eprintln!(
+            "summary: criterion estimates not found under {}",
+            dir.display()
+        );
         return;
     };
     let gb = |ns: f64| (n * 40) as f64 / ns; // bytes per ns = GB/s
-    println!("\nrotate_each, N = {n}, {} threads (median times)", rayon::current_num_threads());
-    println!("  copy       {:8.2} ms  {:6.2} GB/s (read + written)", copy / 1e6, gb(copy));
-    println!("  cpu_naive  {:8.2} ms  {:6.2} GB/s", naive / 1e6, gb(naive));
+    println!(
+        "\nrotate_each, N = {n}, {} threads (median times)",
+        rayon::current_num_threads()
+    );
+    println!(
+        "  copy       {:8.2} ms  {:6.2} GB/s (read + written)",
+        copy / 1e6,
+        gb(copy)
+    );
+    println!(
+        "  cpu_naive  {:8.2} ms  {:6.2} GB/s",
+        naive / 1e6,
+        gb(naive)
+    );
     println!("  cpu        {:8.2} ms  {:6.2} GB/s", cpu / 1e6, gb(cpu));
-    println!("  cpu / copy bandwidth: {:.0}%   (target >= 70%)", 100.0 * copy / cpu);
-    println!("  cpu / cpu_naive speed: {:.2}x  (target >= 3x)", naive / cpu);
+    println!(
+        "  cpu / copy bandwidth: {:.0}%   (target >= 70%)",
+        100.0 * copy / cpu
+    );
+    println!(
+        "  cpu / cpu_naive speed: {:.2}x  (target >= 3x)",
+        naive / cpu
+    );
 }
 
 fn main() {
     let mut c = Criterion::default().configure_from_args();
     bench(&mut c);
     c.final_summary();
-    summary();
+    if std::env::args().any(|a| a == "--bench") {
+        summary();
+    }
 }

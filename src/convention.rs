@@ -151,7 +151,11 @@ impl fmt::Display for EulerSeq {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         for &a in &self.axes {
             let c = [b'x', b'y', b'z'][a] as char;
-            let c = if self.intrinsic { c.to_ascii_uppercase() } else { c };
+            let c = if self.intrinsic {
+                c.to_ascii_uppercase()
+            } else {
+                c
+            };
             write!(f, "{c}")?;
         }
         Ok(())
@@ -171,7 +175,10 @@ mod tests {
         assert!(!xyz.is_intrinsic());
         assert!("ZXZ".parse::<EulerSeq>().unwrap().is_proper_euler());
         for bad in ["", "ZY", "ZYXX", "Zyx", "ZZX", "XYY", "abc", "ZYW"] {
-            assert!(bad.parse::<EulerSeq>().is_err(), "{bad:?} should be refused");
+            assert!(
+                bad.parse::<EulerSeq>().is_err(),
+                "{bad:?} should be refused"
+            );
         }
     }
 

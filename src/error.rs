@@ -78,14 +78,49 @@ impl Error {
     }
 }
 
+impl Error {
+    /// What is wrong with the row, without the field and row (for callers that name them
+    /// their own way, such as a file and line).
+    pub fn detail(&self) -> String {
+        match self {
+            Error::NonFinite { .. } => "is not finite (NaN or infinity)".into(),
+            Error::ZeroNorm { .. } => "has zero norm and names no rotation".into(),
+            Error::NormOverflow { .. } => "is too large: its norm overflows".into(),
+            Error::NotARotation { reason, .. } => format!("is not a rotation matrix: {reason}"),
+            other => other.to_string(),
+        }
+    }
+
+    /// The input a row error is about.
+    pub fn field(&self) -> Option<&'static str> {
+        match self {
+            Error::NonFinite { field, .. }
+            | Error::ZeroNorm { field, .. }
+            | Error::NormOverflow { field, .. }
+            | Error::NotARotation { field, .. } => Some(field),
+            _ => None,
+        }
+    }
+}
+
 /// `Result` with quatflux's [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Fails with [`Error::LengthMismatch`] unless `a == b`.
-pub(crate) fn check_len(a_name: &'static str, a: usize, b_name: &'static str, b: usize) -> Result<()> {
+pub(crate) fn check_len(
+    a_name: &'static str,
+    a: usize,
+    b_name: &'static str,
+    b: usize,
+) -> Result<()> {
     if a == b {
         Ok(())
     } else {
-        Err(Error::LengthMismatch { a_name, a, b_name, b })
+        Err(Error::LengthMismatch {
+            a_name,
+            a,
+            b_name,
+            b,
+        })
     }
 }

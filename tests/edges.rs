@@ -42,7 +42,12 @@ fn exact_half_turns() {
     assert_eq!(aa[0], DVec4::new(0.0, 0.0, 1.0, PI));
     let mut rv = [DVec3::ZERO];
     c64::quat_to_rotvec(&[-q[0]], AngleUnit::Radians, &mut rv).unwrap();
-    assert_vec_close(rv[0], DVec3::new(0.0, 0.0, PI), 1e-15, "rotvec of −q (canonical sign)");
+    assert_vec_close(
+        rv[0],
+        DVec3::new(0.0, 0.0, PI),
+        1e-15,
+        "rotvec of −q (canonical sign)",
+    );
     let mut m = [DMat3::IDENTITY];
     c64::quat_to_matrix(&q, &mut m).unwrap();
     assert_eq!(m[0], DMat3::from_diagonal(DVec3::new(-1.0, -1.0, 1.0)));
@@ -57,13 +62,20 @@ fn angles_of_1e_8_rad_survive_every_conversion() {
     let axis = DVec3::new(2.0, -1.0, 2.0) / 3.0;
     let mut q = [DQuat::IDENTITY];
     c64::rotvec_to_quat(&[axis * tiny], AngleUnit::Radians, &mut q).unwrap();
-    assert_vec_close(DVec3::new(q[0].x, q[0].y, q[0].z), axis * (tiny / 2.0), 1e-24, "vector part");
+    assert_vec_close(
+        DVec3::new(q[0].x, q[0].y, q[0].z),
+        axis * (tiny / 2.0),
+        1e-24,
+        "vector part",
+    );
     let mut rv = [DVec3::ZERO];
     c64::quat_to_rotvec(&q, AngleUnit::Radians, &mut rv).unwrap();
     assert_vec_close(rv[0], axis * tiny, 1e-22, "rotvec back");
     let mut aa = [DVec4::ZERO];
     c64::quat_to_axis_angle(&q, AngleUnit::Radians, &mut aa).unwrap();
-    assert!((aa[0].w - tiny).abs() < 1e-22 && (aa[0].truncate() - axis).abs().max_element() < 1e-12);
+    assert!(
+        (aa[0].w - tiny).abs() < 1e-22 && (aa[0].truncate() - axis).abs().max_element() < 1e-12
+    );
     // gyro_to_delta at 1e-8 rad per step, in both precisions.
     let mut dq = [DQuat::IDENTITY];
     c64::gyro_to_delta(&[axis * 1e-6], 0.01, &mut dq).unwrap();
@@ -78,7 +90,12 @@ fn angles_of_1e_8_rad_survive_every_conversion() {
     // A tiny rotation of a vector.
     let mut out = [DVec3::ZERO];
     c64::rotate_each(&q, &[DVec3::X], &mut out).unwrap();
-    assert_vec_close(out[0], DVec3::X + axis.cross(DVec3::X) * tiny, 1e-16, "tiny rotation");
+    assert_vec_close(
+        out[0],
+        DVec3::X + axis.cross(DVec3::X) * tiny,
+        1e-16,
+        "tiny rotation",
+    );
 }
 
 #[test]
@@ -90,7 +107,8 @@ fn pitch_exactly_plus_minus_90_degrees_is_flagged_and_still_the_same_rotation() 
         c64::euler_to_quat(&angles, zyx, AngleUnit::Radians, &mut q).unwrap();
         let mut back = [DVec3::ZERO; 2];
         let mut locked = [false; 2];
-        let n = c64::quat_to_euler(&q, zyx, AngleUnit::Radians, &mut back, Some(&mut locked)).unwrap();
+        let n =
+            c64::quat_to_euler(&q, zyx, AngleUnit::Radians, &mut back, Some(&mut locked)).unwrap();
         assert_eq!((n, locked), (1, [true, false]), "one row at gimbal lock");
         assert_eq!(back[0].z, 0.0, "third angle set to 0");
         assert!((back[0].y - pitch).abs() < 1e-8);
@@ -102,7 +120,14 @@ fn pitch_exactly_plus_minus_90_degrees_is_flagged_and_still_the_same_rotation() 
         // f32: the same flag.
         let mut b32 = [Vec3::ZERO];
         let mut l32 = [false];
-        c32::quat_to_euler(&[q[0].as_quat()], zyx, AngleUnit::Degrees, &mut b32, Some(&mut l32)).unwrap();
+        c32::quat_to_euler(
+            &[q[0].as_quat()],
+            zyx,
+            AngleUnit::Degrees,
+            &mut b32,
+            Some(&mut l32),
+        )
+        .unwrap();
         assert!(l32[0] && b32[0].z == 0.0 && (b32[0].y as f64 - pitch.to_degrees()).abs() < 0.01);
     }
 }
@@ -128,7 +153,10 @@ fn non_unit_quaternions_stand_for_their_rotation() {
     assert_vec_close(e[0], e[1], 1e-15, "euler");
     let mut n = [DQuat::IDENTITY; 2];
     let worst = c64::normalize(&[q * 2.0, u], &mut n).unwrap();
-    assert!((worst - (2.0 * q.length() - 1.0)).abs() < 1e-15, "largest correction {worst}");
+    assert!(
+        (worst - (2.0 * q.length() - 1.0)).abs() < 1e-15,
+        "largest correction {worst}"
+    );
     assert_quat_close(n[0], u, 1e-15, "normalized");
     // f32 too.
     let mut a32 = [Vec3::ZERO];
@@ -138,10 +166,25 @@ fn non_unit_quaternions_stand_for_their_rotation() {
 
 #[test]
 fn sizes_at_chunk_and_block_boundaries_agree_with_row_by_row() {
-    for n in [0, 1, 3, 4, 5, 255, 256, 257, 16383, 16384, 16385, 3 * 16384 + 17] {
+    for n in [
+        0,
+        1,
+        3,
+        4,
+        5,
+        255,
+        256,
+        257,
+        16383,
+        16384,
+        16385,
+        3 * 16384 + 17,
+    ] {
         let q64 = uniform_dquats(n as u64, n);
         let q: Vec<Quat> = q64.iter().map(|q| q.as_quat()).collect();
-        let v: Vec<Vec3> = (0..n).map(|i| Vec3::new(i as f32, 1.0 - i as f32, 0.5)).collect();
+        let v: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(i as f32, 1.0 - i as f32, 0.5))
+            .collect();
         let mut out = vec![Vec3::NAN; n];
         c32::rotate_each(&q, &v, &mut out).unwrap();
         let mut inv = vec![Vec3::NAN; n];
@@ -149,19 +192,31 @@ fn sizes_at_chunk_and_block_boundaries_agree_with_row_by_row() {
         for i in 0..n {
             let want = q64[i] * v[i].as_dvec3();
             let scale = v[i].as_dvec3().length().max(1.0);
-            assert!((out[i].as_dvec3() - want).length() <= 2e-6 * scale, "n={n} row {i}");
-            assert!((inv[i] - v[i]).length() as f64 <= 4e-6 * scale, "n={n} inverse row {i}");
+            assert!(
+                (out[i].as_dvec3() - want).length() <= 2e-6 * scale,
+                "n={n} row {i}"
+            );
+            assert!(
+                (inv[i] - v[i]).length() as f64 <= 4e-6 * scale,
+                "n={n} inverse row {i}"
+            );
         }
         // prefix_product over the scan blocks and lanes equals the sequential loop.
         for frame in [Frame::Body, Frame::World] {
-            let dq: Vec<DQuat> = q64.iter().map(|q| DQuat::from_scaled_axis(q.xyz() * 0.05)).collect();
+            let dq: Vec<DQuat> = q64
+                .iter()
+                .map(|q| DQuat::from_scaled_axis(q.xyz() * 0.05))
+                .collect();
             let initial = DQuat::from_rotation_y(0.3);
             let mut fast = vec![DQuat::from_xyzw(f64::NAN, 0.0, 0.0, 0.0); n];
             let mut slow = vec![DQuat::IDENTITY; n];
             c64::prefix_product(&dq, initial, frame, &mut fast).unwrap();
             c64::prefix_product_sequential(&dq, initial, frame, &mut slow).unwrap();
             for k in 0..n {
-                assert!(angle_between(fast[k], slow[k]) < 1e-11, "n={n} {frame:?} row {k}");
+                assert!(
+                    angle_between(fast[k], slow[k]) < 1e-11,
+                    "n={n} {frame:?} row {k}"
+                );
             }
         }
     }
@@ -173,7 +228,12 @@ fn chain_rows_apply_their_first_element_first() {
     let mut out = vec![DQuat::IDENTITY; 4];
     c64::chain(&q, 3, &mut out).unwrap();
     for n in 0..4 {
-        assert_quat_close(out[n], q[3 * n + 2] * q[3 * n + 1] * q[3 * n], 1e-15, "chain");
+        assert_quat_close(
+            out[n],
+            q[3 * n + 2] * q[3 * n + 1] * q[3 * n],
+            1e-15,
+            "chain",
+        );
     }
     c64::chain(&q[..4], 1, &mut out).unwrap();
     assert_eq!(out, q[..4]);
@@ -191,7 +251,17 @@ fn empty_inputs_are_fine() {
     c64::prefix_product(&[], DQuat::IDENTITY, Frame::Body, &mut q).unwrap();
     c64::gyro_to_delta(&[], 0.01, &mut q).unwrap();
     assert_eq!(c64::matrix_to_quat(&[], &mut q).unwrap(), 0);
-    assert_eq!(c64::quat_to_euler(&[], "xyz".parse().unwrap(), AngleUnit::Radians, &mut v, None).unwrap(), 0);
+    assert_eq!(
+        c64::quat_to_euler(
+            &[],
+            "xyz".parse().unwrap(),
+            AngleUnit::Radians,
+            &mut v,
+            None
+        )
+        .unwrap(),
+        0
+    );
 }
 
 // ----- bad input -----
@@ -215,38 +285,138 @@ fn bad_quaternions_are_named_by_field_and_first_row() {
     let v = vec![DVec3::X; n];
     let mut out = vec![DVec3::ZERO; n];
     let err = c64::rotate_each(&q, &v, &mut out).unwrap_err();
-    assert_eq!(err, Error::ZeroNorm { field: "quats", row: 20_001 });
-    assert_eq!(err.to_string(), "quats at row 20001 has zero norm and names no rotation");
+    assert_eq!(
+        err,
+        Error::ZeroNorm {
+            field: "quats",
+            row: 20_001
+        }
+    );
+    assert_eq!(
+        err.to_string(),
+        "quats at row 20001 has zero norm and names no rotation"
+    );
     let q = quats_with(n, &[(40_000, nan), (33_000, inf)]);
-    assert_eq!(c64::rotate_each(&q, &v, &mut out).unwrap_err(), Error::NonFinite { field: "quats", row: 33_000 });
+    assert_eq!(
+        c64::rotate_each(&q, &v, &mut out).unwrap_err(),
+        Error::NonFinite {
+            field: "quats",
+            row: 33_000
+        }
+    );
     // The same in f32 (the SIMD path) and for the inverse.
     let q32: Vec<Quat> = q.iter().map(|q| q.as_quat()).collect();
     let v32 = vec![Vec3::X; n];
     let mut o32 = vec![Vec3::ZERO; n];
-    assert_eq!(c32::rotate_each_inverse(&q32, &v32, &mut o32).unwrap_err(), Error::NonFinite { field: "quats", row: 33_000 });
+    assert_eq!(
+        c32::rotate_each_inverse(&q32, &v32, &mut o32).unwrap_err(),
+        Error::NonFinite {
+            field: "quats",
+            row: 33_000
+        }
+    );
     // Overflowing norm in f32.
     let mut q32 = vec![Quat::IDENTITY; 10];
     q32[7] = Quat::from_xyzw(3e19, 0.0, 0.0, 1.0);
-    assert_eq!(c32::rotate_each(&q32, &v32[..10], &mut o32[..10]).unwrap_err(), Error::NormOverflow { field: "quats", row: 7 });
+    assert_eq!(
+        c32::rotate_each(&q32, &v32[..10], &mut o32[..10]).unwrap_err(),
+        Error::NormOverflow {
+            field: "quats",
+            row: 7
+        }
+    );
     // Every other operation that reads quaternions.
     let q = quats_with(300, &[(299, zero)]);
     let mut qo = vec![DQuat::IDENTITY; 300];
-    assert_eq!(c64::compose_each(&q, &q, &mut qo).unwrap_err(), Error::ZeroNorm { field: "left", row: 299 });
+    assert_eq!(
+        c64::compose_each(&q, &q, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "left",
+            row: 299
+        }
+    );
     let ok = uniform_dquats(2, 300);
-    assert_eq!(c64::compose_each(&ok, &q, &mut qo).unwrap_err(), Error::ZeroNorm { field: "right", row: 299 });
-    assert_eq!(c64::chain(&q, 3, &mut qo[..100]).unwrap_err(), Error::ZeroNorm { field: "quats", row: 299 });
-    assert_eq!(c64::normalize(&q, &mut qo).unwrap_err(), Error::ZeroNorm { field: "quats", row: 299 });
-    assert_eq!(c64::prefix_product(&q, DQuat::IDENTITY, Frame::Body, &mut qo).unwrap_err(), Error::ZeroNorm { field: "increments", row: 299 });
-    assert_eq!(c64::prefix_product_sequential(&q, DQuat::IDENTITY, Frame::Body, &mut qo).unwrap_err(), Error::ZeroNorm { field: "increments", row: 299 });
-    assert_eq!(c64::prefix_product(&ok, zero, Frame::Body, &mut qo).unwrap_err(), Error::ZeroNorm { field: "initial", row: 0 });
-    assert_eq!(c64::rotate_all(nan, &[DVec3::X], &mut out[..1]).unwrap_err(), Error::NonFinite { field: "quat", row: 0 });
+    assert_eq!(
+        c64::compose_each(&ok, &q, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "right",
+            row: 299
+        }
+    );
+    assert_eq!(
+        c64::chain(&q, 3, &mut qo[..100]).unwrap_err(),
+        Error::ZeroNorm {
+            field: "quats",
+            row: 299
+        }
+    );
+    assert_eq!(
+        c64::normalize(&q, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "quats",
+            row: 299
+        }
+    );
+    assert_eq!(
+        c64::prefix_product(&q, DQuat::IDENTITY, Frame::Body, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "increments",
+            row: 299
+        }
+    );
+    assert_eq!(
+        c64::prefix_product_sequential(&q, DQuat::IDENTITY, Frame::Body, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "increments",
+            row: 299
+        }
+    );
+    assert_eq!(
+        c64::prefix_product(&ok, zero, Frame::Body, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "initial",
+            row: 0
+        }
+    );
+    assert_eq!(
+        c64::rotate_all(nan, &[DVec3::X], &mut out[..1]).unwrap_err(),
+        Error::NonFinite {
+            field: "quat",
+            row: 0
+        }
+    );
     let mut m = vec![DMat3::IDENTITY; 300];
-    assert_eq!(c64::quat_to_matrix(&q, &mut m).unwrap_err(), Error::ZeroNorm { field: "quats", row: 299 });
+    assert_eq!(
+        c64::quat_to_matrix(&q, &mut m).unwrap_err(),
+        Error::ZeroNorm {
+            field: "quats",
+            row: 299
+        }
+    );
     let mut e = vec![DVec3::ZERO; 300];
-    assert_eq!(c64::quat_to_euler(&q, "ZYX".parse().unwrap(), AngleUnit::Radians, &mut e, None).unwrap_err(), Error::ZeroNorm { field: "quats", row: 299 });
-    assert_eq!(c64::quat_to_rotvec(&q, AngleUnit::Radians, &mut e).unwrap_err(), Error::ZeroNorm { field: "quats", row: 299 });
+    assert_eq!(
+        c64::quat_to_euler(&q, "ZYX".parse().unwrap(), AngleUnit::Radians, &mut e, None)
+            .unwrap_err(),
+        Error::ZeroNorm {
+            field: "quats",
+            row: 299
+        }
+    );
+    assert_eq!(
+        c64::quat_to_rotvec(&q, AngleUnit::Radians, &mut e).unwrap_err(),
+        Error::ZeroNorm {
+            field: "quats",
+            row: 299
+        }
+    );
     let mut aa = vec![DVec4::ZERO; 300];
-    assert_eq!(c64::quat_to_axis_angle(&q, AngleUnit::Radians, &mut aa).unwrap_err(), Error::ZeroNorm { field: "quats", row: 299 });
+    assert_eq!(
+        c64::quat_to_axis_angle(&q, AngleUnit::Radians, &mut aa).unwrap_err(),
+        Error::ZeroNorm {
+            field: "quats",
+            row: 299
+        }
+    );
 }
 
 #[test]
@@ -254,31 +424,105 @@ fn bad_vectors_angles_matrices_and_parameters_are_refused() {
     let mut out = vec![DVec3::ZERO; 3];
     let v = [DVec3::X, DVec3::new(0.0, f64::NAN, 0.0), DVec3::Y];
     let q = [DQuat::IDENTITY; 3];
-    assert_eq!(c64::rotate_each(&q, &v, &mut out).unwrap_err(), Error::NonFinite { field: "vectors", row: 1 });
-    assert_eq!(c64::rotate_all(DQuat::IDENTITY, &v, &mut out).unwrap_err(), Error::NonFinite { field: "vectors", row: 1 });
+    assert_eq!(
+        c64::rotate_each(&q, &v, &mut out).unwrap_err(),
+        Error::NonFinite {
+            field: "vectors",
+            row: 1
+        }
+    );
+    assert_eq!(
+        c64::rotate_all(DQuat::IDENTITY, &v, &mut out).unwrap_err(),
+        Error::NonFinite {
+            field: "vectors",
+            row: 1
+        }
+    );
     let mut qo = [DQuat::IDENTITY; 3];
-    assert_eq!(c64::gyro_to_delta(&v, 0.01, &mut qo).unwrap_err(), Error::NonFinite { field: "gyro", row: 1 });
-    assert!(matches!(c64::gyro_to_delta(&q.map(|_| DVec3::X), 0.0, &mut qo), Err(Error::InvalidParameter { name: "dt", .. })));
-    assert!(matches!(c64::gyro_to_delta(&q.map(|_| DVec3::X), f64::NAN, &mut qo), Err(Error::InvalidParameter { name: "dt", .. })));
-    assert_eq!(c64::euler_to_quat(&v, "xyz".parse().unwrap(), AngleUnit::Degrees, &mut qo).unwrap_err(), Error::NonFinite { field: "angles", row: 1 });
-    assert_eq!(c64::rotvec_to_quat(&v, AngleUnit::Radians, &mut qo).unwrap_err(), Error::NonFinite { field: "rotvecs", row: 1 });
-    let aa = [DVec4::new(1.0, 0.0, 0.0, 1.0), DVec4::ZERO, DVec4::new(0.0, 0.0, 0.0, 0.5)];
-    assert_eq!(c64::axis_angle_to_quat(&aa, AngleUnit::Radians, &mut qo).unwrap_err(), Error::ZeroNorm { field: "axis_angle axis", row: 2 });
+    assert_eq!(
+        c64::gyro_to_delta(&v, 0.01, &mut qo).unwrap_err(),
+        Error::NonFinite {
+            field: "gyro",
+            row: 1
+        }
+    );
+    assert!(matches!(
+        c64::gyro_to_delta(&q.map(|_| DVec3::X), 0.0, &mut qo),
+        Err(Error::InvalidParameter { name: "dt", .. })
+    ));
+    assert!(matches!(
+        c64::gyro_to_delta(&q.map(|_| DVec3::X), f64::NAN, &mut qo),
+        Err(Error::InvalidParameter { name: "dt", .. })
+    ));
+    assert_eq!(
+        c64::euler_to_quat(&v, "xyz".parse().unwrap(), AngleUnit::Degrees, &mut qo).unwrap_err(),
+        Error::NonFinite {
+            field: "angles",
+            row: 1
+        }
+    );
+    assert_eq!(
+        c64::rotvec_to_quat(&v, AngleUnit::Radians, &mut qo).unwrap_err(),
+        Error::NonFinite {
+            field: "rotvecs",
+            row: 1
+        }
+    );
+    let aa = [
+        DVec4::new(1.0, 0.0, 0.0, 1.0),
+        DVec4::ZERO,
+        DVec4::new(0.0, 0.0, 0.0, 0.5),
+    ];
+    assert_eq!(
+        c64::axis_angle_to_quat(&aa, AngleUnit::Radians, &mut qo).unwrap_err(),
+        Error::ZeroNorm {
+            field: "axis_angle axis",
+            row: 2
+        }
+    );
     // Matrices: a reflection, a singular matrix, a NaN.
     let reflection = DMat3::from_diagonal(DVec3::new(1.0, 1.0, -1.0));
     let singular = DMat3::from_cols(DVec3::X, DVec3::X, DVec3::Z);
     for (bad, what) in [(reflection, "reflection"), (singular, "singular")] {
         let err = c64::matrix_to_quat(&[DMat3::IDENTITY, bad], &mut qo[..2]).unwrap_err();
-        assert!(matches!(err, Error::NotARotation { field: "matrices", row: 1, .. }), "{what}: {err}");
+        assert!(
+            matches!(
+                err,
+                Error::NotARotation {
+                    field: "matrices",
+                    row: 1,
+                    ..
+                }
+            ),
+            "{what}: {err}"
+        );
     }
     let nan = DMat3::from_diagonal(DVec3::new(1.0, f64::NAN, 1.0));
-    assert_eq!(c64::matrix_to_quat(&[nan], &mut qo[..1]).unwrap_err(), Error::NonFinite { field: "matrices", row: 0 });
+    assert_eq!(
+        c64::matrix_to_quat(&[nan], &mut qo[..1]).unwrap_err(),
+        Error::NonFinite {
+            field: "matrices",
+            row: 0
+        }
+    );
     // Lengths: both named.
     let err = c64::rotate_each(&q, &v[..2], &mut out).unwrap_err();
-    assert_eq!(err.to_string(), "length mismatch: quats has 3 rows but vectors has 2");
-    assert!(matches!(c64::chain(&q, 0, &mut qo), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(c64::chain(&q, 2, &mut qo), Err(Error::InvalidParameter { .. })));
-    assert!(matches!(c64::rotate_2d_matrix(f64::INFINITY, &[], &mut []), Err(Error::InvalidParameter { name: "angle", .. })));
+    assert_eq!(
+        err.to_string(),
+        "length mismatch: quats has 3 rows but vectors has 2"
+    );
+    assert!(matches!(
+        c64::chain(&q, 0, &mut qo),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        c64::chain(&q, 2, &mut qo),
+        Err(Error::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        c64::rotate_2d_matrix(f64::INFINITY, &[], &mut []),
+        Err(Error::InvalidParameter { name: "angle", .. })
+    ));
 }
 
 #[test]
@@ -290,5 +534,8 @@ fn a_slightly_non_orthogonal_f32_matrix_is_projected_and_counted() {
     let projected = c32::matrix_to_quat(&[m.as_mat3(), skewed.as_mat3()], &mut out).unwrap();
     assert_eq!(projected, 1);
     assert_quat_close(out[0].as_dquat(), q, 1e-6, "orthogonal f32 matrix");
-    assert!(angle_between(out[1].as_dquat(), q) < 0.02, "projection stays near the rotation");
+    assert!(
+        angle_between(out[1].as_dquat(), q) < 0.02,
+        "projection stays near the rotation"
+    );
 }

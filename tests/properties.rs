@@ -96,7 +96,7 @@ proptest! {
     }
 
     #[test]
-    fn intrinsic_zyx_equals_extrinsic_xyz_reversed(a in -3.14..3.14f64, b in -1.5..1.5f64, c in -3.14..3.14f64) {
+    fn intrinsic_zyx_equals_extrinsic_xyz_reversed(a in -3.0..3.0f64, b in -1.5..1.5f64, c in -3.0..3.0f64) {
         let (zyx, xyz): (EulerSeq, EulerSeq) = ("ZYX".parse().unwrap(), "xyz".parse().unwrap());
         let (mut p, mut q) = ([DQuat::IDENTITY], [DQuat::IDENTITY]);
         c64::euler_to_quat(&[DVec3::new(a, b, c)], zyx, AngleUnit::Radians, &mut p).unwrap();

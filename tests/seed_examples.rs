@@ -17,14 +17,26 @@ fn example_1_plane_rotation_by_60_degrees_by_matrix_and_by_complex_number() {
     let want = DVec2::new(-1.0, SQRT3);
     let mut out = [DVec2::ZERO];
     c64::rotate_2d_matrix(FRAC_PI_3, &v, &mut out).unwrap();
-    assert!((out[0] - want).abs().max_element() < 1e-15, "matrix: {}", out[0]);
+    assert!(
+        (out[0] - want).abs().max_element() < 1e-15,
+        "matrix: {}",
+        out[0]
+    );
     c64::rotate_2d_complex(FRAC_PI_3, &v, &mut out).unwrap();
-    assert!((out[0] - want).abs().max_element() < 1e-15, "complex: {}", out[0]);
+    assert!(
+        (out[0] - want).abs().max_element() < 1e-15,
+        "complex: {}",
+        out[0]
+    );
     // 2·e^{jπ/3} · e^{jπ/3} = 2·e^{j2π/3}: the complex product of the seed's eq. 10.
     let mut twice = [DVec2::ZERO];
     c64::rotate_2d_complex(FRAC_PI_3, &[DVec2::from_angle(FRAC_PI_3) * 2.0], &mut twice).unwrap();
     let want = DVec2::new(-1.0, SQRT3); // 2·(cos 120°, sin 120°)
-    assert!((twice[0] - want).abs().max_element() < 1e-15, "2e^(j2π/3): {}", twice[0]);
+    assert!(
+        (twice[0] - want).abs().max_element() < 1e-15,
+        "2e^(j2π/3): {}",
+        twice[0]
+    );
     // The inverse rotation (a change of basis, eq. 6) brings it back.
     let mut back = [DVec2::ZERO];
     c64::rotate_2d_matrix(-FRAC_PI_3, &out, &mut back).unwrap();
@@ -52,10 +64,20 @@ fn example_3_rotation_about_an_axis() {
     // v = (1, −1, 3), φ = π/2 about u = (2, 1, 2)/3 → (29/9, −5/9, 5/9).
     let want = DVec3::new(29.0 / 9.0, -5.0 / 9.0, 5.0 / 9.0);
     let mut q = [DQuat::IDENTITY];
-    c64::axis_angle_to_quat(&[DVec4::new(2.0, 1.0, 2.0, FRAC_PI_2)], AngleUnit::Radians, &mut q).unwrap();
+    c64::axis_angle_to_quat(
+        &[DVec4::new(2.0, 1.0, 2.0, FRAC_PI_2)],
+        AngleUnit::Radians,
+        &mut q,
+    )
+    .unwrap();
     let s = (PI / 4.0).sin();
     // Eq. 25: r = 1/√2 + (√2/3)i + (1/(3√2))j + (√2/3)k.
-    assert_quat_close(q[0], DQuat::from_xyzw(2.0 / 3.0 * s, s / 3.0, 2.0 / 3.0 * s, s), 1e-15, "eq. 25");
+    assert_quat_close(
+        q[0],
+        DQuat::from_xyzw(2.0 / 3.0 * s, s / 3.0, 2.0 / 3.0 * s, s),
+        1e-15,
+        "eq. 25",
+    );
     let v = [DVec3::new(1.0, -1.0, 3.0)];
     let mut out = [DVec3::ZERO];
     c64::rotate_each(&q, &v, &mut out).unwrap();
@@ -82,13 +104,37 @@ fn example_4_intrinsic_zyx_by_matrices_and_by_quaternions() {
     // The combined quaternion 1/2 + i/2 + j/2 − k/2 (eq. 29, with the seed's typos corrected).
     assert_quat_close(q[0], DQuat::from_xyzw(0.5, 0.5, -0.5, 0.5), 1e-15, "eq. 29");
     // Eq. 28: the matrices Rz·Ry·Rx written out by hand (row-major here, transposed into glam).
-    let rz = glam::DMat3::from_cols_array(&[0.5, -SQRT3 / 2.0, 0.0, SQRT3 / 2.0, 0.5, 0.0, 0.0, 0.0, 1.0]);
+    let rz = glam::DMat3::from_cols_array(&[
+        0.5,
+        -SQRT3 / 2.0,
+        0.0,
+        SQRT3 / 2.0,
+        0.5,
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    ]);
     let ry = glam::DMat3::from_cols_array(&[0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0]);
-    let rx = glam::DMat3::from_cols_array(&[1.0, 0.0, 0.0, 0.0, SQRT3 / 2.0, 0.5, 0.0, -0.5, SQRT3 / 2.0]);
+    let rx = glam::DMat3::from_cols_array(&[
+        1.0,
+        0.0,
+        0.0,
+        0.0,
+        SQRT3 / 2.0,
+        0.5,
+        0.0,
+        -0.5,
+        SQRT3 / 2.0,
+    ]);
     assert_vec_close(rz * ry * rx * v, want, 1e-15, "eq. 28 matrices");
     let mut m = [glam::DMat3::IDENTITY];
     c64::quat_to_matrix(&q, &mut m).unwrap();
-    assert!(m[0].abs_diff_eq(rz * ry * rx, 1e-15), "quat_to_matrix: {}", m[0]);
+    assert!(
+        m[0].abs_diff_eq(rz * ry * rx, 1e-15),
+        "quat_to_matrix: {}",
+        m[0]
+    );
     // Eq. 30: r ⊗ v ⊗ r* = 2i + j − k.
     let mut out = [DVec3::ZERO];
     c64::rotate_each(&q, &[v], &mut out).unwrap();
@@ -97,12 +143,21 @@ fn example_4_intrinsic_zyx_by_matrices_and_by_quaternions() {
     let mut aa = [DVec4::ZERO];
     c64::quat_to_axis_angle(&q, AngleUnit::Degrees, &mut aa).unwrap();
     let u = 1.0 / SQRT3;
-    assert!((aa[0] - DVec4::new(u, u, -u, 120.0)).abs().max_element() < 1e-12, "eq. 31: {}", aa[0]);
+    assert!(
+        (aa[0] - DVec4::new(u, u, -u, 120.0)).abs().max_element() < 1e-12,
+        "eq. 31: {}",
+        aa[0]
+    );
     // The extrinsic reading of the same rotation: x, then fixed y, then fixed z, angles reversed.
     let xyz: EulerSeq = "xyz".parse().unwrap();
     let mut q2 = [DQuat::IDENTITY];
-    c64::euler_to_quat(&[DVec3::new(FRAC_PI_6, FRAC_PI_2, -FRAC_PI_3)], xyz, AngleUnit::Radians, &mut q2)
-        .unwrap();
+    c64::euler_to_quat(
+        &[DVec3::new(FRAC_PI_6, FRAC_PI_2, -FRAC_PI_3)],
+        xyz,
+        AngleUnit::Radians,
+        &mut q2,
+    )
+    .unwrap();
     assert_quat_close(q2[0], q[0], 1e-15, "extrinsic xyz");
 }
 
@@ -111,7 +166,13 @@ fn change_of_basis_eq_16_and_32() {
     // B_R is B turned by the example-4 angles; r_BR→B = rz ⊗ ry ⊗ rx, r_B→BR = rx* ⊗ ry* ⊗ rz*.
     let zyx: EulerSeq = "ZYX".parse().unwrap();
     let mut r = [DQuat::IDENTITY];
-    c64::euler_to_quat(&[DVec3::new(-FRAC_PI_3, FRAC_PI_2, FRAC_PI_6)], zyx, AngleUnit::Radians, &mut r).unwrap();
+    c64::euler_to_quat(
+        &[DVec3::new(-FRAC_PI_3, FRAC_PI_2, FRAC_PI_6)],
+        zyx,
+        AngleUnit::Radians,
+        &mut r,
+    )
+    .unwrap();
     let (rz, ry, rx) = (
         DQuat::from_rotation_z(-FRAC_PI_3),
         DQuat::from_rotation_y(FRAC_PI_2),
@@ -127,5 +188,10 @@ fn change_of_basis_eq_16_and_32() {
     c64::to_rotated_basis(&r, &[DVec3::new(2.0, 1.0, -1.0)], &mut in_rotated).unwrap();
     assert_vec_close(in_rotated[0], DVec3::new(1.0, 2.0, -1.0), 1e-14, "B → B_R");
     let b_to_br = rx.conjugate() * ry.conjugate() * rz.conjugate();
-    assert_vec_close(b_to_br * DVec3::new(2.0, 1.0, -1.0), in_rotated[0], 1e-14, "eq. 32 first line");
+    assert_vec_close(
+        b_to_br * DVec3::new(2.0, 1.0, -1.0),
+        in_rotated[0],
+        1e-14,
+        "eq. 32 first line",
+    );
 }

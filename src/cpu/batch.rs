@@ -31,12 +31,15 @@ const SCAN_LANES: usize = 8;
 // ---------------------------------------------------------------------------------------------
 // Row checks and the parallel drivers.
 
+/// Branch-free (`&`, not `&&`), so the row loops that use it stay straight-line code.
 #[inline(always)]
+#[allow(clippy::manual_range_contains)]
 fn norm_ok(n2: Real) -> bool {
     (n2 >= Real::MIN_POSITIVE) & (n2 <= Real::MAX)
 }
 
 #[inline(always)]
+#[allow(clippy::eq_op)]
 fn finite3(v: Vec3) -> bool {
     // `x - x` is 0 for finite x and NaN otherwise; one comparison checks all three.
     (v.x - v.x) + (v.y - v.y) + (v.z - v.z) == 0.0
@@ -58,13 +61,24 @@ fn check_quat(field: &'static str, row: usize, q: Quat) -> Result<()> {
 }
 
 fn check_vec3(field: &'static str, row: usize, v: Vec3) -> Result<()> {
-    if v.is_finite() { Ok(()) } else { Err(Error::NonFinite { field, row }) }
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::NonFinite { field, row })
+    }
 }
 
 fn check_real(name: &'static str, x: Real, positive: bool) -> Result<()> {
     if !x.is_finite() || (positive && x <= 0.0) {
-        let want = if positive { "a finite number above 0" } else { "a finite number" };
-        return Err(Error::InvalidParameter { name, reason: format!("{x} is not {want}") });
+        let want = if positive {
+            "a finite number above 0"
+        } else {
+            "a finite number"
+        };
+        return Err(Error::InvalidParameter {
+            name,
+            reason: format!("{x} is not {want}"),
+        });
     }
     Ok(())
 }
@@ -84,14 +98,18 @@ fn par_map1<A: Sync, O: Send>(
     kernel: impl Fn(&[A], &mut [O]) -> bool + Sync + Send,
     diagnose: impl Fn(usize, &A) -> Result<()> + Sync + Send,
 ) -> Result<()> {
-    let errors = out.par_chunks_mut(CHUNK).zip(a.par_chunks(CHUNK)).enumerate().filter_map(
-        |(c, (o, a))| {
+    let errors = out
+        .par_chunks_mut(CHUNK)
+        .zip(a.par_chunks(CHUNK))
+        .enumerate()
+        .filter_map(|(c, (o, a))| {
             if kernel(a, o) {
                 return None;
             }
-            a.iter().enumerate().find_map(|(i, x)| diagnose(c * CHUNK + i, x).err())
-        },
-    );
+            a.iter()
+                .enumerate()
+                .find_map(|(i, x)| diagnose(c * CHUNK + i, x).err())
+        });
     first_error(errors)
 }
 
@@ -111,7 +129,10 @@ fn par_map2<A: Sync, B: Sync, O: Send>(
             if kernel(a, b, o) {
                 return None;
             }
-            a.iter().zip(b).enumerate().find_map(|(i, (x, y))| diagnose(c * CHUNK + i, x, y).err())
+            a.iter()
+                .zip(b)
+                .enumerate()
+                .find_map(|(i, (x, y))| diagnose(c * CHUNK + i, x, y).err())
         });
     first_error(errors)
 }
@@ -155,7 +176,11 @@ fn rotate_row(q: Quat, v: Vec3) -> (Vec3, Real) {
 fn rotate_each_kernel<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool {
     let mut ok = true;
     for ((q, v), o) in q.iter().zip(v).zip(out.iter_mut()) {
-        let q = if INVERSE { Quat::from_xyzw(-q.x, -q.y, -q.z, q.w) } else { *q };
+        let q = if INVERSE {
+            Quat::from_xyzw(-q.x, -q.y, -q.z, q.w)
+        } else {
+            *q
+        };
         let (r, n2) = rotate_row(q, *v);
         *o = r;
         ok &= norm_ok(n2) & finite3(r);
@@ -163,13 +188,23 @@ fn rotate_each_kernel<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Ve
     ok
 }
 
-fn rotate_each_impl<const INVERSE: bool>(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+fn rotate_each_impl<const INVERSE: bool>(
+    quats: &[Quat],
+    vectors: &[Vec3],
+    out: &mut [Vec3],
+) -> Result<()> {
     check_len("quats", quats.len(), "vectors", vectors.len())?;
     check_len("vectors", vectors.len(), "out", out.len())?;
-    par_map2(quats, vectors, out, rotate_each_fast::<INVERSE>, |row, q, v| {
-        check_quat("quats", row, *q)?;
-        check_vec3("vectors", row, *v)
-    })
+    par_map2(
+        quats,
+        vectors,
+        out,
+        rotate_each_fast::<INVERSE>,
+        |row, q, v| {
+            check_quat("quats", row, *q)?;
+            check_vec3("vectors", row, *v)
+        },
+    )
 }
 
 /// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
@@ -307,7 +342,10 @@ pub fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> Result<()> {
 /// (the row named is the index into `quats`).
 pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
     if k == 0 {
-        return Err(Error::InvalidParameter { name: "chain length", reason: "must be at least 1".into() });
+        return Err(Error::InvalidParameter {
+            name: "chain length",
+            reason: "must be at least 1".into(),
+        });
     }
     if quats.len() % k != 0 {
         return Err(Error::InvalidParameter {
@@ -316,8 +354,11 @@ pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
         });
     }
     check_len("chains", quats.len() / k, "out", out.len())?;
-    let errors = out.par_chunks_mut(CHUNK).zip(quats.par_chunks(CHUNK * k)).enumerate().filter_map(
-        |(c, (o, q))| {
+    let errors = out
+        .par_chunks_mut(CHUNK)
+        .zip(quats.par_chunks(CHUNK * k))
+        .enumerate()
+        .filter_map(|(c, (o, q))| {
             let mut ok = true;
             for (row, o) in q.chunks_exact(k).zip(o.iter_mut()) {
                 let mut acc = row[0];
@@ -330,9 +371,10 @@ pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
             if ok {
                 return None;
             }
-            q.iter().enumerate().find_map(|(i, x)| check_quat("quats", c * CHUNK * k + i, *x).err())
-        },
-    );
+            q.iter()
+                .enumerate()
+                .find_map(|(i, x)| check_quat("quats", c * CHUNK * k + i, *x).err())
+        });
     first_error(errors)
 }
 
@@ -359,7 +401,9 @@ pub fn normalize(quats: &[Quat], out: &mut [Quat]) -> Result<Real> {
             let bad = if ok {
                 None
             } else {
-                q.iter().enumerate().find_map(|(i, x)| check_quat("quats", c * CHUNK + i, *x).err())
+                q.iter()
+                    .enumerate()
+                    .find_map(|(i, x)| check_quat("quats", c * CHUNK + i, *x).err())
             };
             (worst, bad)
         })
@@ -435,7 +479,12 @@ fn step(frame: Frame, q: Quat, dq: Quat) -> Quat {
 ///
 /// # Errors
 /// Mismatched lengths; an increment or `initial` that is not finite or has zero norm.
-pub fn prefix_product_sequential(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]) -> Result<()> {
+pub fn prefix_product_sequential(
+    dq: &[Quat],
+    initial: Quat,
+    frame: Frame,
+    out: &mut [Quat],
+) -> Result<()> {
     check_quat("initial", 0, initial)?;
     check_len("increments", dq.len(), "out", out.len())?;
     let mut q = renormalize(initial);
@@ -450,7 +499,8 @@ pub fn prefix_product_sequential(dq: &[Quat], initial: Quat, frame: Frame, out: 
 /// Product of one lane's increments in chaining order (body: left to right; world: right to
 /// left), each step renormalized; NaN when the lane holds a bad row.
 fn lane_total(frame: Frame, dq: &[Quat]) -> Quat {
-    dq.iter().fold(Quat::IDENTITY, |acc, d| step(frame, acc, *d))
+    dq.iter()
+        .fold(Quat::IDENTITY, |acc, d| step(frame, acc, *d))
 }
 
 /// Integrates orientation increments in parallel, with the result of
@@ -518,7 +568,11 @@ pub fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]
                     }
                 }
             } else {
-                for ((o, lane), start) in o.chunks_mut(lane_len).zip(block.chunks(lane_len)).zip(carry) {
+                for ((o, lane), start) in o
+                    .chunks_mut(lane_len)
+                    .zip(block.chunks(lane_len))
+                    .zip(carry)
+                {
                     let mut a = *start;
                     for (o, d) in o.iter_mut().zip(lane) {
                         a = step(frame, a, *d);
@@ -584,7 +638,12 @@ fn orthogonal_matrix_to_quat(m: Mat3) -> Quat {
     }
     let mut q = [0.0; 4];
     if choice == 3 {
-        q = [e(2, 1) - e(1, 2), e(0, 2) - e(2, 0), e(1, 0) - e(0, 1), 1.0 + trace];
+        q = [
+            e(2, 1) - e(1, 2),
+            e(0, 2) - e(2, 0),
+            e(1, 0) - e(0, 1),
+            1.0 + trace,
+        ];
     } else {
         let i = choice;
         let j = (i + 1) % 3;
@@ -620,7 +679,11 @@ fn nearest_rotation(m: glam::DMat3) -> Option<glam::DMat3> {
         }
     }
     // Newton converges quadratically: 100 steps without settling means a degenerate input.
-    let err = (x.transpose() * x - glam::DMat3::IDENTITY).abs().to_cols_array().into_iter().fold(0.0, f64::max);
+    let err = (x.transpose() * x - glam::DMat3::IDENTITY)
+        .abs()
+        .to_cols_array()
+        .into_iter()
+        .fold(0.0, f64::max);
     (err < 1e-12).then_some(x)
 }
 
@@ -646,7 +709,8 @@ pub fn matrix_to_quat(matrices: &[Mat3], out: &mut [Quat]) -> Result<usize> {
                     return (projected, Some(Error::NonFinite { field, row }));
                 }
                 if m.determinant() <= 0.0 {
-                    let reason = "its determinant is not positive (a reflection or a singular matrix)";
+                    let reason =
+                        "its determinant is not positive (a reflection or a singular matrix)";
                     return (projected, Some(Error::NotARotation { field, row, reason }));
                 }
                 let gram = m.transpose() * *m - Mat3::IDENTITY;
@@ -786,7 +850,11 @@ pub fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]
                 let angle = to_radians(aa.w, unit);
                 let len = axis.length();
                 let (s, c) = (angle * 0.5).sin_cos();
-                let u = if len > 0.0 { axis * (s / len) } else { Vec3::ZERO };
+                let u = if len > 0.0 {
+                    axis * (s / len)
+                } else {
+                    Vec3::ZERO
+                };
                 *o = Quat::from_xyzw(u.x, u.y, u.z, c);
                 ok &= o.is_finite() & (len > 0.0 || angle == 0.0);
             }
@@ -794,10 +862,16 @@ pub fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]
         },
         |row, aa| {
             if !aa.is_finite() {
-                return Err(Error::NonFinite { field: "axis_angle", row });
+                return Err(Error::NonFinite {
+                    field: "axis_angle",
+                    row,
+                });
             }
             if aa.truncate().length() == 0.0 && aa.w != 0.0 {
-                return Err(Error::ZeroNorm { field: "axis_angle axis", row });
+                return Err(Error::ZeroNorm {
+                    field: "axis_angle axis",
+                    row,
+                });
             }
             Ok(())
         },
@@ -819,8 +893,16 @@ fn elementary(axis: usize, angle: Real) -> Quat {
 /// `q_A(a) ⊗ q_B(b) ⊗ q_C(c)`, extrinsic `abc`(a, b, c) is `q_c(c) ⊗ q_b(b) ⊗ q_a(a)`.
 fn euler_to_quat_row(seq: EulerSeq, angles: [Real; 3]) -> Quat {
     let [a0, a1, a2] = seq.axes();
-    let (q0, q1, q2) = (elementary(a0, angles[0]), elementary(a1, angles[1]), elementary(a2, angles[2]));
-    if seq.is_intrinsic() { hamilton(hamilton(q0, q1), q2) } else { hamilton(hamilton(q2, q1), q0) }
+    let (q0, q1, q2) = (
+        elementary(a0, angles[0]),
+        elementary(a1, angles[1]),
+        elementary(a2, angles[2]),
+    );
+    if seq.is_intrinsic() {
+        hamilton(hamilton(q0, q1), q2)
+    } else {
+        hamilton(hamilton(q2, q1), q0)
+    }
 }
 
 /// Maps an angle into [−π, π) as scipy does (`(x + π) mod 2π − π`).
@@ -836,7 +918,11 @@ fn quat_to_euler_row(seq: EulerSeq, q: Quat) -> ([Real; 3], bool) {
     let pi = core::f64::consts::PI as Real;
     let extrinsic = !seq.is_intrinsic();
     let axes = seq.axes();
-    let (i, j, k) = if extrinsic { (axes[0], axes[1], axes[2]) } else { (axes[2], axes[1], axes[0]) };
+    let (i, j, k) = if extrinsic {
+        (axes[0], axes[1], axes[2])
+    } else {
+        (axes[2], axes[1], axes[0])
+    };
     let symmetric = i == k;
     let k = if symmetric { 3 - i - j } else { k };
     let (si, sj, sk) = (i as i32, j as i32, k as i32);
@@ -845,7 +931,12 @@ fn quat_to_euler_row(seq: EulerSeq, q: Quat) -> ([Real; 3], bool) {
     let (a, b, c, d) = if symmetric {
         (qa[3], qa[i], qa[j], qa[k] * sign)
     } else {
-        (qa[3] - qa[j], qa[i] + qa[k] * sign, qa[j] + qa[3], qa[k] * sign - qa[i])
+        (
+            qa[3] - qa[j],
+            qa[i] + qa[k] * sign,
+            qa[j] + qa[3],
+            qa[k] * sign - qa[i],
+        )
     };
     let middle = 2.0 * c.hypot(d).atan2(a.hypot(b));
     let half_sum = b.atan2(a);
@@ -881,7 +972,12 @@ fn quat_to_euler_row(seq: EulerSeq, q: Quat) -> ([Real; 3], bool) {
 ///
 /// # Errors
 /// Mismatched lengths; an angle that is not finite.
-pub fn euler_to_quat(angles: &[Vec3], seq: EulerSeq, unit: AngleUnit, out: &mut [Quat]) -> Result<()> {
+pub fn euler_to_quat(
+    angles: &[Vec3],
+    seq: EulerSeq,
+    unit: AngleUnit,
+    out: &mut [Quat],
+) -> Result<()> {
     check_len("angles", angles.len(), "out", out.len())?;
     par_map1(
         angles,
@@ -941,7 +1037,9 @@ pub fn quat_to_euler(
             if ok {
                 return None;
             }
-            q.iter().enumerate().find_map(|(i, x)| check_quat("quats", c * CHUNK + i, *x).err())
+            q.iter()
+                .enumerate()
+                .find_map(|(i, x)| check_quat("quats", c * CHUNK + i, *x).err())
         });
     first_error(errors)?;
     Ok(locked.par_iter().filter(|l| **l).count())
@@ -958,7 +1056,9 @@ pub fn rotate_2d_matrix(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Resu
     check_real("angle", angle, false)?;
     check_len("vectors", vectors.len(), "out", out.len())?;
     let m = Mat2::from_angle(angle);
-    out.par_iter_mut().zip(vectors.par_iter()).for_each(|(o, v)| *o = m * *v);
+    out.par_iter_mut()
+        .zip(vectors.par_iter())
+        .for_each(|(o, v)| *o = m * *v);
     Ok(())
 }
 
@@ -971,6 +1071,8 @@ pub fn rotate_2d_complex(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Res
     check_real("angle", angle, false)?;
     check_len("vectors", vectors.len(), "out", out.len())?;
     let rotor = Vec2::from_angle(angle);
-    out.par_iter_mut().zip(vectors.par_iter()).for_each(|(o, v)| *o = rotor.rotate(*v));
+    out.par_iter_mut()
+        .zip(vectors.par_iter())
+        .for_each(|(o, v)| *o = rotor.rotate(*v));
     Ok(())
 }

@@ -43,7 +43,9 @@ pub mod f32 {
 
 /// The f64 engine: glam's `DQuat`, `DVec3`, `DMat3`, under the same names as in [`f32`].
 pub mod f64 {
-    pub use glam::{DMat2 as Mat2, DMat3 as Mat3, DQuat as Quat, DVec2 as Vec2, DVec3 as Vec3, DVec4 as Vec4};
+    pub use glam::{
+        DMat2 as Mat2, DMat3 as Mat3, DQuat as Quat, DVec2 as Vec2, DVec3 as Vec3, DVec4 as Vec4,
+    };
     /// The scalar type of this module.
     pub type Real = f64;
     /// Half-width (rad) of the band around a singular middle angle reported as gimbal lock:

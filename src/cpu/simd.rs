@@ -41,7 +41,11 @@ mod sse2 {
 
     /// # Safety
     /// The three slices have the same length, a multiple of 4. SSE2 is always present on x86-64.
-    pub(super) unsafe fn rotate_each<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool {
+    pub(super) unsafe fn rotate_each<const INVERSE: bool>(
+        q: &[Quat],
+        v: &[Vec3],
+        out: &mut [Vec3],
+    ) -> bool {
         debug_assert!(q.len() == v.len() && v.len() == out.len() && q.len() % 4 == 0);
         let qp = q.as_ptr() as *const f32;
         let vp = v.as_ptr() as *const f32;
@@ -86,7 +90,10 @@ mod sse2 {
                 let vz = _mm_shuffle_ps::<{ sel(0, 2, 0, 3) }>(ac2, d);
                 // The formula of `rotate_row`, operation for operation.
                 let n2 = _mm_add_ps(
-                    _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z)),
+                    _mm_add_ps(
+                        _mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)),
+                        _mm_mul_ps(z, z),
+                    ),
                     _mm_mul_ps(w, w),
                 );
                 let s = _mm_div_ps(two, n2);
@@ -95,19 +102,40 @@ mod sse2 {
                 let tz = _mm_sub_ps(_mm_mul_ps(x, vy), _mm_mul_ps(y, vx));
                 let ox = _mm_add_ps(
                     vx,
-                    _mm_mul_ps(s, _mm_add_ps(_mm_mul_ps(w, tx), _mm_sub_ps(_mm_mul_ps(y, tz), _mm_mul_ps(z, ty)))),
+                    _mm_mul_ps(
+                        s,
+                        _mm_add_ps(
+                            _mm_mul_ps(w, tx),
+                            _mm_sub_ps(_mm_mul_ps(y, tz), _mm_mul_ps(z, ty)),
+                        ),
+                    ),
                 );
                 let oy = _mm_add_ps(
                     vy,
-                    _mm_mul_ps(s, _mm_add_ps(_mm_mul_ps(w, ty), _mm_sub_ps(_mm_mul_ps(z, tx), _mm_mul_ps(x, tz)))),
+                    _mm_mul_ps(
+                        s,
+                        _mm_add_ps(
+                            _mm_mul_ps(w, ty),
+                            _mm_sub_ps(_mm_mul_ps(z, tx), _mm_mul_ps(x, tz)),
+                        ),
+                    ),
                 );
                 let oz = _mm_add_ps(
                     vz,
-                    _mm_mul_ps(s, _mm_add_ps(_mm_mul_ps(w, tz), _mm_sub_ps(_mm_mul_ps(x, ty), _mm_mul_ps(y, tx)))),
+                    _mm_mul_ps(
+                        s,
+                        _mm_add_ps(
+                            _mm_mul_ps(w, tz),
+                            _mm_sub_ps(_mm_mul_ps(x, ty), _mm_mul_ps(y, tx)),
+                        ),
+                    ),
                 );
                 // Checks: |q|² in [MIN_POSITIVE, MAX] and a finite result (r − r == 0).
                 let finite = _mm_cmpeq_ps(
-                    _mm_add_ps(_mm_add_ps(_mm_sub_ps(ox, ox), _mm_sub_ps(oy, oy)), _mm_sub_ps(oz, oz)),
+                    _mm_add_ps(
+                        _mm_add_ps(_mm_sub_ps(ox, ox), _mm_sub_ps(oy, oy)),
+                        _mm_sub_ps(oz, oz),
+                    ),
                     zero,
                 );
                 let in_range = _mm_and_ps(_mm_cmpge_ps(n2, min_norm), _mm_cmple_ps(n2, max_norm));

@@ -28,7 +28,11 @@ pub fn uniform_dquats(seed: u64, n: usize) -> Vec<DQuat> {
 }
 
 pub fn gaussian_dvec3(rng: &mut Xoshiro256PlusPlus) -> DVec3 {
-    DVec3::new(rng.sample(StandardNormal), rng.sample(StandardNormal), rng.sample(StandardNormal))
+    DVec3::new(
+        rng.sample(StandardNormal),
+        rng.sample(StandardNormal),
+        rng.sample(StandardNormal),
+    )
 }
 
 pub fn gaussian_dvec3s(seed: u64, n: usize) -> Vec<DVec3> {
@@ -53,17 +57,29 @@ pub fn angle_between(a: DQuat, b: DQuat) -> f64 {
 
 /// Largest component difference between two quaternions taken up to sign (q and −q are one rotation).
 pub fn quat_diff_up_to_sign(a: DQuat, b: DQuat) -> f64 {
-    let plus = (a - b).to_array().iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-    let minus = (a + b).to_array().iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    let plus = (a - b)
+        .to_array()
+        .iter()
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
+    let minus = (a + b)
+        .to_array()
+        .iter()
+        .fold(0.0_f64, |m, x| m.max(x.abs()));
     plus.min(minus)
 }
 
 pub fn assert_vec_close(got: DVec3, want: DVec3, tol: f64, what: &str) {
     let err = (got - want).abs().max_element();
-    assert!(err <= tol, "{what}: got {got}, want {want}, error {err:e} > {tol:e}");
+    assert!(
+        err <= tol,
+        "{what}: got {got}, want {want}, error {err:e} > {tol:e}"
+    );
 }
 
 pub fn assert_quat_close(got: DQuat, want: DQuat, tol: f64, what: &str) {
     let err = quat_diff_up_to_sign(got, want);
-    assert!(err <= tol, "{what}: got {got}, want {want} (up to sign), error {err:e} > {tol:e}");
+    assert!(
+        err <= tol,
+        "{what}: got {got}, want {want} (up to sign), error {err:e} > {tol:e}"
+    );
 }

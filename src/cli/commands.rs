@@ -1,0 +1,366 @@
+//! One handler per subcommand: read the tables, run the CPU engine in the chosen precision, write.
+
+// `by_precision!` expands each body for f32 and f64; its `as f64` casts are no-ops in the f64 copy.
+#![allow(clippy::unnecessary_cast)]
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+
+use super::table::{self, Table};
+use super::{
+    ChainArgs, Cli, Command, ComposeArgs, ConvertArgs, FrameArg, IntegrateArgs, Precision,
+    RotateArgs,
+};
+use quatflux::{AngleUnit, EulerSeq, Frame, QuatOrder};
+
+/// Runs the body once with `$m` naming the engine of the chosen precision (`cpu::f32` or
+/// `cpu::f64`), so each handler is written once for both.
+macro_rules! by_precision {
+    ($p:expr, $m:ident => $body:block) => {
+        match $p {
+            Precision::F32 => {
+                use quatflux::cpu::f32 as $m;
+                $body
+            }
+            Precision::F64 => {
+                use quatflux::cpu::f64 as $m;
+                $body
+            }
+        }
+    };
+}
+
+/// What the command needs to know besides its own options.
+struct Ctx {
+    order: QuatOrder,
+    precision: Precision,
+    quiet: bool,
+}
+
+impl Ctx {
+    fn note(&self, msg: impl std::fmt::Display) {
+        if !self.quiet {
+            eprintln!("quatflux: {msg}");
+        }
+    }
+
+    fn quat_header(&self) -> Vec<String> {
+        let names = self.order.from_xyzw(["qx", "qy", "qz", "qw"]);
+        names.iter().map(|s| s.to_string()).collect()
+    }
+}
+
+/// The library's error, placed in the file it is about.
+fn in_file(table: &Table, e: quatflux::Error) -> anyhow::Error {
+    match (e.row(), e.field()) {
+        (Some(row), Some(field)) if row < table.rows() => {
+            anyhow::anyhow!("{}: {field} {}", table.at(row, None), e.detail())
+        }
+        _ => anyhow::anyhow!("{}: {e}", table.path.display()),
+    }
+}
+
+fn header(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+fn parse_list<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != N {
+        bail!("{what} needs {N} comma-separated numbers, got {text:?}");
+    }
+    let mut out = [0.0; N];
+    for (o, p) in out.iter_mut().zip(parts) {
+        *o = p
+            .parse()
+            .with_context(|| format!("{what}: {p:?} is not a number"))?;
+    }
+    Ok(out)
+}
+
+/// Parses the command line, runs it, and turns an error into a message and exit status 1.
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    let ctx = Ctx {
+        order: if cli.scalar_first {
+            QuatOrder::Wxyz
+        } else {
+            QuatOrder::Xyzw
+        },
+        precision: cli.precision,
+        quiet: cli.quiet,
+    };
+    match cli.command {
+        Command::Rotate(a) => rotate(&ctx, a)?,
+        Command::Compose(a) => compose(&ctx, a)?,
+        Command::Chain(a) => chain(&ctx, a)?,
+        Command::Integrate(a) => integrate(&ctx, a)?,
+        Command::Convert(a) => convert(&ctx, a)?,
+        Command::Info => info(),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn info() {
+    println!("quatflux {}", env!("CARGO_PKG_VERSION"));
+    println!(
+        "CPU engine: f32 and f64, {} threads (rayon; RAYON_NUM_THREADS overrides)",
+        rayon::current_num_threads()
+    );
+    #[cfg(target_arch = "x86_64")]
+    println!("f32 rotate_each kernel: SSE2");
+    println!("GPU engine: not in this build");
+}
+
+fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
+    table::check_output(&a.out, &[&a.quats, &a.vectors])?;
+    let q = table::read(&a.quats, "quaternions", "4", |c| c == 4)?;
+    let v = table::read(&a.vectors, "vectors", "3", |c| c == 3)?;
+    let n = v.rows();
+    by_precision!(ctx.precision, m => {
+        let quats: Vec<m::Quat> = (0..q.rows())
+            .map(|i| m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|k| q.row(i)[k] as m::Real))))
+            .collect();
+        let vecs: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| v.row(i)[k] as m::Real))).collect();
+        let mut out = vec![m::Vec3::ZERO; n];
+        if quats.len() == 1 && n != 1 {
+            let f = if a.inverse { m::rotate_all_inverse } else { m::rotate_all };
+            f(quats[0], &vecs, &mut out).map_err(|e| match e {
+                quatflux::Error::NonFinite { field: "quat", .. } | quatflux::Error::ZeroNorm { field: "quat", .. } => in_file(&q, e),
+                e => in_file(&v, e),
+            })?;
+        } else {
+            if quats.len() != n {
+                bail!("{} has {} quaternions but {} has {n} vectors (give N quaternions, or one for all)", q.path.display(), quats.len(), v.path.display());
+            }
+            let f = if a.inverse { m::rotate_each_inverse } else { m::rotate_each };
+            f(&quats, &vecs, &mut out).map_err(|e| match e {
+                quatflux::Error::NonFinite { field: "vectors", .. } => in_file(&v, e),
+                e => in_file(&q, e),
+            })?;
+        }
+        table::write(&a.out, &header(&["x", "y", "z"]), n, |i, row| row.extend(out[i].to_array().map(|x| x as f64)))?;
+    });
+    ctx.note(format!("rotated {n} vectors into {}", a.out.display()));
+    Ok(())
+}
+
+fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
+    table::check_output(&a.out, &[&a.left, &a.right])?;
+    let l = table::read(&a.left, "quaternions", "4", |c| c == 4)?;
+    let r = table::read(&a.right, "quaternions", "4", |c| c == 4)?;
+    if l.rows() != r.rows() {
+        bail!(
+            "{} has {} rows but {} has {}",
+            l.path.display(),
+            l.rows(),
+            r.path.display(),
+            r.rows()
+        );
+    }
+    let n = l.rows();
+    by_precision!(ctx.precision, m => {
+        let read = |t: &Table| -> Vec<m::Quat> {
+            (0..t.rows()).map(|i| m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|k| t.row(i)[k] as m::Real)))).collect()
+        };
+        let (lq, rq) = (read(&l), read(&r));
+        let mut out = vec![m::Quat::IDENTITY; n];
+        m::compose_each(&lq, &rq, &mut out).map_err(|e| match e {
+            quatflux::Error::NonFinite { field: "right", .. } | quatflux::Error::ZeroNorm { field: "right", .. } => in_file(&r, e),
+            e => in_file(&l, e),
+        })?;
+        table::write(&a.out, &ctx.quat_header(), n, |i, row| row.extend(ctx.order.from_xyzw(out[i].to_array()).map(|x| x as f64)))?;
+    });
+    ctx.note(format!("composed {n} pairs into {}", a.out.display()));
+    Ok(())
+}
+
+fn chain(ctx: &Ctx, a: ChainArgs) -> Result<()> {
+    table::check_output(&a.out, &[&a.quats])?;
+    let t = table::read(&a.quats, "chains", "a multiple of 4", |c| c % 4 == 0)?;
+    let k = t.header.len() / 4;
+    let n = t.rows();
+    by_precision!(ctx.precision, m => {
+        let quats: Vec<m::Quat> = t
+            .values
+            .chunks_exact(4)
+            .map(|c| m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|j| c[j] as m::Real))))
+            .collect();
+        let mut out = vec![m::Quat::IDENTITY; n];
+        m::chain(&quats, k, &mut out).map_err(|e| match e.row() {
+            // The library counts quaternions; the file counts rows of k.
+            Some(i) => anyhow::anyhow!("{}: quaternion {} of the row {}", t.at(i / k, None), i % k, e.detail()),
+            None => in_file(&t, e),
+        })?;
+        table::write(&a.out, &ctx.quat_header(), n, |i, row| row.extend(ctx.order.from_xyzw(out[i].to_array()).map(|x| x as f64)))?;
+    });
+    ctx.note(format!("chained {n} rows of {k} into {}", a.out.display()));
+    Ok(())
+}
+
+fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
+    table::check_output(&a.out, &[&a.gyro])?;
+    let initial = ctx.order.to_xyzw(parse_list::<4>("--initial", &a.initial)?);
+    let g = table::read(&a.gyro, "angular rates", "3", |c| c == 3)?;
+    let n = g.rows();
+    let frame = match a.frame {
+        FrameArg::Body => Frame::Body,
+        FrameArg::World => Frame::World,
+    };
+    by_precision!(ctx.precision, m => {
+        let rates: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| g.row(i)[k] as m::Real))).collect();
+        let mut dq = vec![m::Quat::IDENTITY; n];
+        m::gyro_to_delta(&rates, a.dt as m::Real, &mut dq).map_err(|e| in_file(&g, e))?;
+        let q0 = m::Quat::from_array(initial.map(|x| x as m::Real));
+        let mut out = vec![m::Quat::IDENTITY; n];
+        m::prefix_product(&dq, q0, frame, &mut out).map_err(|e| match e {
+            quatflux::Error::ZeroNorm { field: "initial", .. } | quatflux::Error::NonFinite { field: "initial", .. } => {
+                anyhow::anyhow!("--initial {}: {e}", a.initial)
+            }
+            e => in_file(&g, e),
+        })?;
+        table::write(&a.out, &ctx.quat_header(), n, |i, row| row.extend(ctx.order.from_xyzw(out[i].to_array()).map(|x| x as f64)))?;
+    });
+    ctx.note(format!("integrated {n} samples into {}", a.out.display()));
+    Ok(())
+}
+
+/// A rotation form of `convert`.
+#[derive(Clone, Copy, Debug)]
+enum Form {
+    Quat,
+    Matrix,
+    Rotvec,
+    AxisAngle,
+    Euler(EulerSeq),
+}
+
+impl Form {
+    fn parse(s: &str) -> Result<Form> {
+        Ok(match s {
+            "quat" => Form::Quat,
+            "matrix" => Form::Matrix,
+            "rotvec" => Form::Rotvec,
+            "axis-angle" => Form::AxisAngle,
+            _ => match s.strip_prefix("euler:") {
+                Some(seq) => Form::Euler(seq.parse()?),
+                None => bail!(
+                    "unknown form {s:?}: expected quat, matrix, rotvec, axis-angle or euler:SEQ (e.g. euler:ZYX)"
+                ),
+            },
+        })
+    }
+
+    fn columns(self) -> usize {
+        match self {
+            Form::Quat | Form::AxisAngle => 4,
+            Form::Matrix => 9,
+            Form::Rotvec | Form::Euler(_) => 3,
+        }
+    }
+
+    fn header(self, ctx: &Ctx) -> Vec<String> {
+        match self {
+            Form::Quat => ctx.quat_header(),
+            Form::Matrix => header(&[
+                "m00", "m01", "m02", "m10", "m11", "m12", "m20", "m21", "m22",
+            ]),
+            Form::Rotvec => header(&["rx", "ry", "rz"]),
+            Form::AxisAngle => header(&["ux", "uy", "uz", "angle"]),
+            Form::Euler(seq) => {
+                let s = seq.to_string();
+                s.chars()
+                    .enumerate()
+                    .map(|(i, c)| format!("angle{}_{c}", i + 1))
+                    .collect()
+            }
+        }
+    }
+}
+
+fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
+    table::check_output(&a.out, &[&a.input])?;
+    let (from, to) = (Form::parse(&a.from)?, Form::parse(&a.to)?);
+    let unit = if a.degrees {
+        AngleUnit::Degrees
+    } else {
+        AngleUnit::Radians
+    };
+    let t = table::read(
+        &a.input,
+        &format!("{} rows", a.from),
+        &from.columns().to_string(),
+        |c| c == from.columns(),
+    )?;
+    let n = t.rows();
+    let err = |e| in_file(&t, e);
+    by_precision!(ctx.precision, m => {
+        let real = |i: usize, k: usize| t.row(i)[k] as m::Real;
+        let mut quats = vec![m::Quat::IDENTITY; n];
+        match from {
+            Form::Quat => {
+                for (i, q) in quats.iter_mut().enumerate() {
+                    *q = m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|k| real(i, k))));
+                }
+            }
+            Form::Matrix => {
+                let mats: Vec<m::Mat3> = (0..n).map(|i| m::Mat3::from_cols_array(&std::array::from_fn(|k| real(i, k))).transpose()).collect();
+                let projected = m::matrix_to_quat(&mats, &mut quats).map_err(err)?;
+                if projected > 0 {
+                    ctx.note(format!("{projected} of {n} matrices were not orthogonal and were projected onto the nearest rotation"));
+                }
+            }
+            Form::Rotvec => {
+                let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(i, k)))).collect();
+                m::rotvec_to_quat(&r, unit, &mut quats).map_err(err)?;
+            }
+            Form::AxisAngle => {
+                let r: Vec<m::Vec4> = (0..n).map(|i| m::Vec4::from_array(std::array::from_fn(|k| real(i, k)))).collect();
+                m::axis_angle_to_quat(&r, unit, &mut quats).map_err(err)?;
+            }
+            Form::Euler(seq) => {
+                let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(i, k)))).collect();
+                m::euler_to_quat(&r, seq, unit, &mut quats).map_err(err)?;
+            }
+        }
+        let width = to.columns();
+        let mut flat: Vec<f64> = Vec::with_capacity(n * width);
+        match to {
+            Form::Quat => {
+                m::normalize(&quats.clone(), &mut quats).map_err(err)?;
+                flat.extend(quats.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
+            }
+            Form::Matrix => {
+                let mut mats = vec![m::Mat3::IDENTITY; n];
+                m::quat_to_matrix(&quats, &mut mats).map_err(err)?;
+                flat.extend(mats.iter().flat_map(|x| x.transpose().to_cols_array()).map(|x| x as f64));
+            }
+            Form::Rotvec => {
+                let mut r = vec![m::Vec3::ZERO; n];
+                m::quat_to_rotvec(&quats, unit, &mut r).map_err(err)?;
+                flat.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+            }
+            Form::AxisAngle => {
+                let mut r = vec![m::Vec4::ZERO; n];
+                m::quat_to_axis_angle(&quats, unit, &mut r).map_err(err)?;
+                flat.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+            }
+            Form::Euler(seq) => {
+                let mut r = vec![m::Vec3::ZERO; n];
+                let locked = m::quat_to_euler(&quats, seq, unit, &mut r, None).map_err(err)?;
+                if locked > 0 {
+                    ctx.note(format!("{locked} of {n} rows are at gimbal lock: their third angle is set to 0 and the first carries the rest"));
+                }
+                flat.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+            }
+        }
+        table::write(&a.out, &to.header(ctx), n, |i, row| row.extend_from_slice(&flat[i * width..(i + 1) * width]))?;
+    });
+    ctx.note(format!(
+        "converted {n} rows from {} to {} into {}",
+        a.from,
+        a.to,
+        a.out.display()
+    ));
+    Ok(())
+}

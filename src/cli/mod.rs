@@ -1,0 +1,154 @@
+//! The `quatflux` command: options parsed once by clap, then one handler per subcommand.
+
+mod commands;
+mod table;
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+pub use commands::run;
+
+/// Batch quaternion rotations, chaining, orientation integration and conversions on CSV files.
+#[derive(Parser, Debug)]
+#[command(name = "quatflux", version, about, propagate_version = true)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+    /// Quaternions in files and options are scalar-first (w, x, y, z) instead of x, y, z, w.
+    #[arg(long, global = true)]
+    pub scalar_first: bool,
+    /// Arithmetic precision of the engine.
+    #[arg(long, global = true, value_enum, default_value_t = Precision::F64)]
+    pub precision: Precision,
+    /// Print nothing but errors.
+    #[arg(long, global = true)]
+    pub quiet: bool,
+}
+
+/// Arithmetic precision.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    F32,
+    F64,
+}
+
+/// Frame of integration increments.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameArg {
+    /// q_k = q_{k−1} ⊗ dq_k (rates measured by the moving sensor).
+    Body,
+    /// q_k = dq_k ⊗ q_{k−1} (rates expressed in the fixed frame).
+    World,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Rotate vectors: out[i] = q[i] ⊗ v[i] ⊗ q[i]* (or one quaternion for all vectors).
+    #[command(
+        after_help = "Example:\n  quatflux rotate --quats q.csv --vectors v.csv --out rotated.csv\n\n\
+        q.csv: header then qx,qy,qz,qw rows (N rows, or 1 row for all vectors); v.csv: x,y,z rows."
+    )]
+    Rotate(RotateArgs),
+    /// Compose row by row: out[i] = left[i] ⊗ right[i] (right applied first).
+    #[command(after_help = "Example:\n  quatflux compose --left a.csv --right b.csv --out ab.csv")]
+    Compose(ComposeArgs),
+    /// Chain K quaternions per row, the first applied first: out[n] = q[n,K−1] ⊗ … ⊗ q[n,0].
+    #[command(
+        after_help = "Example:\n  quatflux chain --quats steps.csv --out total.csv\n\n\
+        steps.csv: 4·K columns per row (q0x,q0y,q0z,q0w,q1x,…)."
+    )]
+    Chain(ChainArgs),
+    /// Integrate gyroscope rates (rad/s) into orientations: row k is the orientation after sample k.
+    #[command(
+        after_help = "Example:\n  quatflux integrate --gyro gyro.csv --dt 0.005 --out orientation.csv --initial=0,0,0,1\n\n\
+        gyro.csv: header then gx,gy,gz rows in rad/s, body frame."
+    )]
+    Integrate(IntegrateArgs),
+    /// Convert between rotation forms: quat | matrix | rotvec | axis-angle | euler:SEQ.
+    #[command(
+        after_help = "Example:\n  quatflux convert --from euler:ZYX --to quat --degrees --input angles.csv --out q.csv\n\n\
+        Columns: quat 4 (qx,qy,qz,qw), matrix 9 (row-major m00…m22), rotvec 3, axis-angle 4 (ux,uy,uz,angle),\n\
+        euler:SEQ 3 angles in sequence order (scipy naming: ZYX intrinsic, xyz extrinsic)."
+    )]
+    Convert(ConvertArgs),
+    /// Show the engines this build has and the machine they run on.
+    Info,
+}
+
+#[derive(Args, Debug)]
+pub struct RotateArgs {
+    /// Quaternions: N rows, or one row applied to every vector.
+    #[arg(long)]
+    pub quats: PathBuf,
+    /// Vectors, x,y,z rows.
+    #[arg(long)]
+    pub vectors: PathBuf,
+    /// Output CSV (written atomically; never one of the inputs).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Apply the inverse rotations (q* ⊗ v ⊗ q).
+    #[arg(long)]
+    pub inverse: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ComposeArgs {
+    /// Left factors (applied second).
+    #[arg(long)]
+    pub left: PathBuf,
+    /// Right factors (applied first).
+    #[arg(long)]
+    pub right: PathBuf,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct ChainArgs {
+    /// Rows of K quaternions, 4·K columns.
+    #[arg(long)]
+    pub quats: PathBuf,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct IntegrateArgs {
+    /// Angular rates, gx,gy,gz rows in rad/s.
+    #[arg(long)]
+    pub gyro: PathBuf,
+    /// Sample period in seconds.
+    #[arg(long)]
+    pub dt: f64,
+    /// Output CSV of orientations.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frame of the rates.
+    #[arg(long, value_enum, default_value_t = FrameArg::Body)]
+    pub frame: FrameArg,
+    /// Initial orientation q_{−1} as x,y,z,w (w,x,y,z with --scalar-first).
+    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
+    pub initial: String,
+}
+
+#[derive(Args, Debug)]
+pub struct ConvertArgs {
+    /// Input form: quat | matrix | rotvec | axis-angle | euler:SEQ.
+    #[arg(long)]
+    pub from: String,
+    /// Output form: quat | matrix | rotvec | axis-angle | euler:SEQ.
+    #[arg(long)]
+    pub to: String,
+    /// Input CSV.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Angles (Euler, rotation vector length, axis–angle angle) in degrees instead of radians.
+    #[arg(long)]
+    pub degrees: bool,
+}

@@ -1,0 +1,334 @@
+//! The `quatflux` binary end to end: CSV in, CSV out, errors that name file, line and column,
+//! nothing half written, inputs never overwritten.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_quatflux"))
+}
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("quatflux-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn write(path: &Path, text: &str) -> PathBuf {
+    std::fs::write(path, text).unwrap();
+    path.to_path_buf()
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().unwrap()
+}
+
+fn table(path: &Path) -> (String, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().to_string();
+    (
+        header,
+        lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect(),
+    )
+}
+
+fn close(got: &[f64], want: &[f64], tol: f64) {
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() <= tol, "{got:?} vs {want:?}");
+    }
+}
+
+fn p(path: &Path) -> &str {
+    path.to_str().unwrap()
+}
+
+#[test]
+fn rotate_answers_the_seed_example_and_inverts() {
+    let d = dir("rotate");
+    let s = (std::f64::consts::PI / 4.0).sin();
+    let q = write(
+        &d.join("q.csv"),
+        &format!(
+            "qx,qy,qz,qw\n{},{},{},{s}\n",
+            2.0 / 3.0 * s,
+            s / 3.0,
+            2.0 / 3.0 * s
+        ),
+    );
+    let v = write(&d.join("v.csv"), "x,y,z\n1,-1,3\n2,0,0\n");
+    let out = d.join("out.csv");
+    // One quaternion for two vectors: rotate_all.
+    let o = run(&[
+        "rotate",
+        "--quats",
+        p(&q),
+        "--vectors",
+        p(&v),
+        "--out",
+        p(&out),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = table(&out);
+    assert_eq!(header, "x,y,z");
+    close(&rows[0], &[29.0 / 9.0, -5.0 / 9.0, 5.0 / 9.0], 1e-14);
+    // And back with --inverse, in f32.
+    let back = d.join("back.csv");
+    let o = run(&[
+        "rotate",
+        "--quats",
+        p(&q),
+        "--vectors",
+        p(&out),
+        "--out",
+        p(&back),
+        "--inverse",
+        "--precision",
+        "f32",
+    ]);
+    assert!(o.status.success());
+    let (_, rows) = table(&back);
+    close(&rows[0], &[1.0, -1.0, 3.0], 1e-5);
+    close(&rows[1], &[2.0, 0.0, 0.0], 1e-5);
+}
+
+#[test]
+fn convert_euler_to_scalar_first_quaternions_and_back() {
+    let d = dir("convert");
+    let e = write(&d.join("e.csv"), "yaw,pitch,roll\n-60,90,30\n10,20,30\n");
+    let q = d.join("q.csv");
+    let o = run(&[
+        "convert",
+        "--from",
+        "euler:ZYX",
+        "--to",
+        "quat",
+        "--degrees",
+        "--input",
+        p(&e),
+        "--out",
+        p(&q),
+        "--scalar-first",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = table(&q);
+    assert_eq!(header, "qw,qx,qy,qz");
+    // Seed example 4: 1/2 + i/2 + j/2 − k/2.
+    close(&rows[0], &[0.5, 0.5, 0.5, -0.5], 1e-15);
+    let back = d.join("back.csv");
+    let o = run(&[
+        "convert",
+        "--from",
+        "quat",
+        "--to",
+        "euler:ZYX",
+        "--degrees",
+        "--input",
+        p(&q),
+        "--out",
+        p(&back),
+        "--scalar-first",
+    ]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 of 2 rows are at gimbal lock"));
+    let (header, rows) = table(&back);
+    assert_eq!(header, "angle1_Z,angle2_Y,angle3_X");
+    close(&rows[0], &[-90.0, 90.0, 0.0], 1e-6);
+    close(&rows[1], &[10.0, 20.0, 30.0], 1e-12);
+    // A matrix that is not quite orthogonal is projected, and the user is told.
+    let m = write(
+        &d.join("m.csv"),
+        "m00,m01,m02,m10,m11,m12,m20,m21,m22\n1.01,0,0,0,1,0,0,0,1\n",
+    );
+    let mq = d.join("mq.csv");
+    let o = run(&[
+        "convert",
+        "--from",
+        "matrix",
+        "--to",
+        "quat",
+        "--input",
+        p(&m),
+        "--out",
+        p(&mq),
+    ]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("1 of 1 matrices were not orthogonal"));
+    close(&table(&mq).1[0], &[0.0, 0.0, 0.0, 1.0], 1e-12);
+}
+
+#[test]
+fn integrate_and_chain() {
+    let d = dir("integrate");
+    let g = write(&d.join("g.csv"), "gx,gy,gz\n0,0,1\n0,0,1\n0,0,1\n");
+    let out = d.join("o.csv");
+    // Start at −90° about z (a value that begins with a minus sign, in the --opt=value form).
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    let initial = format!("--initial=0,0,{},{h}", -h);
+    let o = run(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--dt",
+        "0.5",
+        "--out",
+        p(&out),
+        &initial,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, rows) = table(&out);
+    for (k, row) in rows.iter().enumerate() {
+        let angle = -std::f64::consts::FRAC_PI_2 + 0.5 * (k + 1) as f64;
+        close(
+            row,
+            &[0.0, 0.0, (angle / 2.0).sin(), (angle / 2.0).cos()],
+            1e-15,
+        );
+    }
+    // chain of two per row = compose.
+    let c = write(
+        &d.join("c.csv"),
+        "ax,ay,az,aw,bx,by,bz,bw\n1,0,0,1,0,1,0,1\n",
+    );
+    let out = d.join("chain.csv");
+    assert!(
+        run(&["chain", "--quats", p(&c), "--out", p(&out)])
+            .status
+            .success()
+    );
+    // (0,1,0,1) ⊗ (1,0,0,1): the second applied after the first.
+    close(&table(&out).1[0], &[1.0, 1.0, -1.0, 1.0], 1e-15);
+}
+
+#[test]
+fn bad_input_names_file_line_and_column_and_writes_nothing() {
+    let d = dir("bad");
+    let q = write(&d.join("q.csv"), "qx,qy,qz,qw\n0,0,0,1\n0,0,0,1\n");
+    let v = write(&d.join("v.csv"), "x,y,z\n1,2,3\n1,abc,3\n");
+    let out = d.join("out.csv");
+    let o = run(&[
+        "rotate",
+        "--quats",
+        p(&q),
+        "--vectors",
+        p(&v),
+        "--out",
+        p(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("v.csv: line 3 (data row 2), column y: \"abc\" is not a number"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written on error");
+    // A zero quaternion: the file and line are named, and an existing output is left untouched.
+    let zq = write(&d.join("zq.csv"), "qx,qy,qz,qw\n0,0,0,1\n0,0,0,0\n");
+    let v = write(&d.join("v.csv"), "x,y,z\n1,2,3\n4,5,6\n");
+    std::fs::write(&out, "previous content\n").unwrap();
+    let o = run(&[
+        "rotate",
+        "--quats",
+        p(&zq),
+        "--vectors",
+        p(&v),
+        "--out",
+        p(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("zq.csv: line 3 (data row 2): quats has zero norm"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous content\n");
+    // Wrong column count, ragged rows, unknown forms, bad dt.
+    let two = write(&d.join("two.csv"), "a,b\n1,2\n");
+    let err = String::from_utf8_lossy(
+        &run(&[
+            "rotate",
+            "--quats",
+            p(&q),
+            "--vectors",
+            p(&two),
+            "--out",
+            p(&out),
+        ])
+        .stderr,
+    )
+    .to_string();
+    assert!(
+        err.contains("two.csv: the header has 2 columns (a,b), but vectors need 3"),
+        "{err}"
+    );
+    let ragged = write(&d.join("ragged.csv"), "x,y,z\n1,2,3\n1,2\n");
+    let err = String::from_utf8_lossy(
+        &run(&[
+            "rotate",
+            "--quats",
+            p(&q),
+            "--vectors",
+            p(&ragged),
+            "--out",
+            p(&out),
+        ])
+        .stderr,
+    )
+    .to_string();
+    assert!(
+        err.contains("ragged.csv") && err.contains("line 3"),
+        "{err}"
+    );
+    let o = run(&[
+        "convert",
+        "--from",
+        "euler:ZZY",
+        "--to",
+        "quat",
+        "--input",
+        p(&v),
+        "--out",
+        p(&out),
+    ]);
+    assert!(
+        !o.status.success()
+            && String::from_utf8_lossy(&o.stderr).contains("invalid Euler sequence \"ZZY\"")
+    );
+    let o = run(&["integrate", "--gyro", p(&v), "--dt", "0", "--out", p(&out)]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("invalid dt"));
+}
+
+#[test]
+fn an_input_is_never_overwritten() {
+    let d = dir("overwrite");
+    let q = write(&d.join("q.csv"), "qx,qy,qz,qw\n0,0,0,1\n");
+    let v = write(&d.join("v.csv"), "x,y,z\n1,2,3\n");
+    let o = run(&[
+        "rotate",
+        "--quats",
+        p(&q),
+        "--vectors",
+        p(&v),
+        "--out",
+        p(&v),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is also an input"));
+    assert_eq!(std::fs::read_to_string(&v).unwrap(), "x,y,z\n1,2,3\n");
+}
+
+#[test]
+fn every_subcommand_has_help_with_an_example() {
+    for sub in ["rotate", "compose", "chain", "integrate", "convert"] {
+        let o = run(&[sub, "--help"]);
+        assert!(o.status.success());
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains(&format!("quatflux {sub} ")),
+            "{sub} --help shows an example"
+        );
+    }
+}
