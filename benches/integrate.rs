@@ -1,0 +1,104 @@
+//! Orientation integration (`prefix_product`, body frame) at N = 10,000,000 (QUATFLUX_BENCH_N
+//! overrides; 4,096 when run as a test), f32, side by side:
+//!
+//! - `cpu_naive`: a sequential glam chain a user would write, `q = (q * dq).normalize()`, one thread;
+//! - `cpu_sequential`: `prefix_product_sequential` (the reference loop, validated);
+//! - `cpu`: `prefix_product` (blocks of independent lanes on every core, then the carries).
+//!
+//! Throughput is in elements (increments integrated per second).
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput};
+use glam::Quat;
+use quatflux::Frame;
+use quatflux::cpu::f32 as c32;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+
+fn n() -> usize {
+    let benchmarking = std::env::args().any(|a| a == "--bench");
+    let default = if benchmarking { 10_000_000 } else { 4_096 };
+    std::env::var("QUATFLUX_BENCH_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(default)
+}
+
+fn naive(dq: &[Quat], out: &mut [Quat]) {
+    let mut q = Quat::IDENTITY;
+    for (d, o) in dq.iter().zip(out.iter_mut()) {
+        q = (q * *d).normalize();
+        *o = q;
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let n = n();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    // Small increments, as from a gyroscope at 200 Hz.
+    let dq: Vec<Quat> = (0..n)
+        .map(|_| {
+            let v = glam::Vec3::new(
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+                rng.sample(StandardNormal),
+            );
+            Quat::from_scaled_axis(v * 0.01)
+        })
+        .collect();
+    let mut out = vec![Quat::IDENTITY; n];
+    let mut want = vec![Quat::IDENTITY; n];
+    // Check the timed results: the parallel scan agrees with the naive chain.
+    naive(&dq, &mut want);
+    c32::prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut out).unwrap();
+    let worst = out
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| a.angle_between(*b))
+        .fold(0.0, f32::max);
+    assert!(
+        worst < 1e-2,
+        "prefix_product drifted {worst} rad from the naive chain"
+    );
+
+    let mut g = c.benchmark_group(format!("integrate_n{n}"));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(4));
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("cpu_naive", |b| {
+        b.iter(|| naive(black_box(&dq), black_box(&mut out)))
+    });
+    g.bench_function("cpu_sequential", |b| {
+        b.iter(|| {
+            c32::prefix_product_sequential(
+                black_box(&dq),
+                Quat::IDENTITY,
+                Frame::Body,
+                black_box(&mut out),
+            )
+            .unwrap()
+        })
+    });
+    g.bench_function("cpu", |b| {
+        b.iter(|| {
+            c32::prefix_product(
+                black_box(&dq),
+                Quat::IDENTITY,
+                Frame::Body,
+                black_box(&mut out),
+            )
+            .unwrap()
+        })
+    });
+    g.finish();
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    bench(&mut c);
+    c.final_summary();
+}
