@@ -14,6 +14,8 @@
 //!   errors that name the row.
 //! - Matrices are glam's column-major `Mat3`: `m * v` rotates v.
 
+#![warn(missing_docs)]
+
 pub mod convention;
 pub mod cpu;
 pub mod error;

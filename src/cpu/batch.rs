@@ -90,6 +90,36 @@ fn first_error(errors: impl ParallelIterator<Item = Error>) -> Result<()> {
     }
 }
 
+/// A chunk kernel from a row function that returns the row's output and whether it looks fine.
+fn rows<A: Copy, O>(
+    row: impl Fn(A) -> (O, bool) + Sync + Send,
+) -> impl Fn(&[A], &mut [O]) -> bool + Sync + Send {
+    move |a, out| {
+        let mut ok = true;
+        for (a, o) in a.iter().zip(out.iter_mut()) {
+            let (value, fine) = row(*a);
+            *o = value;
+            ok &= fine;
+        }
+        ok
+    }
+}
+
+/// [`rows`] with two inputs.
+fn rows2<A: Copy, B: Copy, O>(
+    row: impl Fn(A, B) -> (O, bool) + Sync + Send,
+) -> impl Fn(&[A], &[B], &mut [O]) -> bool + Sync + Send {
+    move |a, b, out| {
+        let mut ok = true;
+        for ((a, b), o) in a.iter().zip(b).zip(out.iter_mut()) {
+            let (value, fine) = row(*a, *b);
+            *o = value;
+            ok &= fine;
+        }
+        ok
+    }
+}
+
 /// Runs `kernel` on matching chunks of `a` and `out`; a chunk the kernel flags is re-read row by
 /// row with `diagnose`, and the first failing row is the error.
 fn par_map1<A: Sync, O: Send>(
@@ -229,14 +259,10 @@ fn rotate_all_impl(matrix: Mat3, vectors: &[Vec3], out: &mut [Vec3]) -> Result<(
     par_map1(
         vectors,
         out,
-        |v, o| {
-            let mut ok = true;
-            for (v, o) in v.iter().zip(o.iter_mut()) {
-                *o = matrix * *v;
-                ok &= finite3(*o);
-            }
-            ok
-        },
+        rows(|v: Vec3| {
+            let value = matrix * v;
+            (value, finite3(value))
+        }),
         |row, v| check_vec3("vectors", row, *v),
     )
 }
@@ -319,14 +345,10 @@ pub fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> Result<()> {
         a,
         b,
         out,
-        |a, b, o| {
-            let mut ok = true;
-            for ((a, b), o) in a.iter().zip(b).zip(o.iter_mut()) {
-                *o = hamilton(*a, *b);
-                ok &= norm_ok(norm2(*o));
-            }
-            ok
-        },
+        rows2(|a: Quat, b: Quat| {
+            let value = hamilton(a, b);
+            (value, norm_ok(norm2(value)))
+        }),
         |row, a, b| {
             check_quat("left", row, *a)?;
             check_quat("right", row, *b)
@@ -451,14 +473,10 @@ pub fn gyro_to_delta(omega: &[Vec3], dt: Real, out: &mut [Quat]) -> Result<()> {
     par_map1(
         omega,
         out,
-        |w, o| {
-            let mut ok = true;
-            for (w, o) in w.iter().zip(o.iter_mut()) {
-                *o = rotvec_to_quat_row(*w * dt);
-                ok &= o.is_finite();
-            }
-            ok
-        },
+        rows(|w: Vec3| {
+            let value = rotvec_to_quat_row(w * dt);
+            (value, value.is_finite())
+        }),
         |row, w| check_vec3("gyro", row, *w),
     )
 }
@@ -611,14 +629,10 @@ pub fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
     par_map1(
         quats,
         out,
-        |q, o| {
-            let mut ok = true;
-            for (q, o) in q.iter().zip(o.iter_mut()) {
-                *o = quat_to_matrix_row(*q);
-                ok &= norm_ok(norm2(*q)) & o.is_finite();
-            }
-            ok
-        },
+        rows(|q: Quat| {
+            let value = quat_to_matrix_row(q);
+            (value, norm_ok(norm2(q)) & value.is_finite())
+        }),
         |row, q| check_quat("quats", row, *q),
     )
 }
@@ -772,14 +786,10 @@ pub fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> Resu
     par_map1(
         quats,
         out,
-        |q, o| {
-            let mut ok = true;
-            for (q, o) in q.iter().zip(o.iter_mut()) {
-                *o = quat_to_rotvec_row(*q) * from_radians(1.0, unit);
-                ok &= norm_ok(norm2(*q)) & finite3(*o);
-            }
-            ok
-        },
+        rows(|q: Quat| {
+            let value = quat_to_rotvec_row(q) * from_radians(1.0, unit);
+            (value, norm_ok(norm2(q)) & finite3(value))
+        }),
         |row, q| check_quat("quats", row, *q),
     )
 }
@@ -793,14 +803,10 @@ pub fn rotvec_to_quat(rotvecs: &[Vec3], unit: AngleUnit, out: &mut [Quat]) -> Re
     par_map1(
         rotvecs,
         out,
-        |r, o| {
-            let mut ok = true;
-            for (r, o) in r.iter().zip(o.iter_mut()) {
-                *o = rotvec_to_quat_row(*r * to_radians(1.0, unit));
-                ok &= o.is_finite();
-            }
-            ok
-        },
+        rows(|r: Vec3| {
+            let value = rotvec_to_quat_row(r * to_radians(1.0, unit));
+            (value, value.is_finite())
+        }),
         |row, r| check_vec3("rotvecs", row, *r),
     )
 }
@@ -815,20 +821,16 @@ pub fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> 
     par_map1(
         quats,
         out,
-        |q, o| {
-            let mut ok = true;
-            for (q, o) in q.iter().zip(o.iter_mut()) {
-                let n2 = norm2(*q);
-                let c = canonical(q.normalize());
-                let v = Vec3::new(c.x, c.y, c.z);
-                let s = v.length();
-                let angle = 2.0 * s.atan2(c.w);
-                let axis = if s > 0.0 { v / s } else { Vec3::X };
-                *o = axis.extend(from_radians(angle, unit));
-                ok &= norm_ok(n2) & o.is_finite();
-            }
-            ok
-        },
+        rows(|q: Quat| {
+            let n2 = norm2(q);
+            let c = canonical(q.normalize());
+            let v = Vec3::new(c.x, c.y, c.z);
+            let s = v.length();
+            let angle = 2.0 * s.atan2(c.w);
+            let axis = if s > 0.0 { v / s } else { Vec3::X };
+            let value = axis.extend(from_radians(angle, unit));
+            (value, norm_ok(n2) & value.is_finite())
+        }),
         |row, q| check_quat("quats", row, *q),
     )
 }
@@ -843,23 +845,19 @@ pub fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]
     par_map1(
         axis_angle,
         out,
-        |aa, o| {
-            let mut ok = true;
-            for (aa, o) in aa.iter().zip(o.iter_mut()) {
-                let axis = aa.truncate();
-                let angle = to_radians(aa.w, unit);
-                let len = axis.length();
-                let (s, c) = (angle * 0.5).sin_cos();
-                let u = if len > 0.0 {
-                    axis * (s / len)
-                } else {
-                    Vec3::ZERO
-                };
-                *o = Quat::from_xyzw(u.x, u.y, u.z, c);
-                ok &= o.is_finite() & (len > 0.0 || angle == 0.0);
-            }
-            ok
-        },
+        rows(|aa: Vec4| {
+            let axis = aa.truncate();
+            let angle = to_radians(aa.w, unit);
+            let len = axis.length();
+            let (s, c) = (angle * 0.5).sin_cos();
+            let u = if len > 0.0 {
+                axis * (s / len)
+            } else {
+                Vec3::ZERO
+            };
+            let value = Quat::from_xyzw(u.x, u.y, u.z, c);
+            (value, value.is_finite() & (len > 0.0 || angle == 0.0))
+        }),
         |row, aa| {
             if !aa.is_finite() {
                 return Err(Error::NonFinite {
@@ -982,15 +980,11 @@ pub fn euler_to_quat(
     par_map1(
         angles,
         out,
-        |a, o| {
-            let mut ok = true;
-            for (a, o) in a.iter().zip(o.iter_mut()) {
-                let r = (*a).to_array().map(|x| to_radians(x, unit));
-                *o = euler_to_quat_row(seq, r);
-                ok &= o.is_finite();
-            }
-            ok
-        },
+        rows(|a: Vec3| {
+            let r = a.to_array().map(|x| to_radians(x, unit));
+            let value = euler_to_quat_row(seq, r);
+            (value, value.is_finite())
+        }),
         |row, a| check_vec3("angles", row, *a),
     )
 }
