@@ -331,7 +331,7 @@ fn renormalize(q: Quat) -> Quat {
     Quat::from_xyzw(q.x * inv, q.y * inv, q.z * inv, q.w * inv)
 }
 
-/// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (b[i] applied first).
+/// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
 ///
 /// Not renormalized: the product of the seed's `(1 − 2i + j + 2k) ⊗ (1 + i − 2j + k)` is
 /// exactly `3 + 4i + 3j + 6k`.

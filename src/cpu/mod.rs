@@ -1,4 +1,4 @@
-//! The CPU engine: every batch operation in f32 ([`f32`]) and f64 ([`f64`]), multi-threaded with
+//! The CPU engine: every batch operation in f32 ([`mod@f32`]) and f64 ([`mod@f64`]), multi-threaded with
 //! rayon. It is the engine where no GPU is present and the reference every GPU result is checked
 //! against.
 //!
@@ -41,7 +41,7 @@ pub mod f32 {
     include!("batch.rs");
 }
 
-/// The f64 engine: glam's `DQuat`, `DVec3`, `DMat3`, under the same names as in [`f32`].
+/// The f64 engine: glam's `DQuat`, `DVec3`, `DMat3`, under the same names as in [`mod@f32`].
 pub mod f64 {
     pub use glam::{
         DMat2 as Mat2, DMat3 as Mat3, DQuat as Quat, DVec2 as Vec2, DVec3 as Vec3, DVec4 as Vec4,
