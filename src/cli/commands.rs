@@ -61,6 +61,26 @@ fn in_file(table: &Table, e: quatflux::Error) -> anyhow::Error {
     }
 }
 
+/// Every row of a 4-column table (or every 4 values of a wider one) as x, y, z, w.
+fn quat_rows(ctx: &Ctx, t: &Table) -> Vec<[f64; 4]> {
+    t.values
+        .chunks_exact(4)
+        .map(|c| ctx.order.to_xyzw([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+/// Writes `n` quaternions (given x, y, z, w) in the order the user asked for.
+fn write_quats(
+    ctx: &Ctx,
+    path: &std::path::Path,
+    n: usize,
+    quat: impl Fn(usize) -> [f64; 4],
+) -> Result<()> {
+    table::write(path, &ctx.quat_header(), n, |i, row| {
+        row.extend(ctx.order.from_xyzw(quat(i)))
+    })
+}
+
 fn header(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| s.to_string()).collect()
 }
@@ -118,9 +138,7 @@ fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
     let v = table::read(&a.vectors, "vectors", "3", |c| c == 3)?;
     let n = v.rows();
     by_precision!(ctx.precision, m => {
-        let quats: Vec<m::Quat> = (0..q.rows())
-            .map(|i| m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|k| q.row(i)[k] as m::Real))))
-            .collect();
+        let quats: Vec<m::Quat> = quat_rows(ctx, &q).into_iter().map(|r| m::Quat::from_array(r.map(|x| x as m::Real))).collect();
         let vecs: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| v.row(i)[k] as m::Real))).collect();
         let mut out = vec![m::Vec3::ZERO; n];
         if quats.len() == 1 && n != 1 {
@@ -161,7 +179,7 @@ fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
     let n = l.rows();
     by_precision!(ctx.precision, m => {
         let read = |t: &Table| -> Vec<m::Quat> {
-            (0..t.rows()).map(|i| m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|k| t.row(i)[k] as m::Real)))).collect()
+            quat_rows(ctx, t).into_iter().map(|r| m::Quat::from_array(r.map(|x| x as m::Real))).collect()
         };
         let (lq, rq) = (read(&l), read(&r));
         let mut out = vec![m::Quat::IDENTITY; n];
@@ -169,7 +187,7 @@ fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
             quatflux::Error::NonFinite { field: "right", .. } | quatflux::Error::ZeroNorm { field: "right", .. } => in_file(&r, e),
             e => in_file(&l, e),
         })?;
-        table::write(&a.out, &ctx.quat_header(), n, |i, row| row.extend(ctx.order.from_xyzw(out[i].to_array()).map(|x| x as f64)))?;
+        write_quats(ctx, &a.out, n, |i| out[i].to_array().map(|x| x as f64))?;
     });
     ctx.note(format!("composed {n} pairs into {}", a.out.display()));
     Ok(())
@@ -181,18 +199,14 @@ fn chain(ctx: &Ctx, a: ChainArgs) -> Result<()> {
     let k = t.header.len() / 4;
     let n = t.rows();
     by_precision!(ctx.precision, m => {
-        let quats: Vec<m::Quat> = t
-            .values
-            .chunks_exact(4)
-            .map(|c| m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|j| c[j] as m::Real))))
-            .collect();
+        let quats: Vec<m::Quat> = quat_rows(ctx, &t).into_iter().map(|r| m::Quat::from_array(r.map(|x| x as m::Real))).collect();
         let mut out = vec![m::Quat::IDENTITY; n];
         m::chain(&quats, k, &mut out).map_err(|e| match e.row() {
             // The library counts quaternions; the file counts rows of k.
             Some(i) => anyhow::anyhow!("{}: quaternion {} of the row {}", t.at(i / k, None), i % k, e.detail()),
             None => in_file(&t, e),
         })?;
-        table::write(&a.out, &ctx.quat_header(), n, |i, row| row.extend(ctx.order.from_xyzw(out[i].to_array()).map(|x| x as f64)))?;
+        write_quats(ctx, &a.out, n, |i| out[i].to_array().map(|x| x as f64))?;
     });
     ctx.note(format!("chained {n} rows of {k} into {}", a.out.display()));
     Ok(())
@@ -219,7 +233,7 @@ fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
             }
             e => in_file(&g, e),
         })?;
-        table::write(&a.out, &ctx.quat_header(), n, |i, row| row.extend(ctx.order.from_xyzw(out[i].to_array()).map(|x| x as f64)))?;
+        write_quats(ctx, &a.out, n, |i| out[i].to_array().map(|x| x as f64))?;
     });
     ctx.note(format!("integrated {n} samples into {}", a.out.display()));
     Ok(())
@@ -299,8 +313,8 @@ fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
         let mut quats = vec![m::Quat::IDENTITY; n];
         match from {
             Form::Quat => {
-                for (i, q) in quats.iter_mut().enumerate() {
-                    *q = m::Quat::from_array(ctx.order.to_xyzw(std::array::from_fn(|k| real(i, k))));
+                for (q, r) in quats.iter_mut().zip(quat_rows(ctx, &t)) {
+                    *q = m::Quat::from_array(r.map(|x| x as m::Real));
                 }
             }
             Form::Matrix => {
