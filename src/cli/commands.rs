@@ -81,6 +81,15 @@ fn write_quats(
     })
 }
 
+/// The library's error, placed in the table its field names (the first table when none does).
+fn in_files(e: quatflux::Error, tables: &[(&str, &Table)]) -> anyhow::Error {
+    let (_, table) = tables
+        .iter()
+        .find(|(field, _)| Some(*field) == e.field())
+        .unwrap_or(&tables[0]);
+    in_file(table, e)
+}
+
 fn header(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| s.to_string()).collect()
 }
@@ -143,19 +152,13 @@ fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
         let mut out = vec![m::Vec3::ZERO; n];
         if quats.len() == 1 && n != 1 {
             let f = if a.inverse { m::rotate_all_inverse } else { m::rotate_all };
-            f(quats[0], &vecs, &mut out).map_err(|e| match e {
-                quatflux::Error::NonFinite { field: "quat", .. } | quatflux::Error::ZeroNorm { field: "quat", .. } => in_file(&q, e),
-                e => in_file(&v, e),
-            })?;
+            f(quats[0], &vecs, &mut out).map_err(|e| in_files(e, &[("vectors", &v), ("quat", &q)]))?;
         } else {
             if quats.len() != n {
                 bail!("{} has {} quaternions but {} has {n} vectors (give N quaternions, or one for all)", q.path.display(), quats.len(), v.path.display());
             }
             let f = if a.inverse { m::rotate_each_inverse } else { m::rotate_each };
-            f(&quats, &vecs, &mut out).map_err(|e| match e {
-                quatflux::Error::NonFinite { field: "vectors", .. } => in_file(&v, e),
-                e => in_file(&q, e),
-            })?;
+            f(&quats, &vecs, &mut out).map_err(|e| in_files(e, &[("quats", &q), ("vectors", &v)]))?;
         }
         table::write(&a.out, &header(&["x", "y", "z"]), n, |i, row| row.extend(out[i].to_array().map(|x| x as f64)))?;
     });
@@ -183,10 +186,7 @@ fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
         };
         let (lq, rq) = (read(&l), read(&r));
         let mut out = vec![m::Quat::IDENTITY; n];
-        m::compose_each(&lq, &rq, &mut out).map_err(|e| match e {
-            quatflux::Error::NonFinite { field: "right", .. } | quatflux::Error::ZeroNorm { field: "right", .. } => in_file(&r, e),
-            e => in_file(&l, e),
-        })?;
+        m::compose_each(&lq, &rq, &mut out).map_err(|e| in_files(e, &[("left", &l), ("right", &r)]))?;
         write_quats(ctx, &a.out, n, |i| out[i].to_array().map(|x| x as f64))?;
     });
     ctx.note(format!("composed {n} pairs into {}", a.out.display()));
@@ -227,11 +227,9 @@ fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
         m::gyro_to_delta(&rates, a.dt as m::Real, &mut dq).map_err(|e| in_file(&g, e))?;
         let q0 = m::Quat::from_array(initial.map(|x| x as m::Real));
         let mut out = vec![m::Quat::IDENTITY; n];
-        m::prefix_product(&dq, q0, frame, &mut out).map_err(|e| match e {
-            quatflux::Error::ZeroNorm { field: "initial", .. } | quatflux::Error::NonFinite { field: "initial", .. } => {
-                anyhow::anyhow!("--initial {}: {e}", a.initial)
-            }
-            e => in_file(&g, e),
+        m::prefix_product(&dq, q0, frame, &mut out).map_err(|e| match e.field() {
+            Some("initial") => anyhow::anyhow!("--initial {}: {}", a.initial, e.detail()),
+            _ => in_file(&g, e),
         })?;
         write_quats(ctx, &a.out, n, |i| out[i].to_array().map(|x| x as f64))?;
     });
