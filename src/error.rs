@@ -57,6 +57,12 @@ pub enum Error {
         /// Why it was refused.
         reason: String,
     },
+    /// No GPU adapter could be found (the message says how to get one).
+    #[error("{0}")]
+    NoAdapter(String),
+    /// The GPU device failed: device creation, a kernel, a transfer.
+    #[error("GPU error: {0}")]
+    Gpu(String),
     /// An Euler sequence string is not one of the 24 that scipy names.
     #[error(
         "invalid Euler sequence {0:?}: expected three axes from x, y, z, all uppercase (intrinsic, \
@@ -66,6 +72,30 @@ pub enum Error {
 }
 
 impl Error {
+    /// The same error about row `row + base` (for a row found in a slice starting at `base`).
+    pub(crate) fn offset_row(self, base: usize) -> Error {
+        match self {
+            Error::NonFinite { field, row } => Error::NonFinite {
+                field,
+                row: row + base,
+            },
+            Error::ZeroNorm { field, row } => Error::ZeroNorm {
+                field,
+                row: row + base,
+            },
+            Error::NormOverflow { field, row } => Error::NormOverflow {
+                field,
+                row: row + base,
+            },
+            Error::NotARotation { field, row, reason } => Error::NotARotation {
+                field,
+                row: row + base,
+                reason,
+            },
+            other => other,
+        }
+    }
+
     /// The row this error is about, when it is about one row.
     pub fn row(&self) -> Option<usize> {
         match self {

@@ -19,6 +19,7 @@
 pub mod convention;
 pub mod cpu;
 pub mod error;
+pub mod gpu;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
 pub use error::{Error, Result};

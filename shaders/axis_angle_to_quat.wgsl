@@ -1,0 +1,27 @@
+// axis_angle_to_quat: unit quaternions of rows (ux, uy, uz, angle) (seed eq. 21); the axis need
+// not be unit; a zero axis is allowed only with a zero angle. params.s0 = 1 or π/180.
+// Dispatch: one thread per row, workgroups of 256, grid-stride loop. Bindings (0, 4 in common.wgsl):
+//   1  axis_angle  read        array<vec4<f32>>
+//   2  (unused)
+//   3  out         read_write  array<vec4<f32>>
+@group(0) @binding(1) var<storage, read> axis_angle: array<vec4<f32>>;
+@group(0) @binding(3) var<storage, read_write> out: array<vec4<f32>>;
+
+@compute @workgroup_size(256)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
+    let stride = nwg.x * WG;
+    for (var i = gid.x; i < params.n; i += stride) {
+        let aa = axis_angle[i];
+        let angle = aa.w * params.s0;
+        let len = length(aa.xyz);
+        var u = vec3<f32>(0.0);
+        if len > 0.0 {
+            u = aa.xyz * (sin(angle * 0.5) / len);
+        }
+        let q = vec4<f32>(u, cos(angle * 0.5));
+        out[i] = q;
+        if !(finite4(q) && (len > 0.0 || angle == 0.0)) {
+            flag_bad(i);
+        }
+    }
+}

@@ -1,0 +1,479 @@
+//! The GPU engine against the f64 CPU reference, on every adapter found (lavapipe through Vulkan,
+//! llvmpipe through GL, a real GPU where there is one), with the error bound written in each test.
+//!
+//! Without an adapter each test prints SKIPPED and passes, unless QUATFLUX_REQUIRE_GPU=1 (CI),
+//! where it fails; QUATFLUX_REQUIRE_BACKENDS=vulkan,gl also fails when one of those is missing.
+//! Output buffers are poisoned (NaN) before every dispatch, so an unwritten element fails.
+
+mod common;
+
+use std::sync::OnceLock;
+
+use common::{angle_between, gaussian_dvec3s, rng, uniform_dquats};
+use glam::{DQuat, DVec3, Mat3, Quat, Vec3, Vec4};
+use quatflux::cpu::f64 as c64;
+use quatflux::gpu::{Gpu, GpuOptions, Kernel};
+use quatflux::{AngleUnit, Error, EulerSeq};
+
+/// Rows per chunk of the small-chunk contexts, so that tests cross chunk boundaries cheaply.
+const SMALL_CHUNK: usize = 1000;
+
+struct Device {
+    /// Chunks as large as the adapter allows.
+    full: Gpu,
+    /// Chunks of SMALL_CHUNK rows.
+    small: Gpu,
+}
+
+fn devices() -> &'static [Device] {
+    static DEVICES: OnceLock<Vec<Device>> = OnceLock::new();
+    DEVICES.get_or_init(|| {
+        let base = GpuOptions { poison_outputs: true, ..Default::default() };
+        let mut found = Vec::new();
+        for adapter in Gpu::adapters(&base) {
+            let info = adapter.get_info();
+            let full = Gpu::from_adapter(adapter, base.clone()).unwrap_or_else(|e| panic!("{}: {e}", info.name));
+            let small_adapter = Gpu::adapters(&base).into_iter().find(|a| {
+                let i = a.get_info();
+                i.name == info.name && i.backend == info.backend
+            });
+            let small = Gpu::from_adapter(small_adapter.unwrap(), GpuOptions { chunk_rows: Some(SMALL_CHUNK), ..base.clone() }).unwrap();
+            eprintln!("GPU test adapter: {}", full.adapter());
+            found.push(Device { full, small });
+        }
+        let require = std::env::var("QUATFLUX_REQUIRE_GPU").is_ok_and(|v| v == "1");
+        if found.is_empty() {
+            assert!(!require, "QUATFLUX_REQUIRE_GPU=1 but no GPU adapter was found (apt-get install mesa-vulkan-drivers libvulkan1)");
+            eprintln!("\n*** SKIPPED: no GPU adapter found; GPU tests did not run (set QUATFLUX_REQUIRE_GPU=1 to fail instead) ***\n");
+        }
+        if let Ok(list) = std::env::var("QUATFLUX_REQUIRE_BACKENDS") {
+            for want in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+                assert!(
+                    found.iter().any(|d| format!("{:?}", d.full.adapter().backend).eq_ignore_ascii_case(want)),
+                    "QUATFLUX_REQUIRE_BACKENDS asks for {want}, but no such adapter was found"
+                );
+            }
+        }
+        found
+    })
+}
+
+/// Sizes at the edges: empty, one, a workgroup ±1, a small chunk ±1 and several chunks.
+const SIZES: &[usize] = &[
+    0,
+    1,
+    255,
+    256,
+    257,
+    SMALL_CHUNK - 1,
+    SMALL_CHUNK,
+    SMALL_CHUNK + 1,
+    3 * SMALL_CHUNK + 7,
+];
+
+fn each_gpu(mut f: impl FnMut(&Gpu, usize)) {
+    for d in devices() {
+        for &n in SIZES {
+            f(&d.small, n);
+        }
+        f(&d.full, 5000);
+    }
+}
+
+fn f32q(q: &[DQuat]) -> Vec<Quat> {
+    q.iter().map(|q| q.as_quat()).collect()
+}
+
+fn f32v(v: &[DVec3]) -> Vec<Vec3> {
+    v.iter().map(|v| v.as_vec3()).collect()
+}
+
+fn poison_vec3(n: usize) -> Vec<Vec3> {
+    vec![Vec3::NAN; n]
+}
+
+fn poison_quat(n: usize) -> Vec<Quat> {
+    vec![Quat::from_xyzw(f32::NAN, f32::NAN, f32::NAN, f32::NAN); n]
+}
+
+/// Rotated vectors: within 2e-6 of the f64 reference, relative to |v| (f32 rounding of ~20 ops).
+fn check_vectors(gpu: &Gpu, got: &[Vec3], want: &[DVec3], scale: &[DVec3], what: &str) {
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        let err = (g.as_dvec3() - *w).length();
+        assert!(
+            err <= 2e-6 * scale[i].length().max(1e-3),
+            "{} {what} row {i}: {g} vs {w}",
+            gpu.adapter()
+        );
+    }
+}
+
+/// Quaternions up to sign, within `tol` per component.
+fn check_quats(gpu: &Gpu, got: &[Quat], want: &[DQuat], tol: f64, what: &str) {
+    for (i, (g, w)) in got.iter().zip(want).enumerate() {
+        let err = common::quat_diff_up_to_sign(g.as_dquat(), *w);
+        assert!(
+            err <= tol,
+            "{} {what} row {i}: {g} vs {w} ({err:e})",
+            gpu.adapter()
+        );
+    }
+}
+
+#[test]
+fn every_kernel_is_valid_wgsl_for_naga() {
+    // Needs no adapter: parse and validate every module as wgpu will see it.
+    for &kernel in Kernel::ALL {
+        let source = kernel.module_source();
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{}: {}", kernel.file(), e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {e:?}", kernel.file()));
+    }
+    assert!(Kernel::ALL.len() >= 13);
+}
+
+#[test]
+fn rotate_each_and_inverse_match_the_f64_reference() {
+    each_gpu(|gpu, n| {
+        let q = uniform_dquats(n as u64, n);
+        let v: Vec<DVec3> = gaussian_dvec3s(n as u64 + 1, n)
+            .iter()
+            .map(|v| *v * 10.0)
+            .collect();
+        let mut want = vec![DVec3::ZERO; n];
+        c64::rotate_each(&q, &v, &mut want).unwrap();
+        let mut got = poison_vec3(n);
+        gpu.rotate_each(&f32q(&q), &f32v(&v), &mut got).unwrap();
+        check_vectors(gpu, &got, &want, &v, &format!("rotate_each n={n}"));
+        let mut back = poison_vec3(n);
+        gpu.rotate_each_inverse(&f32q(&q), &f32v(&want), &mut back)
+            .unwrap();
+        check_vectors(gpu, &back, &v, &v, &format!("rotate_each_inverse n={n}"));
+        // The change of basis is the same pair of kernels.
+        let mut fixed = poison_vec3(n);
+        gpu.to_fixed_basis(&f32q(&q), &f32v(&v), &mut fixed)
+            .unwrap();
+        check_vectors(gpu, &fixed, &want, &v, "to_fixed_basis");
+    });
+}
+
+#[test]
+fn rotate_all_and_inverse_match_the_f64_reference() {
+    each_gpu(|gpu, n| {
+        let q = uniform_dquats(7, 1)[0] * 2.5; // non-unit: the rotation of q/|q|
+        let v = gaussian_dvec3s(n as u64, n);
+        let mut want = vec![DVec3::ZERO; n];
+        c64::rotate_all(q, &v, &mut want).unwrap();
+        let mut got = poison_vec3(n);
+        gpu.rotate_all(q.as_quat(), &f32v(&v), &mut got).unwrap();
+        check_vectors(gpu, &got, &want, &v, &format!("rotate_all n={n}"));
+        let mut back = poison_vec3(n);
+        gpu.rotate_all_inverse(q.as_quat(), &f32v(&want), &mut back)
+            .unwrap();
+        check_vectors(gpu, &back, &v, &v, &format!("rotate_all_inverse n={n}"));
+    });
+}
+
+#[test]
+fn products_and_increments_match_the_f64_reference() {
+    each_gpu(|gpu, n| {
+        let a = uniform_dquats(n as u64, n);
+        let b = uniform_dquats(n as u64 + 9, n);
+        let mut want = vec![DQuat::IDENTITY; n];
+        c64::compose_each(&a, &b, &mut want).unwrap();
+        let mut got = poison_quat(n);
+        gpu.compose_each(&f32q(&a), &f32q(&b), &mut got).unwrap();
+        // A product of unit quaternions: components within 1e-6 (f32 rounding of 4 products).
+        check_quats(gpu, &got, &want, 1e-6, "compose_each");
+        // chain: rows of 3.
+        let k = 3;
+        let c = uniform_dquats(n as u64 + 5, n * k);
+        let mut want = vec![DQuat::IDENTITY; n];
+        c64::chain(&c, k, &mut want).unwrap();
+        let mut got = poison_quat(n);
+        gpu.chain(&f32q(&c), k, &mut got).unwrap();
+        check_quats(gpu, &got, &want, 2e-6, "chain");
+        // gyro_to_delta: rates up to ~10 rad/s, dt = 5 ms.
+        let w: Vec<DVec3> = gaussian_dvec3s(n as u64 + 3, n)
+            .iter()
+            .map(|v| *v * 5.0)
+            .collect();
+        let mut want = vec![DQuat::IDENTITY; n];
+        c64::gyro_to_delta(&w, 0.005, &mut want).unwrap();
+        let mut got = poison_quat(n);
+        gpu.gyro_to_delta(&f32v(&w), 0.005, &mut got).unwrap();
+        check_quats(gpu, &got, &want, 1e-7, "gyro_to_delta");
+        // normalize, with the largest correction reported.
+        let scaled: Vec<DQuat> = a
+            .iter()
+            .enumerate()
+            .map(|(i, q)| *q * (1.0 + (i % 5) as f64 * 0.1))
+            .collect();
+        let mut got = poison_quat(n);
+        let worst = gpu.normalize(&f32q(&scaled), &mut got).unwrap();
+        check_quats(gpu, &got, &a, 2e-7, "normalize");
+        let expected = if n == 0 {
+            0.0
+        } else {
+            [0.0, 0.1, 0.2, 0.3, 0.4][..n.min(5)]
+                .iter()
+                .cloned()
+                .fold(0.0, f64::max)
+        };
+        assert!(
+            (worst as f64 - expected).abs() < 1e-6,
+            "{} normalize worst {worst} vs {expected}",
+            gpu.adapter()
+        );
+    });
+}
+
+/// Bound (rad) on a rotation recovered through the GPU's transcendental functions: WGSL lets
+/// atan2, sin and cos be off by thousands of ulps (llvmpipe measured up to 4.6e-6 rad here).
+const TRIG_TOL: f64 = 2e-5;
+
+#[test]
+fn conversions_match_the_f64_reference() {
+    each_gpu(|gpu, n| {
+        let q = uniform_dquats(n as u64 + 11, n);
+        let q32 = f32q(&q);
+        // Matrices: entries within 1e-6.
+        let mut m = vec![Mat3::from_cols_array(&[f32::NAN; 9]); n];
+        gpu.quat_to_matrix(&q32, &mut m).unwrap();
+        let mut want = vec![glam::DMat3::IDENTITY; n];
+        c64::quat_to_matrix(&q, &mut want).unwrap();
+        for i in 0..n {
+            assert!(
+                m[i].as_dmat3().abs_diff_eq(want[i], 1e-6),
+                "{} quat_to_matrix row {i}",
+                gpu.adapter()
+            );
+        }
+        // Rotation vectors and back, in degrees: the same rotation within TRIG_TOL.
+        let mut rv = poison_vec3(n);
+        gpu.quat_to_rotvec(&q32, AngleUnit::Degrees, &mut rv)
+            .unwrap();
+        let mut want_rv = vec![DVec3::ZERO; n];
+        c64::quat_to_rotvec(&q, AngleUnit::Degrees, &mut want_rv).unwrap();
+        for i in 0..n {
+            // Near a half turn the rotation vector's sign is ill-conditioned: compare as rotations there.
+            let d = (rv[i].as_dvec3() - want_rv[i]).length();
+            let mut a = [DQuat::IDENTITY];
+            c64::rotvec_to_quat(&[rv[i].as_dvec3()], AngleUnit::Degrees, &mut a).unwrap();
+            assert!(
+                d <= 1e-4 || angle_between(a[0], q[i]) <= TRIG_TOL,
+                "{} quat_to_rotvec row {i}: {} vs {} (q {}), angle err {:e}",
+                gpu.adapter(),
+                rv[i],
+                want_rv[i],
+                q[i],
+                angle_between(a[0], q[i])
+            );
+        }
+        let mut back = poison_quat(n);
+        gpu.rotvec_to_quat(&rv, AngleUnit::Degrees, &mut back)
+            .unwrap();
+        for i in 0..n {
+            assert!(
+                angle_between(back[i].as_dquat(), q[i]) <= TRIG_TOL,
+                "{} rotvec_to_quat row {i}",
+                gpu.adapter()
+            );
+        }
+        // Axis–angle and back.
+        let mut aa = vec![Vec4::NAN; n];
+        gpu.quat_to_axis_angle(&q32, AngleUnit::Radians, &mut aa)
+            .unwrap();
+        let mut back = poison_quat(n);
+        gpu.axis_angle_to_quat(&aa, AngleUnit::Radians, &mut back)
+            .unwrap();
+        for i in 0..n {
+            assert!((0.0..=std::f32::consts::PI + 1e-6).contains(&aa[i].w));
+            assert!(
+                angle_between(back[i].as_dquat(), q[i]) <= TRIG_TOL,
+                "{} axis-angle row {i}",
+                gpu.adapter()
+            );
+        }
+    });
+}
+
+#[test]
+fn euler_angles_match_the_f64_reference_in_all_24_sequences() {
+    for d in devices() {
+        for (s, seq) in EulerSeq::all().into_iter().enumerate() {
+            for n in [0, 1, 257, 2 * SMALL_CHUNK + 3] {
+                let gpu = &d.small;
+                let q = uniform_dquats((s * 31 + n) as u64, n);
+                let mut want = vec![DVec3::ZERO; n];
+                let mut want_locked = vec![false; n];
+                c64::quat_to_euler(
+                    &q,
+                    seq,
+                    AngleUnit::Radians,
+                    &mut want,
+                    Some(&mut want_locked),
+                )
+                .unwrap();
+                let mut got = poison_vec3(n);
+                let mut locked = vec![true; n];
+                let count = gpu
+                    .quat_to_euler(
+                        &f32q(&q),
+                        seq,
+                        AngleUnit::Radians,
+                        &mut got,
+                        Some(&mut locked),
+                    )
+                    .unwrap();
+                assert_eq!(count, locked.iter().filter(|l| **l).count());
+                for i in 0..n {
+                    let middle = want[i].y;
+                    let margin = if seq.is_proper_euler() {
+                        middle.min(std::f64::consts::PI - middle)
+                    } else {
+                        std::f64::consts::FRAC_PI_2 - middle.abs()
+                    };
+                    if margin < 1e-2 {
+                        continue; // near gimbal lock the split of first and third is ill-conditioned in f32
+                    }
+                    assert!(!locked[i]);
+                    for k in 0..3 {
+                        let diff = (got[i][k] as f64 - want[i][k]).abs();
+                        let diff = diff.min((diff - 2.0 * std::f64::consts::PI).abs());
+                        assert!(
+                            diff <= 5e-5 / margin.min(1.0),
+                            "{} {seq} row {i} angle {k}: {} vs {}",
+                            gpu.adapter(),
+                            got[i][k],
+                            want[i][k]
+                        );
+                    }
+                }
+                // And back: the same rotation within TRIG_TOL.
+                let mut back = poison_quat(n);
+                gpu.euler_to_quat(&got, seq, AngleUnit::Radians, &mut back)
+                    .unwrap();
+                for i in 0..n {
+                    assert!(
+                        angle_between(back[i].as_dquat(), q[i]) <= TRIG_TOL,
+                        "{} {seq} euler_to_quat row {i}: angles {} (f64 {}), err {:e}",
+                        gpu.adapter(),
+                        got[i],
+                        want[i],
+                        angle_between(back[i].as_dquat(), q[i])
+                    );
+                }
+            }
+        }
+        // Gimbal lock is flagged on the GPU too: pitch exactly 90° in ZYX.
+        let zyx: EulerSeq = "ZYX".parse().unwrap();
+        let mut q = [Quat::IDENTITY; 2];
+        d.full
+            .euler_to_quat(
+                &[
+                    Vec3::new(0.4, std::f32::consts::FRAC_PI_2, -0.3),
+                    Vec3::new(0.1, 0.2, 0.3),
+                ],
+                zyx,
+                AngleUnit::Radians,
+                &mut q,
+            )
+            .unwrap();
+        let mut e = [Vec3::NAN; 2];
+        let mut l = [false; 2];
+        assert_eq!(
+            d.full
+                .quat_to_euler(&q, zyx, AngleUnit::Radians, &mut e, Some(&mut l))
+                .unwrap(),
+            1
+        );
+        assert_eq!(l, [true, false]);
+        assert_eq!(e[0].z, 0.0);
+    }
+}
+
+#[test]
+fn bad_rows_are_the_cpu_engines_errors() {
+    for d in devices() {
+        for gpu in [&d.small, &d.full] {
+            let n = 2500;
+            let mut q = f32q(&uniform_dquats(3, n));
+            let v = vec![Vec3::X; n];
+            q[2100] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+            q[1700] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
+            let mut out = poison_vec3(n);
+            assert_eq!(
+                gpu.rotate_each(&q, &v, &mut out).unwrap_err(),
+                Error::NonFinite {
+                    field: "quats",
+                    row: 1700
+                }
+            );
+            let mut qo = poison_quat(n);
+            assert_eq!(
+                gpu.compose_each(&q, &q, &mut qo).unwrap_err(),
+                Error::NonFinite {
+                    field: "left",
+                    row: 1700
+                }
+            );
+            assert_eq!(
+                gpu.normalize(&q, &mut qo).unwrap_err(),
+                Error::NonFinite {
+                    field: "quats",
+                    row: 1700
+                }
+            );
+            assert_eq!(
+                gpu.chain(&q[..2500], 5, &mut qo[..500]).unwrap_err(),
+                Error::NonFinite {
+                    field: "quats",
+                    row: 1700
+                }
+            );
+            let mut w = vec![Vec3::ZERO; n];
+            w[5] = Vec3::new(0.0, f32::INFINITY, 0.0);
+            assert_eq!(
+                gpu.gyro_to_delta(&w, 0.01, &mut qo).unwrap_err(),
+                Error::NonFinite {
+                    field: "gyro",
+                    row: 5
+                }
+            );
+            assert!(matches!(
+                gpu.gyro_to_delta(&w, -1.0, &mut qo),
+                Err(Error::InvalidParameter { name: "dt", .. })
+            ));
+            assert_eq!(
+                gpu.rotate_each(&q[..3], &v[..2], &mut out[..2])
+                    .unwrap_err()
+                    .to_string(),
+                "length mismatch: quats has 3 rows but vectors has 2"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_input_whose_quaternions_exceed_one_128_mib_binding() {
+    // 8.5 M quaternions = 136 MB: more than one storage binding on the Mesa adapters.
+    let n = 8_500_000;
+    for d in devices() {
+        let mut r = rng(5);
+        let q: Vec<DQuat> = (0..n).map(|_| common::uniform_dquat(&mut r)).collect();
+        let v: Vec<DVec3> = (0..n)
+            .map(|i| DVec3::new((i % 17) as f64 - 8.0, 1.0, (i % 5) as f64))
+            .collect();
+        let mut want = vec![DVec3::ZERO; n];
+        c64::rotate_each(&q, &v, &mut want).unwrap();
+        let mut got = poison_vec3(n);
+        d.full.rotate_each(&f32q(&q), &f32v(&v), &mut got).unwrap();
+        check_vectors(&d.full, &got, &want, &v, "rotate_each 8.5M");
+    }
+}
