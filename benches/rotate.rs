@@ -4,7 +4,10 @@
 //!   rotate_each's whole traffic; throughput counts bytes read + written.
 //! - `cpu_naive`: the fair baseline a user would write, one thread, `out[i] = q[i] * v[i]` with
 //!   glam over `Vec<Quat>` and `Vec<Vec3>` into a preallocated `Vec<Vec3>`.
-//! - `cpu`: `quatflux::cpu::f32::rotate_each` (multi-threaded, vectorized, validated).
+//! - `cpu`: `quatflux::cpu::f32::rotate_each` (multi-threaded, vectorized, validated);
+//! - `gpu_end_to_end`: `quatflux::gpu::Gpu::rotate_each` on the adapter `Gpu::new` chooses
+//!   (`WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick another): upload, compute and readback of every
+//!   chunk, into the caller's slice. Skipped, with a message, when there is no adapter.
 //!
 //! Throughput is in bytes for all three (rotate: 16 B quaternion + 12 B vector in, 12 B out),
 //! so criterion's GiB/s figures compare directly; the ratios are printed at the end.
@@ -93,6 +96,29 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    match quatflux::gpu::Gpu::new(Default::default()) {
+        Ok(gpu) => {
+            let mut got = vec![Vec3::ZERO; n];
+            gpu.rotate_each(&q, &v, &mut got).unwrap();
+            let worst = got
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| (*a - *b).abs().max_element())
+                .fold(0.0, f32::max);
+            assert!(
+                worst < 1e-5,
+                "GPU rotate_each disagrees with glam by {worst}"
+            );
+            eprintln!("gpu_end_to_end adapter: {}", gpu.adapter());
+            g.bench_function("gpu_end_to_end", |b| {
+                b.iter(|| {
+                    gpu.rotate_each(black_box(&q), black_box(&v), black_box(&mut got))
+                        .unwrap()
+                })
+            });
+        }
+        Err(e) => eprintln!("gpu_end_to_end SKIPPED: {e}"),
+    }
     g.finish();
 }
 
@@ -145,6 +171,14 @@ fn summary() {
         "  cpu / cpu_naive speed: {:.2}x  (target >= 3x)",
         naive / cpu
     );
+    if let Some(gpu) = median("gpu_end_to_end") {
+        println!(
+            "  gpu_end_to_end {:8.2} ms  {:6.2} GB/s",
+            gpu / 1e6,
+            gb(gpu)
+        );
+        println!("  gpu_end_to_end time / cpu time: {:.1}x", gpu / cpu);
+    }
 }
 
 fn main() {

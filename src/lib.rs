@@ -18,8 +18,10 @@
 
 pub mod convention;
 pub mod cpu;
+pub mod engine;
 pub mod error;
 pub mod gpu;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
+pub use engine::{Backend, Engine};
 pub use error::{Error, Result};

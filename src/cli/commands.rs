@@ -138,7 +138,33 @@ fn info() {
     );
     #[cfg(target_arch = "x86_64")]
     println!("f32 rotate_each kernel: SSE2");
-    println!("GPU engine: not in this build");
+    let options = quatflux::gpu::GpuOptions::default();
+    let adapters = quatflux::gpu::Gpu::adapters(&options);
+    if adapters.is_empty() {
+        println!(
+            "GPU adapters: none (apt-get install mesa-vulkan-drivers libvulkan1 for Mesa's software Vulkan)"
+        );
+    }
+    for a in &adapters {
+        let i = a.get_info();
+        println!(
+            "GPU adapter: {} ({:?}, {:?})",
+            i.name, i.backend, i.device_type
+        );
+    }
+    match quatflux::gpu::Gpu::new(options) {
+        Ok(gpu) => {
+            let r = gpu.adapter();
+            println!("chosen (high performance; WGPU_BACKEND / WGPU_ADAPTER_NAME override): {r}");
+            println!(
+                "  max storage binding {} MiB, {} workgroups per dimension, timestamp queries: {}",
+                r.max_binding >> 20,
+                r.max_workgroups,
+                if r.timestamps { "yes" } else { "no" }
+            );
+        }
+        Err(e) => println!("chosen: none ({e})"),
+    }
 }
 
 fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
