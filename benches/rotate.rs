@@ -59,7 +59,15 @@ fn parallel_copy(src: &[u8], dst: &mut [u8]) {
         .for_each(|(d, s)| d.copy_from_slice(s));
 }
 
-fn bench(c: &mut Criterion) {
+/// The GPU's own ceilings and kernel-only time, measured in this run (printed by the summary).
+struct GpuCeilings {
+    adapter: String,
+    device_copy: quatflux::gpu::Measured,
+    transfer: quatflux::gpu::Measured,
+    kernel: quatflux::gpu::Measured,
+}
+
+fn bench(c: &mut Criterion) -> Option<GpuCeilings> {
     let n = n_from_env();
     let (q, v) = inputs(n);
     let mut out = vec![Vec3::ZERO; n];
@@ -96,6 +104,7 @@ fn bench(c: &mut Criterion) {
                 .unwrap()
         })
     });
+    let mut ceilings = None;
     match quatflux::gpu::Gpu::new(Default::default()) {
         Ok(gpu) => {
             let mut got = vec![Vec3::ZERO; n];
@@ -116,14 +125,21 @@ fn bench(c: &mut Criterion) {
                         .unwrap()
                 })
             });
+            ceilings = Some(GpuCeilings {
+                adapter: gpu.adapter().to_string(),
+                device_copy: gpu.measure_device_copy(128 << 20, 10).unwrap(),
+                transfer: gpu.measure_transfer(64 << 20, 5).unwrap(),
+                kernel: gpu.measure_rotate_each_resident(n, 10).unwrap(),
+            });
         }
         Err(e) => eprintln!("gpu_end_to_end SKIPPED: {e}"),
     }
     g.finish();
+    ceilings
 }
 
 /// Reads criterion's median estimates of this run and prints the ratios the README reports.
-fn summary() {
+fn summary(ceilings: Option<GpuCeilings>) {
     let n = n_from_env();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join(format!("target/criterion/rotate_each_n{n}"));
@@ -178,14 +194,36 @@ fn summary() {
             gb(gpu)
         );
         println!("  gpu_end_to_end time / cpu time: {:.1}x", gpu / cpu);
+        if let Some(c) = &ceilings {
+            println!("  GPU adapter: {}", c.adapter);
+            println!(
+                "  device copy bandwidth:   {:7.2} GB/s (read + written)",
+                c.device_copy.gb_per_s()
+            );
+            println!(
+                "  host<->device transfer:  {:7.2} GB/s (upload + readback, bytes each way)",
+                c.transfer.gb_per_s()
+            );
+            let rows = c.kernel.bytes / 40;
+            println!(
+                "  gpu_kernel (resident, {rows} rows): {:.2} ms, {:.2} GB/s = {:.0}% of device copy (target >= 70% on a real GPU)",
+                c.kernel.seconds * 1e3,
+                c.kernel.gb_per_s(),
+                100.0 * c.kernel.gb_per_s() / c.device_copy.gb_per_s()
+            );
+            println!(
+                "  gpu_end_to_end: {:.0}% of the host<->device transfer rate (target >= 70% on a real GPU)",
+                100.0 * gb(gpu) / c.transfer.gb_per_s()
+            );
+        }
     }
 }
 
 fn main() {
     let mut c = Criterion::default().configure_from_args();
-    bench(&mut c);
+    let ceilings = bench(&mut c);
     c.final_summary();
     if std::env::args().any(|a| a == "--bench") {
-        summary();
+        summary(ceilings);
     }
 }

@@ -9,12 +9,14 @@
 //! caller's slices stays at two chunks of staging and two of readback.
 
 mod kernels;
+mod measure;
 mod ops;
 
 use std::sync::{Arc, Mutex};
 
 pub use kernels::Kernel;
 use kernels::{Params, Status};
+pub use measure::Measured;
 
 use crate::error::{Error, Result};
 

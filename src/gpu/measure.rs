@@ -1,0 +1,238 @@
+//! Ceilings and kernel-only timings, measured by the same binary that runs the kernels: the
+//! device's copy bandwidth, the host↔device transfer rate, and `rotate_each` with its data
+//! resident on the device. Each runs many operations between two synchronizations, so the
+//! submission and wait overheads are amortized; times are wall-clock around submit + wait.
+
+use std::time::Instant;
+
+use super::kernels::{Kernel, Params, Status};
+use super::{Gpu, WORKGROUP};
+use crate::error::{Error, Result};
+
+/// One kernel-only or ceiling measurement.
+#[derive(Clone, Copy, Debug)]
+pub struct Measured {
+    /// Seconds per repetition.
+    pub seconds: f64,
+    /// Bytes read + written per repetition.
+    pub bytes: u64,
+}
+
+impl Measured {
+    /// Bytes read + written per second, in GB/s (10⁹).
+    pub fn gb_per_s(&self) -> f64 {
+        self.bytes as f64 / self.seconds / 1e9
+    }
+}
+
+impl Gpu {
+    fn buffer(&self, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("measure"),
+            size,
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+        self.device_error()
+    }
+
+    /// Device copy bandwidth: `reps` buffer-to-buffer copies of `bytes` (capped at one binding),
+    /// counting bytes read + written.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails.
+    pub fn measure_device_copy(&self, bytes: u64, reps: u32) -> Result<Measured> {
+        let bytes = bytes.min(self.report.max_binding).next_multiple_of(4);
+        let usage = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let (src, dst) = (self.buffer(bytes, usage), self.buffer(bytes, usage));
+        let run = |reps: u32| -> Result<f64> {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            for _ in 0..reps {
+                encoder.copy_buffer_to_buffer(&src, 0, &dst, 0, bytes);
+            }
+            let start = Instant::now();
+            let index = self.queue.submit([encoder.finish()]);
+            self.wait(index)?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        run(1)?; // warm-up: first use of the buffers
+        Ok(Measured {
+            seconds: run(reps)? / reps as f64,
+            bytes: 2 * bytes,
+        })
+    }
+
+    /// Host↔device transfer rate: upload `bytes` with `queue.write_buffer`, copy them back into a
+    /// mapped readback buffer and read them out; counts bytes moved each way.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails.
+    pub fn measure_transfer(&self, bytes: u64, reps: u32) -> Result<Measured> {
+        let bytes = bytes.min(self.report.max_binding).next_multiple_of(4);
+        let device_buf = self.buffer(
+            bytes,
+            wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+        );
+        let readback = self.buffer(
+            bytes,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let host = vec![0x3cu8; bytes as usize];
+        let mut back = vec![0u8; bytes as usize];
+        let mut once = || -> Result<f64> {
+            let start = Instant::now();
+            self.queue.write_buffer(&device_buf, 0, &host);
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(&device_buf, 0, &readback, 0, bytes);
+            let index = self.queue.submit([encoder.finish()]);
+            let slice = readback.slice(..);
+            slice.map_async(wgpu::MapMode::Read, |_| {});
+            self.wait(index)?;
+            back.copy_from_slice(
+                &slice
+                    .get_mapped_range()
+                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?,
+            );
+            readback.unmap();
+            Ok(start.elapsed().as_secs_f64())
+        };
+        once()?;
+        let mut total = 0.0;
+        for _ in 0..reps {
+            total += once()?;
+        }
+        if back != host {
+            return Err(Error::Gpu(
+                "transfer measurement read back different bytes".into(),
+            ));
+        }
+        Ok(Measured {
+            seconds: total / reps as f64,
+            bytes: 2 * bytes,
+        })
+    }
+
+    /// `rotate_each` with its data resident on the device: `n` rows (capped so that every buffer
+    /// fits one binding) uploaded once, then `reps` dispatches in one submission. Counts the
+    /// kernel's bytes read + written (16 + 12 in, 12 out per row).
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails, or when the kernel's result differs from the CPU
+    /// engine's (a wrong fast answer is not a result).
+    pub fn measure_rotate_each_resident(&self, n: usize, reps: u32) -> Result<Measured> {
+        let n = n.min((self.report.max_binding / 16) as usize).max(1);
+        let quats: Vec<glam::Quat> = (0..n)
+            .map(|i| {
+                glam::Quat::from_euler(
+                    glam::EulerRot::ZYX,
+                    i as f32 * 1e-3,
+                    0.5,
+                    -(i as f32) * 7e-4,
+                )
+            })
+            .collect();
+        let vectors: Vec<glam::Vec3> = (0..n)
+            .map(|i| glam::Vec3::new(1.0, (i % 13) as f32, -2.0))
+            .collect();
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
+        let a = self.buffer(16 * n as u64, storage);
+        let b = self.buffer(12 * n as u64, storage);
+        let out = self.buffer(12 * n as u64, storage);
+        let status = self.buffer(16, storage);
+        let params = self.buffer(
+            std::mem::size_of::<Params>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let readback = self.buffer(
+            12 * n as u64,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        self.queue.write_buffer(&a, 0, bytemuck::cast_slice(&quats));
+        self.queue
+            .write_buffer(&b, 0, bytemuck::cast_slice(&vectors));
+        self.queue.write_buffer(
+            &params,
+            0,
+            bytemuck::bytes_of(&Params {
+                n: n as u32,
+                ..Default::default()
+            }),
+        );
+        self.queue
+            .write_buffer(&status, 0, bytemuck::bytes_of(&Status::INITIAL));
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = [&params, &a, &b, &out, &status]
+            .iter()
+            .enumerate()
+            .map(|(i, buf)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: buf.as_entire_binding(),
+            })
+            .collect();
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("measure"),
+            layout: &self.layout,
+            entries: &entries,
+        });
+        let groups = (n as u32)
+            .div_ceil(WORKGROUP)
+            .clamp(1, self.report.max_workgroups.clamp(1, 65_535));
+        let run = |reps: u32| -> Result<f64> {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(self.pipeline(Kernel::RotateEach));
+                pass.set_bind_group(0, &bind_group, &[]);
+                for _ in 0..reps {
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+            }
+            let start = Instant::now();
+            let index = self.queue.submit([encoder.finish()]);
+            self.wait(index)?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        run(1)?;
+        let seconds = run(reps)? / reps as f64;
+        // Check the result against the CPU engine.
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&out, 0, &readback, 0, 12 * n as u64);
+        let index = self.queue.submit([encoder.finish()]);
+        let slice = readback.slice(..);
+        slice.map_async(wgpu::MapMode::Read, |_| {});
+        self.wait(index)?;
+        let got: Vec<glam::Vec3> = bytemuck::cast_slice(
+            &slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(e.to_string()))?,
+        )
+        .to_vec();
+        readback.unmap();
+        let mut want = vec![glam::Vec3::ZERO; n];
+        crate::cpu::f32::rotate_each(&quats, &vectors, &mut want)?;
+        let worst = got
+            .iter()
+            .zip(&want)
+            .map(|(g, w)| (*g - *w).abs().max_element())
+            .fold(0.0, f32::max);
+        if worst.is_nan() || worst > 1e-4 {
+            return Err(Error::Gpu(format!(
+                "resident rotate_each differs from the CPU engine by {worst}"
+            )));
+        }
+        Ok(Measured {
+            seconds,
+            bytes: 40 * n as u64,
+        })
+    }
+}
