@@ -18,6 +18,13 @@ use quatflux::{AngleUnit, Error, EulerSeq};
 /// Rows per chunk of the small-chunk contexts, so that tests cross chunk boundaries cheaply.
 const SMALL_CHUNK: usize = 1000;
 
+/// Writes past the test harness's output capture, so the adapter list and a SKIPPED notice show
+/// even when the tests pass.
+fn say(msg: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{msg}");
+}
+
 struct Device {
     /// Chunks as large as the adapter allows.
     full: Gpu,
@@ -38,13 +45,13 @@ fn devices() -> &'static [Device] {
                 i.name == info.name && i.backend == info.backend
             });
             let small = Gpu::from_adapter(small_adapter.unwrap(), GpuOptions { chunk_rows: Some(SMALL_CHUNK), ..base.clone() }).unwrap();
-            eprintln!("GPU test adapter: {}", full.adapter());
+            say(&format!("GPU tests run on: {}", full.adapter()));
             found.push(Device { full, small });
         }
         let require = std::env::var("QUATFLUX_REQUIRE_GPU").is_ok_and(|v| v == "1");
         if found.is_empty() {
             assert!(!require, "QUATFLUX_REQUIRE_GPU=1 but no GPU adapter was found (apt-get install mesa-vulkan-drivers libvulkan1)");
-            eprintln!("\n*** SKIPPED: no GPU adapter found; GPU tests did not run (set QUATFLUX_REQUIRE_GPU=1 to fail instead) ***\n");
+            say("\n*** SKIPPED: no GPU adapter found; the GPU tests did not run (QUATFLUX_REQUIRE_GPU=1 fails instead) ***\n");
         }
         if let Ok(list) = std::env::var("QUATFLUX_REQUIRE_BACKENDS") {
             for want in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
