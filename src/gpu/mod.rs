@@ -94,6 +94,13 @@ struct BufferSet {
     pending: Option<(wgpu::SubmissionIndex, usize, usize)>, // (index, first row, rows)
 }
 
+/// The buffers reused across calls: two chunk sets and the staging belt that uploads into them
+/// (`queue.write_buffer` would allocate a staging buffer per call).
+struct Pool {
+    sets: [Option<BufferSet>; 2],
+    belt: wgpu::util::StagingBelt,
+}
+
 /// The GPU engine's context: created once, reused for every call.
 pub struct Gpu {
     device: wgpu::Device,
@@ -101,7 +108,7 @@ pub struct Gpu {
     report: AdapterReport,
     layout: wgpu::BindGroupLayout,
     pipelines: Vec<(Kernel, wgpu::ComputePipeline)>,
-    pool: Mutex<[Option<BufferSet>; 2]>,
+    pool: Mutex<Pool>,
     options: GpuOptions,
     device_error: Arc<Mutex<Option<String>>>,
 }
@@ -275,13 +282,17 @@ impl Gpu {
                 info.name
             )));
         }
+        let pool = Pool {
+            sets: [None, None],
+            belt: wgpu::util::StagingBelt::new(device.clone(), CHUNK_BYTES),
+        };
         Ok(Gpu {
             device,
             queue,
             report,
             layout,
             pipelines,
-            pool: Mutex::new([None, None]),
+            pool: Mutex::new(pool),
             options,
             device_error,
         })
@@ -401,7 +412,8 @@ impl Gpu {
         let need = |row: usize| ((chunk * row) as u64).max(16).next_multiple_of(4);
         let capacity = [need(job.a.1), need(b_row), need(job.out_row)];
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-        for slot in pool.iter_mut() {
+        let Pool { sets, belt } = &mut *pool;
+        for slot in sets.iter_mut() {
             let fits = slot.as_ref().is_some_and(|s| {
                 s.capacity
                     .iter()
@@ -460,7 +472,7 @@ impl Gpu {
         let mut turn = 0;
         while start < job.n {
             let rows = chunk.min(job.n - start);
-            let [first_set, second_set] = &mut *pool;
+            let [first_set, second_set] = &mut *sets;
             let (set, other) = if turn % 2 == 0 {
                 (first_set, second_set)
             } else {
@@ -468,29 +480,31 @@ impl Gpu {
             };
             let set = set.as_mut().expect("allocated above");
             finish(set, &mut report)?; // the chunk this set held two turns ago
-            let a = &job.a.0[start * job.a.1..(start + rows) * job.a.1];
-            self.queue.write_buffer(&set.a, 0, a);
-            if let Some((b, row)) = job.b {
-                self.queue
-                    .write_buffer(&set.b, 0, &b[start * row..(start + rows) * row]);
-            }
-            if self.options.poison_outputs {
-                self.queue
-                    .write_buffer(&set.out, 0, &poison[..rows * job.out_row]);
-            }
-            let params = Params {
-                n: rows as u32,
-                ..job.params
-            };
-            self.queue
-                .write_buffer(&set.params, 0, bytemuck::bytes_of(&params));
-            self.queue
-                .write_buffer(&set.status, 0, bytemuck::bytes_of(&Status::INITIAL));
             let mut encoder = self
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some(job.kernel.file()),
                 });
+            let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
+                let size =
+                    wgpu::BufferSize::new(data.len() as u64).expect("a chunk has at least one row");
+                belt.write_buffer(&mut encoder, target, 0, size)
+                    .copy_from_slice(data);
+            };
+            upload(&set.a, &job.a.0[start * job.a.1..(start + rows) * job.a.1]);
+            if let Some((b, row)) = job.b {
+                upload(&set.b, &b[start * row..(start + rows) * row]);
+            }
+            if self.options.poison_outputs {
+                upload(&set.out, &poison[..rows * job.out_row]);
+            }
+            let params = Params {
+                n: rows as u32,
+                ..job.params
+            };
+            upload(&set.params, bytemuck::bytes_of(&params));
+            upload(&set.status, bytemuck::bytes_of(&Status::INITIAL));
+            belt.finish();
             {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(job.kernel.file()),
@@ -510,6 +524,7 @@ impl Gpu {
                 (rows * job.out_row) as u64,
             );
             let index = self.queue.submit([encoder.finish()]);
+            belt.recall();
             set.pending = Some((index, start, rows));
             // While this chunk runs, read back the previous one.
             if let Some(other) = other.as_mut() {
@@ -518,7 +533,7 @@ impl Gpu {
             start += rows;
             turn += 1;
         }
-        for set in pool.iter_mut().flatten() {
+        for set in sets.iter_mut().flatten() {
             finish(set, &mut report)?;
         }
         self.device_error()?;
