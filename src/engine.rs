@@ -108,6 +108,8 @@ impl Engine {
         fn normalize(quats: &[Quat], out: &mut [Quat]) -> f32;
         /// Converts quaternions to rotation matrices.
         fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> ();
+        /// Converts matrices to quaternions (projecting non-orthogonal ones); returns how many were projected.
+        fn matrix_to_quat(matrices: &[Mat3], out: &mut [Quat]) -> usize;
         /// Converts quaternions to rotation vectors.
         fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> ();
         /// Converts rotation vectors to unit quaternions.

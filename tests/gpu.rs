@@ -530,3 +530,69 @@ fn one_api_over_both_engines_and_a_clear_error_without_an_adapter() {
         assert!(b.iter().all(|x| x.is_finite()));
     }
 }
+
+#[test]
+fn matrices_to_quaternions_with_projection_and_errors() {
+    each_gpu(|gpu, n| {
+        let q = uniform_dquats(n as u64 + 21, n);
+        let mut m: Vec<Mat3> = q
+            .iter()
+            .map(|q| glam::DMat3::from_quat(*q).as_mat3())
+            .collect();
+        // Every seventh matrix skewed off SO(3): projected on the CPU, and counted.
+        let mut skewed = 0;
+        for i in (3..n).step_by(7) {
+            m[i] = Mat3::from_cols(
+                m[i].x_axis * 1.02,
+                m[i].y_axis + m[i].x_axis * 0.01,
+                m[i].z_axis,
+            );
+            skewed += 1;
+        }
+        let mut got = poison_quat(n);
+        let projected = gpu.matrix_to_quat(&m, &mut got).unwrap();
+        assert_eq!(projected, skewed, "{} n={n}", gpu.adapter());
+        let mut want = vec![Quat::IDENTITY; n];
+        assert_eq!(
+            quatflux::cpu::f32::matrix_to_quat(&m, &mut want).unwrap(),
+            skewed
+        );
+        // Orthogonal rows: within 1e-6 of the f64 quaternion; projected rows: the CPU's own answer.
+        for i in 0..n {
+            if (i >= 3) && (i - 3) % 7 == 0 {
+                assert_eq!(got[i], want[i], "{} projected row {i}", gpu.adapter());
+            } else {
+                let err = common::quat_diff_up_to_sign(got[i].as_dquat(), q[i]);
+                assert!(
+                    err <= 1e-6,
+                    "{} row {i}: {} vs {} ({err:e})",
+                    gpu.adapter(),
+                    got[i],
+                    q[i]
+                );
+            }
+        }
+    });
+    for d in devices() {
+        let mut m = vec![Mat3::IDENTITY; 3000];
+        m[2999] = Mat3::from_diagonal(Vec3::new(1.0, 1.0, -1.0));
+        m[1500] = Mat3::from_diagonal(Vec3::new(1.0, f32::NAN, 1.0));
+        let mut out = poison_quat(3000);
+        assert_eq!(
+            d.small.matrix_to_quat(&m, &mut out).unwrap_err(),
+            Error::NonFinite {
+                field: "matrices",
+                row: 1500
+            }
+        );
+        m[1500] = Mat3::IDENTITY;
+        assert!(matches!(
+            d.small.matrix_to_quat(&m, &mut out),
+            Err(Error::NotARotation {
+                field: "matrices",
+                row: 2999,
+                ..
+            })
+        ));
+    }
+}

@@ -78,6 +78,7 @@ kernels! {
     GyroToDelta => "gyro_to_delta.wgsl",
     Normalize => "normalize.wgsl",
     QuatToMatrix => "quat_to_matrix.wgsl",
+    MatrixToQuat => "matrix_to_quat.wgsl",
     QuatToRotvec => "quat_to_rotvec.wgsl",
     RotvecToQuat => "rotvec_to_quat.wgsl",
     QuatToAxisAngle => "quat_to_axis_angle.wgsl",

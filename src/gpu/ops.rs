@@ -348,6 +348,40 @@ impl Gpu {
         )
     }
 
+    /// Converts matrices to quaternions, and returns how many rows had to be projected onto the
+    /// nearest rotation first. Orthogonal rows are converted on the GPU; the others (and bad rows)
+    /// go to the CPU engine, which projects them or names the first error.
+    ///
+    /// # Errors
+    /// As [`cpu::f32::matrix_to_quat`](crate::cpu::f32::matrix_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
+    pub fn matrix_to_quat(&self, matrices: &[Mat3], out: &mut [Quat]) -> Result<usize> {
+        check_len("matrices", matrices.len(), "out", out.len())?;
+        let params = Params {
+            s1: cpu::ORTHOGONAL_TOL,
+            ..Default::default()
+        };
+        let report = self.run(
+            &job1(
+                Kernel::MatrixToQuat,
+                params,
+                matrices.len(),
+                (bytes(matrices), 36),
+                16,
+            ),
+            into(out),
+        )?;
+        let mut projected = 0;
+        if report.count > 0 {
+            for i in 0..out.len() {
+                if out[i].x.is_nan() {
+                    projected += cpu::matrix_to_quat(&matrices[i..=i], &mut out[i..=i])
+                        .map_err(|e| e.offset_row(i))?;
+                }
+            }
+        }
+        Ok(projected)
+    }
+
     /// Converts quaternions to rotation vectors (angle in [0, π]).
     ///
     /// # Errors
