@@ -10,8 +10,9 @@ use crate::gpu::{Gpu, GpuOptions};
 /// Which engine runs the calls.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Backend {
-    /// The GPU when an adapter is found (a real GPU first, else a software one), else the CPU,
-    /// saying so on stderr.
+    /// A real GPU when one is found; otherwise the CPU engine, saying so on stderr. A software
+    /// adapter (lavapipe, llvmpipe, WARP) is not chosen automatically: on the same cores the CPU
+    /// engine is much faster (measured 14× on `rotate_each`); [`Backend::Gpu`] forces it.
     #[default]
     Auto,
     /// The GPU, or an error when there is no adapter.
@@ -62,6 +63,14 @@ impl Engine {
                 gpu: Some(Gpu::new(options)?),
             }),
             Backend::Auto => match Gpu::new(options) {
+                Ok(gpu) if gpu.adapter().device_type == wgpu::DeviceType::Cpu => {
+                    eprintln!(
+                        "quatflux: only a software GPU adapter ({}), using the CPU engine, which is faster on the same cores \
+                         (--backend gpu / Backend::Gpu forces the adapter)",
+                        gpu.adapter().name
+                    );
+                    Ok(Engine { gpu: None })
+                }
                 Ok(gpu) => Ok(Engine { gpu: Some(gpu) }),
                 Err(Error::NoAdapter(why)) => {
                     eprintln!("quatflux: no GPU adapter, using the CPU engine ({why})");

@@ -522,12 +522,27 @@ fn one_api_over_both_engines_and_a_clear_error_without_an_adapter() {
             );
         }
     }
+    // Auto takes a real GPU, and leaves a software adapter for the faster CPU engine.
+    let real = devices()
+        .iter()
+        .any(|d| d.full.adapter().device_type != quatflux::gpu::wgpu::DeviceType::Cpu);
+    let auto = Engine::new(Backend::Auto).unwrap();
+    assert_eq!(auto.gpu().is_some(), real, "{}", auto.describe());
     if !devices().is_empty() {
-        let e = Engine::new(Backend::Auto).unwrap();
-        assert!(e.describe().starts_with("GPU"), "{}", e.describe());
+        let forced = Engine::new(Backend::Gpu).unwrap();
+        assert!(
+            forced.describe().starts_with("GPU"),
+            "{}",
+            forced.describe()
+        );
         let mut b = poison_vec3(300);
-        e.rotate_each(&q, &v, &mut b).unwrap();
-        assert!(b.iter().all(|x| x.is_finite()));
+        forced.rotate_each(&q, &v, &mut b).unwrap();
+        for i in 0..300 {
+            assert!(
+                (a[i] - b[i]).length() <= 4e-6 * v[i].length().max(1.0),
+                "Engine on the GPU, row {i}"
+            );
+        }
     }
 }
 

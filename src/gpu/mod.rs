@@ -17,6 +17,8 @@ use std::sync::{Arc, Mutex};
 pub use kernels::Kernel;
 use kernels::{Params, Status};
 pub use measure::Measured;
+/// The wgpu this engine is built with (its types appear in [`AdapterReport`] and [`GpuOptions`]).
+pub use wgpu;
 
 use crate::error::{Error, Result};
 
