@@ -332,3 +332,75 @@ fn every_subcommand_has_help_with_an_example() {
         );
     }
 }
+
+#[test]
+fn backend_choice_gpu_and_cpu_give_the_same_rotation() {
+    let d = dir("backend");
+    let s = (std::f64::consts::PI / 4.0).sin();
+    let q = write(
+        &d.join("q.csv"),
+        &format!(
+            "qx,qy,qz,qw\n{},{},{},{s}\n",
+            2.0 / 3.0 * s,
+            s / 3.0,
+            2.0 / 3.0 * s
+        ),
+    );
+    let v = write(&d.join("v.csv"), "x,y,z\n1,-1,3\n2,0,0\n");
+    let want = [29.0 / 9.0, -5.0 / 9.0, 5.0 / 9.0];
+    for backend in ["cpu", "auto", "gpu"] {
+        let out = d.join(format!("out_{backend}.csv"));
+        let o = bin()
+            .args([
+                "rotate",
+                "--quats",
+                p(&q),
+                "--vectors",
+                p(&v),
+                "--out",
+                p(&out),
+                "--precision",
+                "f32",
+                "--backend",
+                backend,
+            ])
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        if backend == "gpu" && !o.status.success() && err.contains("no GPU adapter") {
+            assert!(
+                std::env::var("QUATFLUX_REQUIRE_GPU").as_deref() != Ok("1"),
+                "QUATFLUX_REQUIRE_GPU=1: {err}"
+            );
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "*** SKIPPED: --backend gpu, no GPU adapter ***"
+            );
+            continue;
+        }
+        assert!(o.status.success(), "--backend {backend}: {err}");
+        if backend == "gpu" {
+            assert!(
+                err.contains("quatflux: GPU: "),
+                "the adapter is reported: {err}"
+            );
+        }
+        close(&table(&out).1[0], &want, 2e-6);
+    }
+    // f64 has no GPU kernels: asking for both is a clear error.
+    let o = run(&[
+        "rotate",
+        "--quats",
+        p(&q),
+        "--vectors",
+        p(&v),
+        "--out",
+        p(&d.join("x.csv")),
+        "--backend",
+        "gpu",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--precision f64 runs on the CPU engine"));
+}

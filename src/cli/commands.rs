@@ -9,26 +9,66 @@ use anyhow::{Context, Result, bail};
 
 use super::table::{self, Table};
 use super::{
-    ChainArgs, Cli, Command, ComposeArgs, ConvertArgs, FrameArg, IntegrateArgs, Precision,
-    RotateArgs,
+    BackendArg, ChainArgs, Cli, Command, ComposeArgs, ConvertArgs, FrameArg, IntegrateArgs,
+    Precision, RotateArgs,
 };
 use quatflux::{AngleUnit, EulerSeq, Frame, QuatOrder};
 
 /// Runs the body once with `$m` naming the engine of the chosen precision (`cpu::f32` or
 /// `cpu::f64`), so each handler is written once for both.
+/// `$m` names the module of the precision's types (and its CPU functions), `$e` the engine that
+/// runs the operations: in f32 the `Engine` chosen by `--backend`, in f64 the CPU engine.
 macro_rules! by_precision {
-    ($p:expr, $m:ident => $body:block) => {
-        match $p {
+    ($ctx:expr, $m:ident, $e:ident => $body:block) => {
+        match $ctx.precision {
             Precision::F32 => {
                 use quatflux::cpu::f32 as $m;
+                let $e = $ctx
+                    .engine
+                    .as_ref()
+                    .expect("an f32 engine is made before any command runs");
                 $body
             }
             Precision::F64 => {
                 use quatflux::cpu::f64 as $m;
+                let $e = &Cpu64;
                 $body
             }
         }
     };
+}
+
+/// The f64 CPU engine under the method names of `Engine`, so each handler is written once.
+struct Cpu64;
+
+macro_rules! cpu64 {
+    ($(fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+        impl Cpu64 {
+            $(fn $name(&self, $($arg: $ty),*) -> quatflux::Result<$ret> {
+                quatflux::cpu::f64::$name($($arg),*)
+            })*
+        }
+    };
+}
+
+use glam::{DMat3, DQuat, DVec3, DVec4};
+cpu64! {
+    fn rotate_each(quats: &[DQuat], vectors: &[DVec3], out: &mut [DVec3]) -> ();
+    fn rotate_each_inverse(quats: &[DQuat], vectors: &[DVec3], out: &mut [DVec3]) -> ();
+    fn rotate_all(quat: DQuat, vectors: &[DVec3], out: &mut [DVec3]) -> ();
+    fn rotate_all_inverse(quat: DQuat, vectors: &[DVec3], out: &mut [DVec3]) -> ();
+    fn compose_each(a: &[DQuat], b: &[DQuat], out: &mut [DQuat]) -> ();
+    fn chain(quats: &[DQuat], k: usize, out: &mut [DQuat]) -> ();
+    fn gyro_to_delta(omega: &[DVec3], dt: f64, out: &mut [DQuat]) -> ();
+    fn normalize(quats: &[DQuat], out: &mut [DQuat]) -> f64;
+    fn quat_to_matrix(quats: &[DQuat], out: &mut [DMat3]) -> ();
+    fn matrix_to_quat(matrices: &[DMat3], out: &mut [DQuat]) -> usize;
+    fn quat_to_rotvec(quats: &[DQuat], unit: AngleUnit, out: &mut [DVec3]) -> ();
+    fn rotvec_to_quat(rotvecs: &[DVec3], unit: AngleUnit, out: &mut [DQuat]) -> ();
+    fn quat_to_axis_angle(quats: &[DQuat], unit: AngleUnit, out: &mut [DVec4]) -> ();
+    fn axis_angle_to_quat(axis_angle: &[DVec4], unit: AngleUnit, out: &mut [DQuat]) -> ();
+    fn euler_to_quat(angles: &[DVec3], seq: EulerSeq, unit: AngleUnit, out: &mut [DQuat]) -> ();
+    fn quat_to_euler(quats: &[DQuat], seq: EulerSeq, unit: AngleUnit, out: &mut [DVec3], locked: Option<&mut [bool]>) -> usize;
 }
 
 /// What the command needs to know besides its own options.
@@ -36,6 +76,8 @@ struct Ctx {
     order: QuatOrder,
     precision: Precision,
     quiet: bool,
+    /// The f32 engine (`--backend`); `None` in f64, which runs on the CPU engine.
+    engine: Option<quatflux::Engine>,
 }
 
 impl Ctx {
@@ -110,6 +152,21 @@ fn parse_list<const N: usize>(what: &str, text: &str) -> Result<[f64; N]> {
 
 /// Parses the command line, runs it, and turns an error into a message and exit status 1.
 pub fn run(cli: Cli) -> Result<ExitCode> {
+    let backend = match cli.backend {
+        BackendArg::Auto => quatflux::Backend::Auto,
+        BackendArg::Gpu => quatflux::Backend::Gpu,
+        BackendArg::Cpu => quatflux::Backend::Cpu,
+    };
+    let computes = !matches!(cli.command, Command::Info);
+    let engine = match cli.precision {
+        Precision::F32 if computes => Some(quatflux::Engine::new(backend)?),
+        Precision::F64 if computes && backend == quatflux::Backend::Gpu => {
+            bail!(
+                "--precision f64 runs on the CPU engine (the GPU kernels are f32): use --precision f32 with --backend gpu"
+            )
+        }
+        _ => None,
+    };
     let ctx = Ctx {
         order: if cli.scalar_first {
             QuatOrder::Wxyz
@@ -118,7 +175,11 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         },
         precision: cli.precision,
         quiet: cli.quiet,
+        engine,
     };
+    if let (Some(engine), false) = (&ctx.engine, ctx.quiet) {
+        eprintln!("quatflux: {}", engine.describe());
+    }
     match cli.command {
         Command::Rotate(a) => rotate(&ctx, a)?,
         Command::Compose(a) => compose(&ctx, a)?,
@@ -172,19 +233,19 @@ fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
     let q = table::read(&a.quats, "quaternions", "4", |c| c == 4)?;
     let v = table::read(&a.vectors, "vectors", "3", |c| c == 3)?;
     let n = v.rows();
-    by_precision!(ctx.precision, m => {
+    by_precision!(ctx, m, e => {
         let quats: Vec<m::Quat> = quat_rows(ctx, &q).into_iter().map(|r| m::Quat::from_array(r.map(|x| x as m::Real))).collect();
         let vecs: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| v.row(i)[k] as m::Real))).collect();
         let mut out = vec![m::Vec3::ZERO; n];
         if quats.len() == 1 && n != 1 {
-            let f = if a.inverse { m::rotate_all_inverse } else { m::rotate_all };
-            f(quats[0], &vecs, &mut out).map_err(|e| in_files(e, &[("vectors", &v), ("quat", &q)]))?;
+            let done = if a.inverse { e.rotate_all_inverse(quats[0], &vecs, &mut out) } else { e.rotate_all(quats[0], &vecs, &mut out) };
+            done.map_err(|e| in_files(e, &[("vectors", &v), ("quat", &q)]))?;
         } else {
             if quats.len() != n {
                 bail!("{} has {} quaternions but {} has {n} vectors (give N quaternions, or one for all)", q.path.display(), quats.len(), v.path.display());
             }
-            let f = if a.inverse { m::rotate_each_inverse } else { m::rotate_each };
-            f(&quats, &vecs, &mut out).map_err(|e| in_files(e, &[("quats", &q), ("vectors", &v)]))?;
+            let done = if a.inverse { e.rotate_each_inverse(&quats, &vecs, &mut out) } else { e.rotate_each(&quats, &vecs, &mut out) };
+            done.map_err(|e| in_files(e, &[("quats", &q), ("vectors", &v)]))?;
         }
         table::write(&a.out, &header(&["x", "y", "z"]), n, |i, row| row.extend(out[i].to_array().map(|x| x as f64)))?;
     });
@@ -206,13 +267,13 @@ fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
         );
     }
     let n = l.rows();
-    by_precision!(ctx.precision, m => {
+    by_precision!(ctx, m, e => {
         let read = |t: &Table| -> Vec<m::Quat> {
             quat_rows(ctx, t).into_iter().map(|r| m::Quat::from_array(r.map(|x| x as m::Real))).collect()
         };
         let (lq, rq) = (read(&l), read(&r));
         let mut out = vec![m::Quat::IDENTITY; n];
-        m::compose_each(&lq, &rq, &mut out).map_err(|e| in_files(e, &[("left", &l), ("right", &r)]))?;
+        e.compose_each(&lq, &rq, &mut out).map_err(|e| in_files(e, &[("left", &l), ("right", &r)]))?;
         write_quats(ctx, &a.out, n, |i| out[i].to_array().map(|x| x as f64))?;
     });
     ctx.note(format!("composed {n} pairs into {}", a.out.display()));
@@ -224,10 +285,10 @@ fn chain(ctx: &Ctx, a: ChainArgs) -> Result<()> {
     let t = table::read(&a.quats, "chains", "a multiple of 4", |c| c % 4 == 0)?;
     let k = t.header.len() / 4;
     let n = t.rows();
-    by_precision!(ctx.precision, m => {
+    by_precision!(ctx, m, e => {
         let quats: Vec<m::Quat> = quat_rows(ctx, &t).into_iter().map(|r| m::Quat::from_array(r.map(|x| x as m::Real))).collect();
         let mut out = vec![m::Quat::IDENTITY; n];
-        m::chain(&quats, k, &mut out).map_err(|e| match e.row() {
+        e.chain(&quats, k, &mut out).map_err(|e| match e.row() {
             // The library counts quaternions; the file counts rows of k.
             Some(i) => anyhow::anyhow!("{}: quaternion {} of the row {}", t.at(i / k, None), i % k, e.detail()),
             None => in_file(&t, e),
@@ -247,10 +308,10 @@ fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
         FrameArg::Body => Frame::Body,
         FrameArg::World => Frame::World,
     };
-    by_precision!(ctx.precision, m => {
+    by_precision!(ctx, m, e => {
         let rates: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| g.row(i)[k] as m::Real))).collect();
         let mut dq = vec![m::Quat::IDENTITY; n];
-        m::gyro_to_delta(&rates, a.dt as m::Real, &mut dq).map_err(|e| in_file(&g, e))?;
+        e.gyro_to_delta(&rates, a.dt as m::Real, &mut dq).map_err(|e| in_file(&g, e))?;
         let q0 = m::Quat::from_array(initial.map(|x| x as m::Real));
         let mut out = vec![m::Quat::IDENTITY; n];
         m::prefix_product(&dq, q0, frame, &mut out).map_err(|e| match e.field() {
@@ -332,7 +393,7 @@ fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
     )?;
     let n = t.rows();
     let err = |e| in_file(&t, e);
-    by_precision!(ctx.precision, m => {
+    by_precision!(ctx, m, e => {
         let real = |i: usize, k: usize| t.row(i)[k] as m::Real;
         let mut quats = vec![m::Quat::IDENTITY; n];
         match from {
@@ -343,49 +404,49 @@ fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
             }
             Form::Matrix => {
                 let mats: Vec<m::Mat3> = (0..n).map(|i| m::Mat3::from_cols_array(&std::array::from_fn(|k| real(i, k))).transpose()).collect();
-                let projected = m::matrix_to_quat(&mats, &mut quats).map_err(err)?;
+                let projected = e.matrix_to_quat(&mats, &mut quats).map_err(err)?;
                 if projected > 0 {
                     ctx.note(format!("{projected} of {n} matrices were not orthogonal and were projected onto the nearest rotation"));
                 }
             }
             Form::Rotvec => {
                 let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(i, k)))).collect();
-                m::rotvec_to_quat(&r, unit, &mut quats).map_err(err)?;
+                e.rotvec_to_quat(&r, unit, &mut quats).map_err(err)?;
             }
             Form::AxisAngle => {
                 let r: Vec<m::Vec4> = (0..n).map(|i| m::Vec4::from_array(std::array::from_fn(|k| real(i, k)))).collect();
-                m::axis_angle_to_quat(&r, unit, &mut quats).map_err(err)?;
+                e.axis_angle_to_quat(&r, unit, &mut quats).map_err(err)?;
             }
             Form::Euler(seq) => {
                 let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(i, k)))).collect();
-                m::euler_to_quat(&r, seq, unit, &mut quats).map_err(err)?;
+                e.euler_to_quat(&r, seq, unit, &mut quats).map_err(err)?;
             }
         }
         let width = to.columns();
         let mut flat: Vec<f64> = Vec::with_capacity(n * width);
         match to {
             Form::Quat => {
-                m::normalize(&quats.clone(), &mut quats).map_err(err)?;
+                e.normalize(&quats.clone(), &mut quats).map_err(err)?;
                 flat.extend(quats.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
             }
             Form::Matrix => {
                 let mut mats = vec![m::Mat3::IDENTITY; n];
-                m::quat_to_matrix(&quats, &mut mats).map_err(err)?;
+                e.quat_to_matrix(&quats, &mut mats).map_err(err)?;
                 flat.extend(mats.iter().flat_map(|x| x.transpose().to_cols_array()).map(|x| x as f64));
             }
             Form::Rotvec => {
                 let mut r = vec![m::Vec3::ZERO; n];
-                m::quat_to_rotvec(&quats, unit, &mut r).map_err(err)?;
+                e.quat_to_rotvec(&quats, unit, &mut r).map_err(err)?;
                 flat.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
             }
             Form::AxisAngle => {
                 let mut r = vec![m::Vec4::ZERO; n];
-                m::quat_to_axis_angle(&quats, unit, &mut r).map_err(err)?;
+                e.quat_to_axis_angle(&quats, unit, &mut r).map_err(err)?;
                 flat.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
             }
             Form::Euler(seq) => {
                 let mut r = vec![m::Vec3::ZERO; n];
-                let locked = m::quat_to_euler(&quats, seq, unit, &mut r, None).map_err(err)?;
+                let locked = e.quat_to_euler(&quats, seq, unit, &mut r, None).map_err(err)?;
                 if locked > 0 {
                     ctx.note(format!("{locked} of {n} rows are at gimbal lock: their third angle is set to 0 and the first carries the rest"));
                 }

@@ -18,12 +18,24 @@ pub struct Cli {
     /// Quaternions in files and options are scalar-first (w, x, y, z) instead of x, y, z, w.
     #[arg(long, global = true)]
     pub scalar_first: bool,
+    /// Engine: auto (a real GPU if any, else the CPU), gpu (any adapter, software ones included), cpu.
+    /// The GPU kernels are f32: with --precision f64 the CPU engine runs.
+    #[arg(long, global = true, value_enum, default_value_t = BackendArg::Auto)]
+    pub backend: BackendArg,
     /// Arithmetic precision of the engine.
     #[arg(long, global = true, value_enum, default_value_t = Precision::F64)]
     pub precision: Precision,
     /// Print nothing but errors.
     #[arg(long, global = true)]
     pub quiet: bool,
+}
+
+/// Which engine runs the work.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendArg {
+    Auto,
+    Gpu,
+    Cpu,
 }
 
 /// Arithmetic precision.
