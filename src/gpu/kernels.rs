@@ -38,6 +38,9 @@ impl Status {
 /// The WGSL helpers every kernel is built with.
 pub(crate) const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
+/// The monoid, bindings and workgroup scan the three prefix-product passes share.
+pub(crate) const SCAN_COMMON: &str = include_str!("../../shaders/scan_common.wgsl");
+
 macro_rules! kernels {
     ($($name:ident => $file:literal,)*) => {
         /// One compute kernel per data-parallel operation of the CPU engine.
@@ -85,11 +88,27 @@ kernels! {
     AxisAngleToQuat => "axis_angle_to_quat.wgsl",
     EulerToQuat => "euler_to_quat.wgsl",
     QuatToEuler => "quat_to_euler.wgsl",
+    ScanReduce => "scan_reduce.wgsl",
+    ScanPartials => "scan_partials.wgsl",
+    ScanDownsweep => "scan_downsweep.wgsl",
 }
 
 impl Kernel {
+    /// True for the prefix-product passes, which use the scan bind-group layout (binding 5, and
+    /// binding 2 read-write) instead of the elementwise one.
+    pub fn is_scan(self) -> bool {
+        matches!(
+            self,
+            Kernel::ScanReduce | Kernel::ScanPartials | Kernel::ScanDownsweep
+        )
+    }
+
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
-        format!("{COMMON}\n{}", self.source())
+        if self.is_scan() {
+            format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source())
+        } else {
+            format!("{COMMON}\n{}", self.source())
+        }
     }
 }

@@ -11,6 +11,7 @@
 mod kernels;
 mod measure;
 mod ops;
+mod scan;
 
 use std::sync::{Arc, Mutex};
 
@@ -109,6 +110,8 @@ pub struct Gpu {
     queue: wgpu::Queue,
     report: AdapterReport,
     layout: wgpu::BindGroupLayout,
+    scan_layout: wgpu::BindGroupLayout,
+    scan: Mutex<Option<scan::ScanBuffers>>,
     pipelines: Vec<(Kernel, wgpu::ComputePipeline)>,
     pool: Mutex<Pool>,
     options: GpuOptions,
@@ -235,30 +238,46 @@ impl Gpu {
             },
             count: None,
         };
+        let uniform = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("quatflux elementwise"),
             entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
+                uniform(0),
                 storage(1, true),
                 storage(2, true),
                 storage(3, false),
                 storage(4, false),
             ],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("quatflux elementwise"),
-            bind_group_layouts: &[Some(&layout)],
-            ..Default::default()
+        let scan_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quatflux scan"),
+            entries: &[
+                uniform(0),
+                storage(1, true),
+                storage(2, false),
+                storage(3, false),
+                storage(4, false),
+                storage(5, false),
+            ],
         });
+        let pipeline_layout = |layout: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("quatflux"),
+                bind_group_layouts: &[Some(layout)],
+                ..Default::default()
+            })
+        };
+        let (elementwise_layout, scan_pipeline_layout) =
+            (pipeline_layout(&layout), pipeline_layout(&scan_layout));
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let pipelines = Kernel::ALL
             .iter()
@@ -269,7 +288,11 @@ impl Gpu {
                 });
                 let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(kernel.file()),
-                    layout: Some(&pipeline_layout),
+                    layout: Some(if kernel.is_scan() {
+                        &scan_pipeline_layout
+                    } else {
+                        &elementwise_layout
+                    }),
                     module: &module,
                     entry_point: Some("main"),
                     compilation_options: Default::default(),
@@ -293,6 +316,8 @@ impl Gpu {
             queue,
             report,
             layout,
+            scan_layout,
+            scan: Mutex::new(None),
             pipelines,
             pool: Mutex::new(pool),
             options,

@@ -1,0 +1,18 @@
+// scan_reduce (prefix product, pass 1): the total of each block of BLOCK increments, in order.
+// Dispatch: ceil(n / BLOCK) workgroups of WG = 256 threads, ITEMS consecutive increments per thread.
+// Bindings: scan_common.wgsl (writes partials[workgroup]).
+@compute @workgroup_size(256)
+fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
+    let lid = lid3.x;
+    let first = wid.x * BLOCK + lid * ITEMS;
+    var acc = IDENTITY;
+    for (var j = 0u; j < ITEMS; j++) {
+        if first + j < params.n {
+            acc = combine(acc, increment(first + j));
+        }
+    }
+    let total = workgroup_inclusive(lid, acc);
+    if lid == WG - 1u {
+        partials[wid.x] = total;
+    }
+}

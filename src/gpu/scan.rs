@@ -1,0 +1,285 @@
+//! Orientation integration on the GPU: the prefix product `q_k = q_{k−1} ⊗ dq_k` (body frame) or
+//! `q_k = dq_k ⊗ q_{k−1}` (world frame) as a three-pass scan — block totals, a scan of the totals
+//! seeded with the orientation before the chunk, then a down-sweep — each its own dispatch, so no
+//! workgroup ever waits on another. Rates can be turned into increments inside the passes. A
+//! stream longer than one chunk continues with the carried orientation, which stays on the device.
+
+use glam::{Quat, Vec3};
+
+use super::kernels::{Kernel, Params, Status};
+use super::{Gpu, WORKGROUP};
+use crate::convention::Frame;
+use crate::cpu::f32 as cpu;
+use crate::error::{Error, Result, check_len};
+
+/// Elements per thread (`ITEMS` in shaders/scan_common.wgsl).
+const SCAN_ITEMS: usize = 8;
+/// Elements per workgroup block.
+const BLOCK: usize = WORKGROUP as usize * SCAN_ITEMS;
+/// Blocks whose totals one workgroup scans in pass 2, hence the largest chunk (4,194,304 rows).
+const MAX_BLOCKS: usize = WORKGROUP as usize * SCAN_ITEMS;
+
+/// The scan's device buffers, kept and reused across calls (grown when a call needs more).
+pub(super) struct ScanBuffers {
+    rows: usize,
+    input: wgpu::Buffer,
+    /// Bound in `bind_group` only; kept here so the pool's ownership of it is plain.
+    _partials: wgpu::Buffer,
+    out: wgpu::Buffer,
+    status: wgpu::Buffer,
+    carry: wgpu::Buffer,
+    params: wgpu::Buffer,
+    readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+/// What the scan reads: increments, or rates with their time step.
+enum Source<'a> {
+    Increments(&'a [Quat]),
+    Rates(&'a [Vec3], f32),
+}
+
+impl Source<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Source::Increments(q) => q.len(),
+            Source::Rates(w, _) => w.len(),
+        }
+    }
+
+    fn bytes(&self, start: usize, rows: usize) -> &[u8] {
+        match self {
+            Source::Increments(q) => bytemuck::cast_slice(&q[start..start + rows]),
+            Source::Rates(w, _) => bytemuck::cast_slice(&w[start..start + rows]),
+        }
+    }
+}
+
+impl Gpu {
+    fn scan_buffers(&self, rows: usize) -> ScanBuffers {
+        let storage = |label, size: u64| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let input = storage("scan input", 16 * rows as u64);
+        let partials = storage("scan partials", 16 * MAX_BLOCKS as u64);
+        let out = storage("scan out", 16 * rows as u64);
+        let status = storage("scan status", 16);
+        let carry = storage("scan carry", 16);
+        let params = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scan params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scan readback"),
+            size: 16 + 16 * rows as u64,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = [
+            (0, &params),
+            (1, &input),
+            (2, &partials),
+            (3, &out),
+            (4, &status),
+            (5, &carry),
+        ]
+        .into_iter()
+        .map(|(binding, buffer)| wgpu::BindGroupEntry {
+            binding,
+            resource: buffer.as_entire_binding(),
+        })
+        .collect();
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quatflux scan"),
+            layout: &self.scan_layout,
+            entries: &entries,
+        });
+        ScanBuffers {
+            rows,
+            input,
+            _partials: partials,
+            out,
+            status,
+            carry,
+            params,
+            readback,
+            bind_group,
+        }
+    }
+
+    /// Integrates orientation increments: row k of `out` is the orientation after sample k,
+    /// `q_k = q_{k−1} ⊗ dq_k` ([`Frame::Body`]) or `q_k = dq_k ⊗ q_{k−1}` ([`Frame::World`]),
+    /// from `q_{−1} = initial`, renormalized. Deterministic: the same input gives bit-identical
+    /// output on the same adapter.
+    ///
+    /// # Errors
+    /// As [`cpu::f32::prefix_product`](crate::cpu::f32::prefix_product), plus [`Error::Gpu`].
+    pub fn prefix_product(
+        &self,
+        dq: &[Quat],
+        initial: Quat,
+        frame: Frame,
+        out: &mut [Quat],
+    ) -> Result<()> {
+        check_len("increments", dq.len(), "out", out.len())?;
+        self.scan(Source::Increments(dq), initial, frame, out)
+    }
+
+    /// Integrates angular rates (rad/s) into orientations in one pass over them: the increments
+    /// (rotation of |ω_k|·dt about ω_k) are made inside the scan, then chained as
+    /// [`Gpu::prefix_product`] chains them.
+    ///
+    /// # Errors
+    /// As [`cpu::f32::gyro_to_delta`](crate::cpu::f32::gyro_to_delta) and
+    /// [`cpu::f32::prefix_product`](crate::cpu::f32::prefix_product), plus [`Error::Gpu`].
+    pub fn integrate_gyro(
+        &self,
+        omega: &[Vec3],
+        dt: f32,
+        initial: Quat,
+        frame: Frame,
+        out: &mut [Quat],
+    ) -> Result<()> {
+        cpu::gyro_to_delta(&[], dt, &mut [])?; // the CPU engine's verdict on dt
+        check_len("gyro", omega.len(), "out", out.len())?;
+        self.scan(Source::Rates(omega, dt), initial, frame, out)
+    }
+
+    fn scan(
+        &self,
+        source: Source<'_>,
+        initial: Quat,
+        frame: Frame,
+        out: &mut [Quat],
+    ) -> Result<()> {
+        cpu::prefix_product_sequential(&[], initial, frame, &mut [])?; // the CPU's verdict on `initial`
+        let n = source.len();
+        let limit = (self.report.max_binding / 16) as usize;
+        let chunk = (MAX_BLOCKS * BLOCK)
+            .min(limit)
+            .min(self.options.chunk_rows.unwrap_or(usize::MAX))
+            .max(1);
+        let mut slot = self.scan.lock().unwrap_or_else(|p| p.into_inner());
+        if slot.as_ref().is_none_or(|b| b.rows < chunk.min(n.max(1))) {
+            *slot = Some(self.scan_buffers(chunk.min(n.max(1))));
+        }
+        let bufs = slot.as_mut().expect("allocated above");
+        let mut flags = matches!(frame, Frame::World) as u32 * 2;
+        let dt = match source {
+            Source::Rates(_, dt) => {
+                flags |= 1;
+                dt
+            }
+            Source::Increments(_) => 0.0,
+        };
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        let belt = &mut pool.belt;
+        let mut start = 0;
+        while start < n {
+            let rows = chunk.min(n - start);
+            let blocks = rows.div_ceil(BLOCK);
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("prefix product"),
+                });
+            let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
+                let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
+                belt.write_buffer(&mut encoder, target, 0, size)
+                    .copy_from_slice(data);
+            };
+            upload(&bufs.input, source.bytes(start, rows));
+            let params = Params {
+                n: rows as u32,
+                flags,
+                k: blocks as u32,
+                s0: dt,
+                ..Default::default()
+            };
+            upload(&bufs.params, bytemuck::bytes_of(&params));
+            upload(&bufs.status, bytemuck::bytes_of(&Status::INITIAL));
+            if start == 0 {
+                upload(&bufs.carry, bytemuck::bytes_of(&initial.normalize()));
+            }
+            belt.finish();
+            for (kernel, groups) in [
+                (Kernel::ScanReduce, blocks),
+                (Kernel::ScanPartials, 1),
+                (Kernel::ScanDownsweep, blocks),
+            ] {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(kernel.file()),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(self.pipeline(kernel));
+                pass.set_bind_group(0, &bufs.bind_group, &[]);
+                pass.dispatch_workgroups(groups as u32, 1, 1);
+            }
+            encoder.copy_buffer_to_buffer(&bufs.status, 0, &bufs.readback, 0, 16);
+            encoder.copy_buffer_to_buffer(&bufs.out, 0, &bufs.readback, 16, 16 * rows as u64);
+            let index = self.queue.submit([encoder.finish()]);
+            belt.recall();
+            let slice = bufs.readback.slice(..16 + 16 * rows as u64);
+            let (tx, rx) = std::sync::mpsc::channel();
+            slice.map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+            self.device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(index),
+                    timeout: None,
+                })
+                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+            rx.recv()
+                .map_err(|_| Error::Gpu("readback callback never ran".into()))?
+                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+            let first_bad = {
+                let view = slice
+                    .get_mapped_range()
+                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
+                let status: Status = bytemuck::pod_read_unaligned(&view[..16]);
+                bytemuck::cast_slice_mut::<Quat, u8>(&mut out[start..start + rows])
+                    .copy_from_slice(&view[16..]);
+                status.first_bad
+            };
+            bufs.readback.unmap();
+            self.device_error()?;
+            if first_bad != u32::MAX {
+                let r = start + first_bad as usize;
+                let verdict = match source {
+                    Source::Increments(dq) => cpu::prefix_product_sequential(
+                        &dq[r..=r],
+                        Quat::IDENTITY,
+                        frame,
+                        &mut [Quat::IDENTITY],
+                    ),
+                    Source::Rates(w, dt) => {
+                        cpu::gyro_to_delta(&w[r..=r], dt, &mut [Quat::IDENTITY])
+                    }
+                };
+                verdict.map_err(|e| e.offset_row(r))?;
+                // The CPU finds the row fine (a GPU artefact): the whole call on the CPU.
+                drop(pool);
+                return match source {
+                    Source::Increments(dq) => cpu::prefix_product(dq, initial, frame, out),
+                    Source::Rates(w, dt) => {
+                        let mut dq = vec![Quat::IDENTITY; w.len()];
+                        cpu::gyro_to_delta(w, dt, &mut dq)?;
+                        cpu::prefix_product(&dq, initial, frame, out)
+                    }
+                };
+            }
+            start += rows;
+        }
+        Ok(())
+    }
+}
