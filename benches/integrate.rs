@@ -1,6 +1,8 @@
 //! Orientation integration (`prefix_product`, body frame) at N = 10,000,000 (QUATFLUX_BENCH_N
 //! overrides; 4,096 when run as a test), f32, side by side:
 //!
+//! - `cpu_chain_raw`: the bare sequential glam chain `q = q * dq` (no renormalization: it drifts),
+//!   the latency-bound baseline a scan has to beat;
 //! - `cpu_naive`: a sequential glam chain a user would write, `q = (q * dq).normalize()`, one thread;
 //! - `cpu_sequential`: `prefix_product_sequential` (the reference loop, validated);
 //! - `cpu`: `prefix_product` (blocks of independent lanes on every core, then the carries).
@@ -31,6 +33,14 @@ fn naive(dq: &[Quat], out: &mut [Quat]) {
     let mut q = Quat::IDENTITY;
     for (d, o) in dq.iter().zip(out.iter_mut()) {
         q = (q * *d).normalize();
+        *o = q;
+    }
+}
+
+fn chain_raw(dq: &[Quat], out: &mut [Quat]) {
+    let mut q = Quat::IDENTITY;
+    for (d, o) in dq.iter().zip(out.iter_mut()) {
+        q *= *d;
         *o = q;
     }
 }
@@ -69,6 +79,9 @@ fn bench(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(4));
     g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("cpu_chain_raw", |b| {
+        b.iter(|| chain_raw(black_box(&dq), black_box(&mut out)))
+    });
     g.bench_function("cpu_naive", |b| {
         b.iter(|| naive(black_box(&dq), black_box(&mut out)))
     });

@@ -489,6 +489,138 @@ fn step(frame: Frame, q: Quat, dq: Quat) -> Quat {
     }
 }
 
+/// Eight lanes' orientations (or increments), component by component: x, y, z, w.
+type Lanes = [[Real; SCAN_LANES]; 4];
+
+/// One step of every lane, the operations of [`step`] in the same order (so the results are
+/// bit-identical to it), written over component arrays so that the compiler vectorizes across
+/// the lanes.
+#[inline(always)]
+fn lanes_step<const WORLD: bool>(acc: &mut Lanes, dq: &Lanes) {
+    for l in 0..SCAN_LANES {
+        let q = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+        let d = [dq[0][l], dq[1][l], dq[2][l], dq[3][l]];
+        let (a, b) = if WORLD { (d, q) } else { (q, d) };
+        let x = a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1];
+        let y = a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0];
+        let z = a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3];
+        let w = a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2];
+        let inv = 1.0 / (x * x + y * y + z * z + w * w).sqrt();
+        acc[0][l] = x * inv;
+        acc[1][l] = y * inv;
+        acc[2][l] = z * inv;
+        acc[3][l] = w * inv;
+    }
+}
+
+/// Row `t` of every lane of a full block, gathered into component arrays; every fourth row (one
+/// 64-byte line of each lane) it prefetches the lines 64 rows ahead: eight lanes are more streams
+/// than the hardware prefetcher follows well.
+#[inline(always)]
+fn gather(block: &[Quat], lane_len: usize, t: usize) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    if t % 4 == 0 {
+        for l in 0..SCAN_LANES {
+            let ahead = block.as_ptr().wrapping_add(l * lane_len + t + 64);
+            // SAFETY: a prefetch is a hint: it never faults, even past the end of the block.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    ahead as *const i8,
+                )
+            };
+        }
+    }
+    let mut g = [[0.0; SCAN_LANES]; 4];
+    for l in 0..SCAN_LANES {
+        let q = block[l * lane_len + t];
+        g[0][l] = q.x;
+        g[1][l] = q.y;
+        g[2][l] = q.z;
+        g[3][l] = q.w;
+    }
+    g
+}
+
+fn lanes_from(quats: &[Quat]) -> Lanes {
+    let mut g = [[0.0; SCAN_LANES]; 4];
+    for (l, q) in quats.iter().enumerate() {
+        g[0][l] = q.x;
+        g[1][l] = q.y;
+        g[2][l] = q.z;
+        g[3][l] = q.w;
+    }
+    g
+}
+
+fn lane(g: &Lanes, l: usize) -> Quat {
+    Quat::from_xyzw(g[0][l], g[1][l], g[2][l], g[3][l])
+}
+
+/// The lane totals of one full scan block (pass 1 of [`prefix_product`]).
+#[inline(always)]
+fn reduce_block_body<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
+    let mut acc = lanes_from(&[Quat::IDENTITY; SCAN_LANES]);
+    for t in 0..lane_len {
+        lanes_step::<WORLD>(&mut acc, &gather(block, lane_len, t));
+    }
+    acc
+}
+
+/// Every orientation of one full scan block from its lanes' carries (pass 2).
+#[inline(always)]
+fn sweep_block_body<const WORLD: bool>(
+    block: &[Quat],
+    lane_len: usize,
+    carry: &[Quat],
+    o: &mut [Quat],
+) {
+    let mut acc = lanes_from(carry);
+    for t in 0..lane_len {
+        lanes_step::<WORLD>(&mut acc, &gather(block, lane_len, t));
+        for l in 0..SCAN_LANES {
+            o[l * lane_len + t] = lane(&acc, l);
+        }
+    }
+}
+
+// The lane loops compiled twice on x86-64: for the baseline (SSE2) and for AVX, chosen at run
+// time. AVX only widens the vectors (8 f32 lanes in one register); no FMA, so the results are the
+// same bit for bit on every machine.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn reduce_block_avx<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
+    reduce_block_body::<WORLD>(block, lane_len)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn sweep_block_avx<const WORLD: bool>(
+    block: &[Quat],
+    lane_len: usize,
+    carry: &[Quat],
+    o: &mut [Quat],
+) {
+    sweep_block_body::<WORLD>(block, lane_len, carry, o)
+}
+
+fn reduce_block<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX is present (checked just above).
+        return unsafe { reduce_block_avx::<WORLD>(block, lane_len) };
+    }
+    reduce_block_body::<WORLD>(block, lane_len)
+}
+
+fn sweep_block<const WORLD: bool>(block: &[Quat], lane_len: usize, carry: &[Quat], o: &mut [Quat]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: AVX is present (checked just above).
+        return unsafe { sweep_block_avx::<WORLD>(block, lane_len, carry, o) };
+    }
+    sweep_block_body::<WORLD>(block, lane_len, carry, o)
+}
+
 /// Integrates orientation increments one after another, in order: row k of `out` is the
 /// orientation after sample k, `q_k = q_{k−1} ⊗ dq_k` ([`Frame::Body`]) or
 /// `q_k = dq_k ⊗ q_{k−1}` ([`Frame::World`]), `q_{−1} = initial`, renormalized at every step.
@@ -514,13 +646,6 @@ pub fn prefix_product_sequential(
     Ok(())
 }
 
-/// Product of one lane's increments in chaining order (body: left to right; world: right to
-/// left), each step renormalized; NaN when the lane holds a bad row.
-fn lane_total(frame: Frame, dq: &[Quat]) -> Quat {
-    dq.iter()
-        .fold(Quat::IDENTITY, |acc, d| step(frame, acc, *d))
-}
-
 /// Integrates orientation increments in parallel, with the result of
 /// [`prefix_product_sequential`] up to rounding: row k of `out` is the orientation after
 /// sample k, `q_k = q_{k−1} ⊗ dq_k` ([`Frame::Body`]) or `q_k = dq_k ⊗ q_{k−1}`
@@ -534,6 +659,18 @@ fn lane_total(frame: Frame, dq: &[Quat]) -> Quat {
 /// # Errors
 /// Mismatched lengths; an increment or `initial` that is not finite or has zero norm.
 pub fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]) -> Result<()> {
+    match frame {
+        Frame::Body => prefix_product_lanes::<false>(dq, initial, out),
+        Frame::World => prefix_product_lanes::<true>(dq, initial, out),
+    }
+}
+
+fn prefix_product_lanes<const WORLD: bool>(
+    dq: &[Quat],
+    initial: Quat,
+    out: &mut [Quat],
+) -> Result<()> {
+    let frame = if WORLD { Frame::World } else { Frame::Body };
     check_quat("initial", 0, initial)?;
     check_len("increments", dq.len(), "out", out.len())?;
     let lane_len = SCAN_BLOCK / SCAN_LANES;
@@ -543,14 +680,15 @@ pub fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]
         .flat_map_iter(|block| {
             let mut totals = [Quat::IDENTITY; SCAN_LANES];
             if block.len() == SCAN_BLOCK {
-                for t in 0..lane_len {
-                    for (l, total) in totals.iter_mut().enumerate() {
-                        *total = step(frame, *total, block[l * lane_len + t]);
-                    }
+                let acc = reduce_block::<WORLD>(block, lane_len);
+                for (l, total) in totals.iter_mut().enumerate() {
+                    *total = lane(&acc, l);
                 }
             } else {
                 for (total, lane) in totals.iter_mut().zip(block.chunks(lane_len)) {
-                    *total = lane_total(frame, lane);
+                    *total = lane
+                        .iter()
+                        .fold(Quat::IDENTITY, |acc, d| step(frame, acc, *d));
                 }
             }
             totals.into_iter().take(block.len().div_ceil(lane_len))
@@ -576,15 +714,7 @@ pub fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]
         .zip(carries.par_chunks(SCAN_LANES))
         .for_each(|((o, block), carry)| {
             if block.len() == SCAN_BLOCK {
-                let mut acc = [Quat::IDENTITY; SCAN_LANES];
-                acc.copy_from_slice(carry);
-                for t in 0..lane_len {
-                    for (l, a) in acc.iter_mut().enumerate() {
-                        let i = l * lane_len + t;
-                        *a = step(frame, *a, block[i]);
-                        o[i] = *a;
-                    }
-                }
+                sweep_block::<WORLD>(block, lane_len, carry, o);
             } else {
                 for ((o, lane), start) in o
                     .chunks_mut(lane_len)
