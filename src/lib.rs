@@ -21,6 +21,7 @@ pub mod cpu;
 pub mod engine;
 pub mod error;
 pub mod gpu;
+pub mod imu;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
 pub use engine::{Backend, Engine};
