@@ -724,3 +724,128 @@ fn prefix_product_is_deterministic_and_refuses_bad_rows() {
         );
     }
 }
+
+#[test]
+fn the_imu_pipeline_on_the_gpu_recovers_an_analytic_motion_and_matches_the_cpu_path() {
+    use common::{M_EARTH, Motion, sensors};
+    use quatflux::imu::{EarthFrame, ImuConfig, Orientation, process, process_f64};
+    let m = Motion {
+        q0: DQuat::from_euler(glam::EulerRot::ZYX, 0.7, -0.2, 0.4),
+        omega: DVec3::new(0.3, -0.2, 0.5),
+    };
+    let to32 = |v: &[DVec3]| v.iter().map(|x| x.as_vec3()).collect::<Vec<Vec3>>();
+    for d in devices() {
+        // Small chunks (1000 rows) so the running orientation, velocity and position cross chunks.
+        for (gpu, n, dt) in [(&d.small, 3_517, 0.002), (&d.full, 10_001, 0.001)] {
+            let frame = EarthFrame::Ned;
+            let (gyro, accel, mag) = sensors(&m, n, dt, frame, 9.80665);
+            let cfg = ImuConfig {
+                dt,
+                initial: m.q(-dt),
+                v0: m.v(0.0),
+                p0: m.p(0.0),
+                frame,
+                ..Default::default()
+            };
+            let t = |k: usize| k as f64 * dt;
+            let reference =
+                process_f64(Orientation::Gyro, &gyro, &accel, Some(&mag), &cfg).unwrap();
+            let got = gpu
+                .imu(
+                    Orientation::Gyro,
+                    &to32(&gyro),
+                    &to32(&accel),
+                    Some(&to32(&mag)),
+                    &cfg,
+                )
+                .unwrap();
+            let cpu32 = process(
+                Orientation::Gyro,
+                &to32(&gyro),
+                &to32(&accel),
+                Some(&to32(&mag)),
+                &cfg,
+            )
+            .unwrap();
+            let err = |a: &[Vec3], b: &[DVec3]| {
+                a.iter()
+                    .zip(b)
+                    .map(|(x, y)| (x.as_dvec3() - *y).length())
+                    .fold(0.0, f64::max)
+            };
+            let q_err = (0..n)
+                .map(|k| angle_between(got.orientation[k].as_dquat(), m.q(t(k))))
+                .fold(0.0, f64::max);
+            // f32 throughout (see tests/imu.rs for where the f32 error comes from): the GPU is held
+            // to the f32 CPU path's bounds for 10 s at 1 kHz.
+            assert!(q_err < 2e-4, "{} orientation {q_err:e}", gpu.adapter());
+            assert!(
+                err(&got.accel, &reference.accel) < 2e-3,
+                "{} accel {:e}",
+                gpu.adapter(),
+                err(&got.accel, &reference.accel)
+            );
+            assert!(
+                err(&got.velocity, &reference.velocity) < 1e-2,
+                "{} velocity {:e}",
+                gpu.adapter(),
+                err(&got.velocity, &reference.velocity)
+            );
+            assert!(
+                err(&got.position, &reference.position) < 3e-2,
+                "{} position {:e}",
+                gpu.adapter(),
+                err(&got.position, &reference.position)
+            );
+            assert!(
+                got.mag
+                    .as_ref()
+                    .unwrap()
+                    .iter()
+                    .all(|x| (x.as_dvec3() - M_EARTH).length() < 1e-4)
+            );
+            // And near the f32 CPU path.
+            assert!(
+                err(
+                    &got.position,
+                    &cpu32
+                        .position
+                        .iter()
+                        .map(|p| p.as_dvec3())
+                        .collect::<Vec<_>>()
+                ) < 3e-2
+            );
+            // Orientation given per sample: the earth-frame stages alone.
+            let given: Vec<Quat> = (0..n).map(|k| m.q(t(k)).as_quat()).collect();
+            let g = gpu
+                .imu(Orientation::Given(&given), &[], &to32(&accel), None, &cfg)
+                .unwrap();
+            assert!(
+                err(&g.position, &reference.position) < 1e-2,
+                "{} given {:e}",
+                gpu.adapter(),
+                err(&g.position, &reference.position)
+            );
+            assert!(g.mag.is_none());
+        }
+        // A bad row is named as the CPU path names it.
+        let mut accel = vec![Vec3::Z; 2500];
+        accel[1999] = Vec3::new(0.0, f32::NAN, 0.0);
+        let cfg = ImuConfig::default();
+        assert_eq!(
+            d.small
+                .imu(
+                    Orientation::Gyro,
+                    &vec![Vec3::ZERO; 2500],
+                    &accel,
+                    None,
+                    &cfg
+                )
+                .unwrap_err(),
+            Error::NonFinite {
+                field: "accel",
+                row: 1999
+            }
+        );
+    }
+}

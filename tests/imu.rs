@@ -4,53 +4,10 @@
 
 mod common;
 
-use common::angle_between;
+use common::{M_EARTH, Motion, angle_between, sensors};
 use glam::{DQuat, DVec3, Quat, Vec3};
 use quatflux::Error;
 use quatflux::imu::{EarthFrame, ImuConfig, Orientation, process, process_f64};
-
-/// The analytic motion: orientation q(t) = q0 ⊗ exp(ω·t) with a constant body rate ω, and
-/// p(t) = (sin t, 2·cos(t/2) − 2, 0.1·t²) in the earth frame.
-struct Motion {
-    q0: DQuat,
-    omega: DVec3,
-}
-
-impl Motion {
-    fn q(&self, t: f64) -> DQuat {
-        self.q0 * DQuat::from_scaled_axis(self.omega * t)
-    }
-    fn p(&self, t: f64) -> DVec3 {
-        DVec3::new(t.sin(), 2.0 * (0.5 * t).cos() - 2.0, 0.1 * t * t)
-    }
-    fn v(&self, t: f64) -> DVec3 {
-        DVec3::new(t.cos(), -(0.5 * t).sin(), 0.2 * t)
-    }
-    fn a(&self, t: f64) -> DVec3 {
-        DVec3::new(-t.sin(), -0.5 * (0.5 * t).cos(), 0.2)
-    }
-}
-
-const M_EARTH: DVec3 = DVec3::new(0.21, 0.43, -0.35);
-
-/// Samples of the motion: gyro, accelerometer (specific force in the sensor frame), magnetometer.
-fn sensors(
-    m: &Motion,
-    n: usize,
-    dt: f64,
-    frame: EarthFrame,
-    g: f64,
-) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
-    let reading = frame.gravity_reading(g);
-    let gyro = vec![m.omega; n];
-    let accel = (0..n)
-        .map(|k| m.q(k as f64 * dt).conjugate() * (m.a(k as f64 * dt) + reading))
-        .collect();
-    let mag = (0..n)
-        .map(|k| m.q(k as f64 * dt).conjugate() * M_EARTH)
-        .collect();
-    (gyro, accel, mag)
-}
 
 fn worst(a: &[DVec3], b: impl Fn(usize) -> DVec3) -> f64 {
     a.iter()

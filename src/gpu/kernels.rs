@@ -41,6 +41,9 @@ pub(crate) const COMMON: &str = include_str!("../../shaders/common.wgsl");
 /// The monoid, bindings and workgroup scan the three prefix-product passes share.
 pub(crate) const SCAN_COMMON: &str = include_str!("../../shaders/scan_common.wgsl");
 
+/// The bindings and workgroup sum the three trapezoid-sum passes share.
+pub(crate) const SUM_COMMON: &str = include_str!("../../shaders/sum_common.wgsl");
+
 macro_rules! kernels {
     ($($name:ident => $file:literal,)*) => {
         /// One compute kernel per data-parallel operation of the CPU engine.
@@ -91,21 +94,35 @@ kernels! {
     ScanReduce => "scan_reduce.wgsl",
     ScanPartials => "scan_partials.wgsl",
     ScanDownsweep => "scan_downsweep.wgsl",
+    ImuEarth => "imu_earth.wgsl",
+    SumReduce => "sum_reduce.wgsl",
+    SumPartials => "sum_partials.wgsl",
+    SumDownsweep => "sum_downsweep.wgsl",
 }
 
 impl Kernel {
-    /// True for the prefix-product passes, which use the scan bind-group layout (binding 5, and
-    /// binding 2 read-write) instead of the elementwise one.
+    /// True for the passes of the prefix product and of the trapezoid sums, which use the scan
+    /// bind-group layout (binding 5, and binding 2 read-write) instead of the elementwise one.
     pub fn is_scan(self) -> bool {
+        self.is_sum()
+            || matches!(
+                self,
+                Kernel::ScanReduce | Kernel::ScanPartials | Kernel::ScanDownsweep
+            )
+    }
+
+    fn is_sum(self) -> bool {
         matches!(
             self,
-            Kernel::ScanReduce | Kernel::ScanPartials | Kernel::ScanDownsweep
+            Kernel::SumReduce | Kernel::SumPartials | Kernel::SumDownsweep
         )
     }
 
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
-        if self.is_scan() {
+        if self.is_sum() {
+            format!("{COMMON}\n{SUM_COMMON}\n{}", self.source())
+        } else if self.is_scan() {
             format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source())
         } else {
             format!("{COMMON}\n{}", self.source())

@@ -83,3 +83,46 @@ pub fn assert_quat_close(got: DQuat, want: DQuat, tol: f64, what: &str) {
         "{what}: got {got}, want {want} (up to sign), error {err:e} > {tol:e}"
     );
 }
+
+/// The analytic motion: orientation q(t) = q0 ⊗ exp(ω·t) with a constant body rate ω, and
+/// p(t) = (sin t, 2·cos(t/2) − 2, 0.1·t²) in the earth frame.
+pub struct Motion {
+    pub q0: DQuat,
+    pub omega: DVec3,
+}
+
+impl Motion {
+    pub fn q(&self, t: f64) -> DQuat {
+        self.q0 * DQuat::from_scaled_axis(self.omega * t)
+    }
+    pub fn p(&self, t: f64) -> DVec3 {
+        DVec3::new(t.sin(), 2.0 * (0.5 * t).cos() - 2.0, 0.1 * t * t)
+    }
+    pub fn v(&self, t: f64) -> DVec3 {
+        DVec3::new(t.cos(), -(0.5 * t).sin(), 0.2 * t)
+    }
+    pub fn a(&self, t: f64) -> DVec3 {
+        DVec3::new(-t.sin(), -0.5 * (0.5 * t).cos(), 0.2)
+    }
+}
+
+pub const M_EARTH: DVec3 = DVec3::new(0.21, 0.43, -0.35);
+
+/// Samples of the motion: gyro, accelerometer (specific force in the sensor frame), magnetometer.
+pub fn sensors(
+    m: &Motion,
+    n: usize,
+    dt: f64,
+    frame: quatflux::imu::EarthFrame,
+    g: f64,
+) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
+    let reading = frame.gravity_reading(g);
+    let gyro = vec![m.omega; n];
+    let accel = (0..n)
+        .map(|k| m.q(k as f64 * dt).conjugate() * (m.a(k as f64 * dt) + reading))
+        .collect();
+    let mag = (0..n)
+        .map(|k| m.q(k as f64 * dt).conjugate() * M_EARTH)
+        .collect();
+    (gyro, accel, mag)
+}

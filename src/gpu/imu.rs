@@ -1,0 +1,345 @@
+//! The IMU pipeline on the GPU, resident on the device from the upload of the raw samples to the
+//! readback of the results: per chunk, one submission runs the orientation scan (gyro → q), the
+//! earth-frame rotation of the accelerometer (minus gravity) and magnetometer, then the two
+//! trapezoid sums (velocity, position). Nothing returns to the host between stages; the running
+//! orientation, velocity and position cross chunks in device buffers.
+//!
+//! Accuracy of the sums: f32, summed as a tree within each chunk (rounding grows like log n), the
+//! carries in f32 across chunks. The CPU path (`imu::process`) sums in f64.
+
+use glam::{Quat, Vec3};
+
+use super::kernels::{Kernel, Params, Status};
+use super::{Gpu, WORKGROUP};
+use crate::cpu::f32 as cpu;
+use crate::error::{Error, Result, check_len};
+use crate::imu::{ImuConfig, ImuTrack, Orientation};
+
+/// Rows per scan block and the largest chunk, as in the prefix product (scan.rs).
+const BLOCK: usize = 2048;
+const MAX_CHUNK: usize = 2048 * BLOCK;
+
+impl Gpu {
+    /// The IMU pipeline of [`crate::imu::process`] on the GPU, with the same contract; the sums
+    /// run in f32 on the device (a tree per chunk).
+    ///
+    /// # Errors
+    /// As [`crate::imu::process`], plus [`Error::Gpu`].
+    pub fn imu(
+        &self,
+        orientation: Orientation<'_, Quat>,
+        gyro: &[Vec3],
+        accel: &[Vec3],
+        mag: Option<&[Vec3]>,
+        cfg: &ImuConfig,
+    ) -> Result<ImuTrack<Quat, Vec3>> {
+        // Parameters and lengths: the CPU path's verdict on an empty recording of the same shape.
+        crate::imu::process(Orientation::Gyro, &[], &[], None, cfg)?;
+        let n = accel.len();
+        match orientation {
+            Orientation::Gyro => check_len("gyro", gyro.len(), "accel", n)?,
+            Orientation::Given(q) => check_len("orientation", q.len(), "accel", n)?,
+        }
+        if let Some(m) = mag {
+            check_len("mag", m.len(), "accel", n)?;
+        }
+        let mut track = ImuTrack {
+            orientation: vec![Quat::IDENTITY; n],
+            accel: vec![Vec3::ZERO; n],
+            velocity: vec![Vec3::ZERO; n],
+            position: vec![Vec3::ZERO; n],
+            mag: mag.map(|_| vec![Vec3::ZERO; n]),
+        };
+        if n == 0 {
+            return Ok(track);
+        }
+        let given = match orientation {
+            Orientation::Given(q) => {
+                let mut unit = vec![Quat::IDENTITY; n];
+                cpu::normalize(q, &mut unit)?;
+                Some(unit)
+            }
+            Orientation::Gyro => None,
+        };
+        let limit = (self.report.max_binding / 16) as usize;
+        let chunk = MAX_CHUNK
+            .min(limit)
+            .min(self.options.chunk_rows.unwrap_or(usize::MAX))
+            .max(1)
+            .min(n);
+
+        let storage = |label, size: u64| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let uniform = |label| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: std::mem::size_of::<Params>() as u64,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
+        };
+        let c = chunk as u64;
+        let (gyro_buf, accel_buf, mag_buf) = (
+            storage("imu gyro", 12 * c),
+            storage("imu accel", 12 * c),
+            storage("imu mag", 12 * c),
+        );
+        let (q_buf, a_buf, v_buf, p_buf, m_buf) = (
+            storage("imu q", 16 * c),
+            storage("imu a", 12 * c),
+            storage("imu v", 12 * c),
+            storage("imu p", 12 * c),
+            storage("imu m", 12 * c),
+        );
+        let partials = storage("imu partials", 16 * 2048);
+        let (carry_q, carry_sum, status) = (
+            storage("imu carry q", 16),
+            storage("imu carry sums", 16 * 8),
+            storage("imu status", 16),
+        );
+        let params: Vec<wgpu::Buffer> = (0..5).map(|_| uniform("imu params")).collect();
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("imu readback"),
+            size: 16 + 64 * c,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let group = |layout: &wgpu::BindGroupLayout, buffers: &[(u32, &wgpu::Buffer)]| {
+            let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
+                .iter()
+                .map(|(binding, b)| wgpu::BindGroupEntry {
+                    binding: *binding,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("imu"),
+                layout,
+                entries: &entries,
+            })
+        };
+        let scan_group = group(
+            &self.scan_layout,
+            &[
+                (0, &params[0]),
+                (1, &gyro_buf),
+                (2, &partials),
+                (3, &q_buf),
+                (4, &status),
+                (5, &carry_q),
+            ],
+        );
+        let accel_group = group(
+            &self.layout,
+            &[
+                (0, &params[1]),
+                (1, &accel_buf),
+                (2, &q_buf),
+                (3, &a_buf),
+                (4, &status),
+            ],
+        );
+        let mag_group = group(
+            &self.layout,
+            &[
+                (0, &params[2]),
+                (1, &mag_buf),
+                (2, &q_buf),
+                (3, &m_buf),
+                (4, &status),
+            ],
+        );
+        let v_group = group(
+            &self.scan_layout,
+            &[
+                (0, &params[3]),
+                (1, &a_buf),
+                (2, &partials),
+                (3, &v_buf),
+                (4, &status),
+                (5, &carry_sum),
+            ],
+        );
+        let p_group = group(
+            &self.scan_layout,
+            &[
+                (0, &params[4]),
+                (1, &v_buf),
+                (2, &partials),
+                (3, &p_buf),
+                (4, &status),
+                (5, &carry_sum),
+            ],
+        );
+
+        let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
+        let dt = cfg.dt as f32;
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        let belt = &mut pool.belt;
+        let mut start = 0;
+        let mut turn = 0u32;
+        let mut flagged = false;
+        while start < n {
+            let rows = chunk.min(n - start);
+            let blocks = rows.div_ceil(BLOCK) as u32;
+            let groups = (rows as u32)
+                .div_ceil(WORKGROUP)
+                .clamp(1, self.report.max_workgroups.clamp(1, 65_535));
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("imu") });
+            let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
+                let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
+                belt.write_buffer(&mut encoder, target, 0, size)
+                    .copy_from_slice(data);
+            };
+            let range = start..start + rows;
+            upload(&accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
+            if let Some(m) = mag {
+                upload(&mag_buf, bytemuck::cast_slice(&m[range.clone()]));
+            }
+            match &given {
+                Some(q) => upload(&q_buf, bytemuck::cast_slice(&q[range.clone()])),
+                None => upload(&gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
+            }
+            let first = (start == 0) as u32;
+            let bank = (turn % 2) << 2;
+            let scan = Params {
+                n: rows as u32,
+                flags: 1,
+                k: blocks,
+                s0: dt,
+                ..Default::default()
+            };
+            let col = |v: Vec3| [v.x, v.y, v.z, 0.0];
+            let earth_a = Params {
+                n: rows as u32,
+                m: [col(g), [0.0; 4], [0.0; 4]],
+                ..Default::default()
+            };
+            let earth_m = Params {
+                n: rows as u32,
+                ..Default::default()
+            };
+            let sum = |stage: u32| Params {
+                n: rows as u32,
+                flags: first | (stage << 1) | bank,
+                k: blocks,
+                s0: 0.5 * dt,
+                ..Default::default()
+            };
+            for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
+                upload(buffer, bytemuck::bytes_of(&p));
+            }
+            upload(&status, bytemuck::bytes_of(&Status::INITIAL));
+            if start == 0 {
+                upload(
+                    &carry_q,
+                    bytemuck::bytes_of(&cfg.initial.as_quat().normalize()),
+                );
+                let mut carries = [[0.0f32; 4]; 8];
+                carries[0] = col(cfg.v0.as_vec3());
+                carries[2] = col(cfg.p0.as_vec3());
+                upload(&carry_sum, bytemuck::cast_slice(&carries));
+            }
+            belt.finish();
+            let mut passes: Vec<(Kernel, &wgpu::BindGroup, u32)> = Vec::new();
+            if given.is_none() {
+                passes.extend([
+                    (Kernel::ScanReduce, &scan_group, blocks),
+                    (Kernel::ScanPartials, &scan_group, 1),
+                    (Kernel::ScanDownsweep, &scan_group, blocks),
+                ]);
+            }
+            passes.push((Kernel::ImuEarth, &accel_group, groups));
+            if mag.is_some() {
+                passes.push((Kernel::ImuEarth, &mag_group, groups));
+            }
+            for g in [&v_group, &p_group] {
+                passes.extend([
+                    (Kernel::SumReduce, g, blocks),
+                    (Kernel::SumPartials, g, 1),
+                    (Kernel::SumDownsweep, g, blocks),
+                ]);
+            }
+            for (kernel, bind_group, workgroups) in passes {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(kernel.file()),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(self.pipeline(kernel));
+                pass.set_bind_group(0, bind_group, &[]);
+                pass.dispatch_workgroups(workgroups, 1, 1);
+            }
+            let r = rows as u64;
+            encoder.copy_buffer_to_buffer(&status, 0, &readback, 0, 16);
+            encoder.copy_buffer_to_buffer(&q_buf, 0, &readback, 16, 16 * r);
+            for (i, b) in [&a_buf, &v_buf, &p_buf, &m_buf].into_iter().enumerate() {
+                encoder.copy_buffer_to_buffer(
+                    b,
+                    0,
+                    &readback,
+                    16 + 16 * r + 12 * r * i as u64,
+                    12 * r,
+                );
+            }
+            let index = self.queue.submit([encoder.finish()]);
+            belt.recall();
+            let slice = readback.slice(..16 + 64 * r);
+            let (tx, rx) = std::sync::mpsc::channel();
+            slice.map_async(wgpu::MapMode::Read, move |res| {
+                let _ = tx.send(res);
+            });
+            self.device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(index),
+                    timeout: None,
+                })
+                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+            rx.recv()
+                .map_err(|_| Error::Gpu("readback callback never ran".into()))?
+                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+            {
+                let view = slice
+                    .get_mapped_range()
+                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
+                let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
+                flagged |= st.first_bad != u32::MAX;
+                let (q_bytes, rest) = view[16..].split_at(16 * rows);
+                bytemuck::cast_slice_mut::<Quat, u8>(&mut track.orientation[range.clone()])
+                    .copy_from_slice(q_bytes);
+                let mut vectors = rest.chunks_exact(12 * rows);
+                for dst in [&mut track.accel, &mut track.velocity, &mut track.position] {
+                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut dst[range.clone()])
+                        .copy_from_slice(vectors.next().expect("four blocks"));
+                }
+                if let Some(m) = track.mag.as_mut() {
+                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut m[range.clone()])
+                        .copy_from_slice(vectors.next().expect("four blocks"));
+                }
+            }
+            readback.unmap();
+            self.device_error()?;
+            if flagged {
+                break;
+            }
+            start += rows;
+            turn += 1;
+        }
+        if flagged {
+            // A kernel flagged a row: the CPU path names the error (or, for a GPU artefact, gives
+            // the result).
+            drop(pool);
+            return crate::imu::process(orientation, gyro, accel, mag, cfg);
+        }
+        Ok(track)
+    }
+}
