@@ -63,6 +63,14 @@ pub enum Error {
     /// The GPU device failed: device creation, a kernel, a transfer.
     #[error("GPU error: {0}")]
     Gpu(String),
+    /// An error in one recording of a batch of recordings.
+    #[error("recording {index}: {source}")]
+    InRecording {
+        /// The recording's index in the batch.
+        index: usize,
+        /// What went wrong in it.
+        source: Box<Error>,
+    },
     /// An Euler sequence string is not one of the 24 that scipy names.
     #[error(
         "invalid Euler sequence {0:?}: expected three axes from x, y, z, all uppercase (intrinsic, \
@@ -72,6 +80,14 @@ pub enum Error {
 }
 
 impl Error {
+    /// `e`, about recording `index` of a batch.
+    pub(crate) fn in_recording(index: usize, e: Error) -> Error {
+        Error::InRecording {
+            index,
+            source: Box::new(e),
+        }
+    }
+
     /// The same error about row `row + base` (for a row found in a slice starting at `base`).
     pub(crate) fn offset_row(self, base: usize) -> Error {
         match self {

@@ -276,3 +276,33 @@ pub fn process(
         mag,
     })
 }
+
+/// One recording's inputs, for [`process_many`] and [`crate::gpu::Gpu::imu_many`].
+#[derive(Clone, Copy, Debug)]
+pub struct Recording<'a> {
+    /// Where the orientation comes from.
+    pub orientation: Orientation<'a, Quat>,
+    /// Angular rates (rad/s, sensor frame); empty with a given orientation.
+    pub gyro: &'a [Vec3],
+    /// Accelerometer specific force (m/s², sensor frame).
+    pub accel: &'a [Vec3],
+    /// Magnetometer, if any (sensor frame).
+    pub mag: Option<&'a [Vec3]>,
+    /// The recording's settings.
+    pub config: ImuConfig,
+}
+
+/// Runs [`process`] on many independent recordings (of any lengths), in parallel across them.
+///
+/// # Errors
+/// The first failing recording's error, as [`Error::InRecording`] naming its index.
+pub fn process_many(recordings: &[Recording<'_>]) -> Result<Vec<ImuTrack<Quat, Vec3>>> {
+    recordings
+        .par_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            process(r.orientation, r.gyro, r.accel, r.mag, &r.config)
+                .map_err(|e| Error::in_recording(i, e))
+        })
+        .collect()
+}

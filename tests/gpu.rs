@@ -849,3 +849,52 @@ fn the_imu_pipeline_on_the_gpu_recovers_an_analytic_motion_and_matches_the_cpu_p
         );
     }
 }
+
+#[test]
+fn many_imu_recordings_in_one_gpu_call() {
+    use quatflux::imu::{ImuConfig, Orientation, Recording, process};
+    let lengths = [1usize, 2, 2049, 1000, 5000];
+    let data: Vec<(Vec<Vec3>, Vec<Vec3>)> = lengths
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| {
+            (
+                f32v(&smooth_rates(n, i as u64)),
+                f32v(&gaussian_dvec3s(i as u64, n)),
+            )
+        })
+        .collect();
+    let cfg = ImuConfig {
+        dt: 0.005,
+        ..Default::default()
+    };
+    let recordings: Vec<Recording<'_>> = data
+        .iter()
+        .map(|(g, a)| Recording {
+            orientation: Orientation::Gyro,
+            gyro: g,
+            accel: a,
+            mag: None,
+            config: cfg,
+        })
+        .collect();
+    for d in devices() {
+        let tracks = d.small.imu_many(&recordings).unwrap();
+        for (i, t) in tracks.iter().enumerate() {
+            let cpu = process(Orientation::Gyro, &data[i].0, &data[i].1, None, &cfg).unwrap();
+            assert_eq!(t.position.len(), lengths[i]);
+            for k in 0..lengths[i] {
+                // Random accelerations (and gravity left in: they are not a level sensor) over up to
+                // 25 s reach 2 km; f32 holds that to 2.4e-4 m: agree within 2e-6 relative + 0.1 mm.
+                let bound = 2e-6 * cpu.position[k].length() + 1e-4;
+                assert!(
+                    (t.position[k] - cpu.position[k]).length() < bound,
+                    "{} recording {i} row {k}: {} vs {}",
+                    d.small.adapter(),
+                    t.position[k],
+                    cpu.position[k]
+                );
+            }
+        }
+    }
+}

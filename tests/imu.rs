@@ -202,3 +202,60 @@ fn bad_input_is_named() {
             .is_empty()
     );
 }
+
+#[test]
+fn many_recordings_of_different_lengths_in_one_call() {
+    use quatflux::imu::{Recording, process_many};
+    let m = Motion {
+        q0: DQuat::from_rotation_y(0.3),
+        omega: DVec3::new(0.1, 0.4, -0.2),
+    };
+    let lengths = [0usize, 1, 2, 17, 1000, 4096, 20_000, 333, 5, 70_001];
+    let data: Vec<(Vec<Vec3>, Vec<Vec3>)> = lengths
+        .iter()
+        .map(|&n| {
+            let (g, a, _) = sensors(&m, n, 0.005, EarthFrame::Enu, 9.81);
+            (
+                g.iter().map(|x| x.as_vec3()).collect(),
+                a.iter().map(|x| x.as_vec3()).collect(),
+            )
+        })
+        .collect();
+    let cfg = ImuConfig {
+        dt: 0.005,
+        initial: m.q(-0.005),
+        v0: m.v(0.0),
+        p0: m.p(0.0),
+        gravity: 9.81,
+        ..Default::default()
+    };
+    let recordings: Vec<Recording<'_>> = data
+        .iter()
+        .map(|(g, a)| Recording {
+            orientation: Orientation::Gyro,
+            gyro: g,
+            accel: a,
+            mag: None,
+            config: cfg,
+        })
+        .collect();
+    for count in [1, 2, lengths.len()] {
+        let tracks = process_many(&recordings[..count]).unwrap();
+        assert_eq!(tracks.len(), count);
+        for (i, t) in tracks.iter().enumerate() {
+            let alone = process(Orientation::Gyro, &data[i].0, &data[i].1, None, &cfg).unwrap();
+            assert_eq!(t.position, alone.position, "recording {i}");
+            assert_eq!(t.orientation.len(), lengths[i]);
+        }
+    }
+    // An error names the recording and the row.
+    let mut bad = data[4].1.clone();
+    bad[10] = Vec3::NAN;
+    let mut with_bad = recordings.clone();
+    with_bad[4].accel = &bad;
+    let err = process_many(&with_bad).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "recording 4: accel at row 10 is not finite (NaN or infinity)"
+    );
+}

@@ -13,13 +13,29 @@ use super::kernels::{Kernel, Params, Status};
 use super::{Gpu, WORKGROUP};
 use crate::cpu::f32 as cpu;
 use crate::error::{Error, Result, check_len};
-use crate::imu::{ImuConfig, ImuTrack, Orientation};
+use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
 
 /// Rows per scan block and the largest chunk, as in the prefix product (scan.rs).
 const BLOCK: usize = 2048;
 const MAX_CHUNK: usize = 2048 * BLOCK;
 
 impl Gpu {
+    /// The IMU pipeline on many independent recordings (of any lengths), one after another on the
+    /// device, each with its own running state.
+    ///
+    /// # Errors
+    /// The first failing recording's error, as [`Error::InRecording`] naming its index.
+    pub fn imu_many(&self, recordings: &[Recording<'_>]) -> Result<Vec<ImuTrack<Quat, Vec3>>> {
+        recordings
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                self.imu(r.orientation, r.gyro, r.accel, r.mag, &r.config)
+                    .map_err(|e| Error::in_recording(i, e))
+            })
+            .collect()
+    }
+
     /// The IMU pipeline of [`crate::imu::process`] on the GPU, with the same contract; the sums
     /// run in f32 on the device (a tree per chunk).
     ///
