@@ -404,3 +404,145 @@ fn backend_choice_gpu_and_cpu_give_the_same_rotation() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--precision f64 runs on the CPU engine"));
 }
+
+#[test]
+fn imu_reprocesses_a_log_into_the_earth_frame() {
+    let d = dir("imu");
+    // A sensor tilted 30° about x, still, moving at constant velocity v0 (given): a = 0, p = v0·t.
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    let g = 9.80665;
+    // The accelerometer reads R(q)ᵀ·(0, 0, g) and the magnetometer R(q)ᵀ·m in the sensor frame.
+    let body = |v: [f64; 3]| [v[0], c * v[1] + s * v[2], -s * v[1] + c * v[2]];
+    let (a, m) = (body([0.0, 0.0, g]), body([0.2, 0.4, -0.3]));
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az,mx,my,mz\n");
+    for k in 0..400 {
+        log += &format!(
+            "{},0,0,0,{},{},{},{},{},{}\n",
+            0.01 * k as f64,
+            a[0],
+            a[1],
+            a[2],
+            m[0],
+            m[1],
+            m[2]
+        );
+    }
+    let input = write(&d.join("log.csv"), &log);
+    let out = d.join("track.csv");
+    let half = (15f64.to_radians().sin(), 15f64.to_radians().cos());
+    let initial = format!("--initial={},0,0,{}", half.0, half.1);
+    let o = run(&[
+        "imu",
+        "--input",
+        p(&input),
+        "--out",
+        p(&out),
+        &initial,
+        "--v0=-0.3,0,1",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = table(&out);
+    assert_eq!(header, "t,qx,qy,qz,qw,ax,ay,az,vx,vy,vz,px,py,pz,mx,my,mz");
+    assert_eq!(rows.len(), 400);
+    for (k, r) in rows.iter().enumerate() {
+        let t = 0.01 * k as f64;
+        assert!((r[0] - t).abs() < 1e-12);
+        close(&r[5..8], &[0.0, 0.0, 0.0], 1e-12); // earth-frame linear acceleration
+        close(&r[8..11], &[-0.3, 0.0, 1.0], 1e-12);
+        close(&r[11..14], &[-0.3 * t, 0.0, t], 1e-11);
+        close(&r[14..17], &[0.2, 0.4, -0.3], 1e-12); // earth-frame magnetic field
+    }
+    // Separate files, f32 on the chosen engine, NED: the level sensor reads −g on z.
+    let a_ned = write(
+        &d.join("a.csv"),
+        &format!("ax,ay,az\n{}", "0,0,-9.80665\n".repeat(100)),
+    );
+    let g_ned = write(
+        &d.join("g.csv"),
+        &format!("gx,gy,gz\n{}", "0,0,0\n".repeat(100)),
+    );
+    let out2 = d.join("ned.csv");
+    let o = bin()
+        .args([
+            "imu",
+            "--gyro",
+            p(&g_ned),
+            "--accel",
+            p(&a_ned),
+            "--dt",
+            "0.01",
+            "--frame",
+            "ned",
+            "--out",
+            p(&out2),
+            "--precision",
+            "f32",
+        ])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = table(&out2);
+    assert_eq!(header, "t,qx,qy,qz,qw,ax,ay,az,vx,vy,vz,px,py,pz");
+    assert!(rows.iter().all(|r| r[5..14].iter().all(|x| x.abs() < 1e-5)));
+    // Errors: a missing column, uneven time stamps, a bad sample named by line and column.
+    let bad = write(&d.join("bad.csv"), "t,gx,gy,ax,ay,az\n0,0,0,0,0,9.8\n");
+    let err = String::from_utf8_lossy(
+        &run(&[
+            "imu",
+            "--input",
+            p(&bad),
+            "--dt",
+            "0.01",
+            "--out",
+            p(&d.join("x.csv")),
+        ])
+        .stderr,
+    )
+    .to_string();
+    assert!(
+        err.contains("no column \"gz\"") && err.contains("--columns"),
+        "{err}"
+    );
+    let uneven = write(
+        &d.join("uneven.csv"),
+        "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n0.03,0,0,0,0,0,9.8\n",
+    );
+    let err = String::from_utf8_lossy(
+        &run(&["imu", "--input", p(&uneven), "--out", p(&d.join("x.csv"))]).stderr,
+    )
+    .to_string();
+    assert!(
+        err.contains("uneven.csv: line 3") && err.contains("constant rate"),
+        "{err}"
+    );
+    let nan = write(
+        &d.join("nan.csv"),
+        "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,nan,9.8\n",
+    );
+    let err = String::from_utf8_lossy(
+        &run(&["imu", "--input", p(&nan), "--out", p(&d.join("x.csv"))]).stderr,
+    )
+    .to_string();
+    assert!(
+        err.contains("nan.csv: line 3 (data row 2): accel is not finite"),
+        "{err}"
+    );
+    assert!(!d.join("x.csv").exists());
+    // Renamed columns through --columns.
+    let renamed = write(
+        &d.join("renamed.csv"),
+        "time,GyroX,gy,gz,AccX,ay,az\n0,0,0,0,0,0,9.80665\n0.5,0,0,0,0,0,9.80665\n",
+    );
+    let o = run(&[
+        "imu",
+        "--input",
+        p(&renamed),
+        "--columns",
+        "t=time,gx=GyroX,ax=AccX",
+        "--out",
+        p(&d.join("r.csv")),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!((table(&d.join("r.csv")).1[1][0] - 0.5).abs() < 1e-12);
+}

@@ -9,8 +9,8 @@ use anyhow::{Context, Result, bail};
 
 use super::table::{self, Table};
 use super::{
-    BackendArg, ChainArgs, Cli, Command, ComposeArgs, ConvertArgs, FrameArg, IntegrateArgs,
-    Precision, RotateArgs,
+    BackendArg, ChainArgs, Cli, Command, ComposeArgs, ConvertArgs, EarthFrameArg, FrameArg,
+    ImuArgs, IntegrateArgs, OrientationArg, Precision, RotateArgs,
 };
 use quatflux::{AngleUnit, EulerSeq, Frame, QuatOrder};
 
@@ -185,6 +185,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Compose(a) => compose(&ctx, a)?,
         Command::Chain(a) => chain(&ctx, a)?,
         Command::Integrate(a) => integrate(&ctx, a)?,
+        Command::Imu(a) => imu(&ctx, a)?,
         Command::Convert(a) => convert(&ctx, a)?,
         Command::Info => info(),
     }
@@ -459,6 +460,298 @@ fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
         "converted {n} rows from {} to {} into {}",
         a.from,
         a.to,
+        a.out.display()
+    ));
+    Ok(())
+}
+
+/// The sensor columns of one IMU recording, read from a log or from separate files, in f64.
+struct ImuInputs {
+    /// The tables read, and which one each library field (gyro, accel, …) came from, for errors.
+    tables: Vec<Table>,
+    fields: Vec<(&'static str, usize)>,
+    time: Option<Vec<f64>>,
+    gyro: Vec<DVec3>,
+    accel: Vec<DVec3>,
+    mag: Option<Vec<DVec3>>,
+    quats: Option<Vec<[f64; 4]>>,
+}
+
+fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<ImuInputs> {
+    let given = a.orientation == OrientationArg::Given;
+    let vec3 = |t: &Table, cols: [usize; 3]| -> Vec<DVec3> {
+        (0..t.rows())
+            .map(|i| DVec3::new(t.row(i)[cols[0]], t.row(i)[cols[1]], t.row(i)[cols[2]]))
+            .collect()
+    };
+    if let Some(path) = &a.input {
+        let mut mapping = std::collections::HashMap::new();
+        for pair in a
+            .columns
+            .split(',')
+            .map(str::trim)
+            .filter(|p| !p.is_empty())
+        {
+            let Some((name, header)) = pair.split_once('=') else {
+                bail!("--columns: {pair:?} is not NAME=HEADER (e.g. gx=GyroX)");
+            };
+            mapping.insert(name.trim().to_string(), header.trim().to_string());
+        }
+        let log = table::read(path, "IMU log", "at least one", |c| c > 0)?;
+        let find = |name: &str| {
+            let header = mapping.get(name).map(String::as_str).unwrap_or(name);
+            log.header.iter().position(|h| h == header)
+        };
+        let need = |names: [&str; 3]| -> Result<[usize; 3]> {
+            let mut cols = [0; 3];
+            for (c, name) in cols.iter_mut().zip(names) {
+                *c = find(name).ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "{}: no column {name:?} (header: {}); --columns maps another name, e.g. --columns {name}=MyName",
+                        log.path.display(),
+                        log.header.join(",")
+                    )
+                })?;
+            }
+            Ok(cols)
+        };
+        let accel = vec3(&log, need(["ax", "ay", "az"])?);
+        let gyro = if given {
+            Vec::new()
+        } else {
+            vec3(&log, need(["gx", "gy", "gz"])?)
+        };
+        let mag_cols = ["mx", "my", "mz"].map(find);
+        let mag = match mag_cols {
+            [Some(x), Some(y), Some(z)] => Some(vec3(&log, [x, y, z])),
+            [None, None, None] => None,
+            _ => bail!(
+                "{}: a magnetometer needs all of mx, my, mz",
+                log.path.display()
+            ),
+        };
+        let quats = if given {
+            let names = ["qx", "qy", "qz", "qw"];
+            let mut cols = [0; 4];
+            for (c, name) in cols.iter_mut().zip(names) {
+                *c = find(name).ok_or_else(|| {
+                    anyhow::anyhow!(
+                        "{}: --orientation given needs a {name} column",
+                        log.path.display()
+                    )
+                })?;
+            }
+            Some(
+                (0..log.rows())
+                    .map(|i| cols.map(|c| log.row(i)[c]))
+                    .collect(),
+            )
+        } else {
+            None
+        };
+        let time = find("t").map(|c| (0..log.rows()).map(|i| log.row(i)[c]).collect());
+        let fields = ["gyro", "accel", "mag", "quats", "orientation"]
+            .map(|f| (f, 0))
+            .to_vec();
+        return Ok(ImuInputs {
+            tables: vec![log],
+            fields,
+            time,
+            gyro,
+            accel,
+            mag,
+            quats,
+        });
+    }
+    let Some(accel_path) = &a.accel else {
+        bail!("give --input LOG.csv, or --accel (with --gyro, or --quats and --orientation given)");
+    };
+    let accel_t = table::read(accel_path, "accelerometer rows", "3", |c| c == 3)?;
+    let accel = vec3(&accel_t, [0, 1, 2]);
+    let mut tables = vec![accel_t];
+    let mut fields = vec![("accel", 0)];
+    let gyro = if given {
+        Vec::new()
+    } else {
+        let Some(path) = &a.gyro else {
+            bail!("--orientation gyro needs --gyro (or --input)")
+        };
+        let t = table::read(path, "gyroscope rows", "3", |c| c == 3)?;
+        let g = vec3(&t, [0, 1, 2]);
+        fields.push(("gyro", tables.len()));
+        tables.push(t);
+        g
+    };
+    let mag = match &a.mag {
+        Some(path) => {
+            let t = table::read(path, "magnetometer rows", "3", |c| c == 3)?;
+            let m = vec3(&t, [0, 1, 2]);
+            fields.push(("mag", tables.len()));
+            tables.push(t);
+            Some(m)
+        }
+        None => None,
+    };
+    let quats = if given {
+        let Some(path) = &a.quats else {
+            bail!("--orientation given needs --quats (or qx,qy,qz,qw columns in --input)")
+        };
+        let t = table::read(path, "quaternions", "4", |c| c == 4)?;
+        let q = quat_rows(ctx, &t);
+        fields.extend([("quats", tables.len()), ("orientation", tables.len())]);
+        tables.push(t);
+        Some(q)
+    } else {
+        None
+    };
+    Ok(ImuInputs {
+        tables,
+        fields,
+        time: None,
+        gyro,
+        accel,
+        mag,
+        quats,
+    })
+}
+
+fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
+    let inputs: Vec<&std::path::Path> = [&a.input, &a.gyro, &a.accel, &a.mag, &a.quats]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
+    table::check_output(&a.out, &inputs)?;
+    let data = imu_inputs(ctx, &a)?;
+    let n = data.accel.len();
+    let dt = match (a.dt, &data.time) {
+        (Some(dt), _) => dt,
+        (None, Some(t)) if n >= 2 => {
+            let dt = (t[n - 1] - t[0]) / (n - 1) as f64;
+            for k in 1..n {
+                let step = t[k] - t[k - 1];
+                if !dt.is_finite() || dt <= 0.0 || (step - dt).abs() > 0.01 * dt {
+                    bail!(
+                        "{}: line {}: the time step {step} differs from the mean step {dt} by more than 1%; the pipeline needs a constant rate (give --dt to use one anyway)",
+                        data.tables[0].path.display(),
+                        k + 2
+                    );
+                }
+            }
+            dt
+        }
+        _ => bail!("give --dt SECONDS (no evenly spaced t column to read it from)"),
+    };
+    let frame = match a.frame {
+        EarthFrameArg::Enu => quatflux::imu::EarthFrame::Enu,
+        EarthFrameArg::Nwu => quatflux::imu::EarthFrame::Nwu,
+        EarthFrameArg::Ned => quatflux::imu::EarthFrame::Ned,
+    };
+    let initial = ctx.order.to_xyzw(parse_list::<4>("--initial", &a.initial)?);
+    let cfg = quatflux::imu::ImuConfig {
+        dt,
+        initial: DQuat::from_array(initial),
+        v0: DVec3::from_array(parse_list::<3>("--v0", &a.v0)?),
+        p0: DVec3::from_array(parse_list::<3>("--p0", &a.p0)?),
+        gravity: a.gravity,
+        frame,
+    };
+    let tables: Vec<(&str, &Table)> = data
+        .fields
+        .iter()
+        .map(|(f, i)| (*f, &data.tables[*i]))
+        .collect();
+    let place = |e: quatflux::Error| match e.field() {
+        Some("initial") => anyhow::anyhow!("--initial {}: {}", a.initial, e.detail()),
+        _ if tables.is_empty() => anyhow::anyhow!("{e}"),
+        _ => in_files(e, &tables),
+    };
+    // Rows of f64: q (user order), a, v, p, [m].
+    let rows: Vec<Vec<f64>> = match ctx.precision {
+        Precision::F64 => {
+            let q: Option<Vec<DQuat>> = data
+                .quats
+                .as_ref()
+                .map(|q| q.iter().map(|r| DQuat::from_array(*r)).collect());
+            let orientation = match &q {
+                Some(q) => quatflux::imu::Orientation::Given(&q[..]),
+                None => quatflux::imu::Orientation::Gyro,
+            };
+            let t = quatflux::imu::process_f64(
+                orientation,
+                &data.gyro,
+                &data.accel,
+                data.mag.as_deref(),
+                &cfg,
+            )
+            .map_err(place)?;
+            (0..n)
+                .map(|k| {
+                    let mut row = ctx.order.from_xyzw(t.orientation[k].to_array()).to_vec();
+                    for v in [t.accel[k], t.velocity[k], t.position[k]] {
+                        row.extend(v.to_array());
+                    }
+                    if let Some(m) = &t.mag {
+                        row.extend(m[k].to_array());
+                    }
+                    row
+                })
+                .collect()
+        }
+        Precision::F32 => {
+            let v32 = |v: &[DVec3]| v.iter().map(|x| x.as_vec3()).collect::<Vec<glam::Vec3>>();
+            let (gyro, accel) = (v32(&data.gyro), v32(&data.accel));
+            let mag = data.mag.as_deref().map(v32);
+            let q: Option<Vec<glam::Quat>> = data.quats.as_ref().map(|q| {
+                q.iter()
+                    .map(|r| glam::Quat::from_array(r.map(|x| x as f32)))
+                    .collect()
+            });
+            let orientation = match &q {
+                Some(q) => quatflux::imu::Orientation::Given(&q[..]),
+                None => quatflux::imu::Orientation::Gyro,
+            };
+            let engine = ctx
+                .engine
+                .as_ref()
+                .expect("an f32 engine is made before any command runs");
+            let t = match engine.gpu() {
+                Some(gpu) => gpu.imu(orientation, &gyro, &accel, mag.as_deref(), &cfg),
+                None => quatflux::imu::process(orientation, &gyro, &accel, mag.as_deref(), &cfg),
+            }
+            .map_err(place)?;
+            (0..n)
+                .map(|k| {
+                    let mut row: Vec<f64> = ctx
+                        .order
+                        .from_xyzw(t.orientation[k].to_array())
+                        .iter()
+                        .map(|x| *x as f64)
+                        .collect();
+                    for v in [t.accel[k], t.velocity[k], t.position[k]] {
+                        row.extend(v.to_array().map(|x| x as f64));
+                    }
+                    if let Some(m) = &t.mag {
+                        row.extend(m[k].to_array().map(|x| x as f64));
+                    }
+                    row
+                })
+                .collect()
+        }
+    };
+    let mut header_names = vec!["t".to_string()];
+    header_names.extend(ctx.quat_header());
+    header_names.extend(["ax", "ay", "az", "vx", "vy", "vz", "px", "py", "pz"].map(String::from));
+    if data.mag.is_some() {
+        header_names.extend(["mx", "my", "mz"].map(String::from));
+    }
+    table::write(&a.out, &header_names, n, |k, row| {
+        row.push(data.time.as_ref().map_or(k as f64 * dt, |t| t[k]));
+        row.extend_from_slice(&rows[k]);
+    })?;
+    ctx.note(format!(
+        "reprocessed {n} samples ({:?} frame, dt {dt} s) into {}",
+        frame,
         a.out.display()
     ));
     Ok(())

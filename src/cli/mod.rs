@@ -77,6 +77,17 @@ pub enum Command {
         gyro.csv: header then gx,gy,gz rows in rad/s, body frame."
     )]
     Integrate(IntegrateArgs),
+    /// Reprocess an IMU log: orientation, earth-frame acceleration (gravity removed), velocity and
+    /// position by the trapezoid rule, and the earth-frame magnetic field.
+    #[command(
+        after_help = "Examples:\n  quatflux imu --input log.csv --out track.csv --dt 0.005 --frame ned\n  \
+        quatflux imu --gyro g.csv --accel a.csv --mag m.csv --dt 0.01 --out track.csv --v0=-0.3,0,1\n\n\
+        log.csv: a header naming the columns t,gx,gy,gz,ax,ay,az[,mx,my,mz][,qx,qy,qz,qw] in any order\n\
+        (rad/s, m/s², any magnetometer unit); --columns maps other names (gx=GyroX,ax=AccX,…).\n\
+        The time step is --dt, or read from an evenly spaced t column. Output columns:\n\
+        t,qx,qy,qz,qw,ax,ay,az,vx,vy,vz,px,py,pz[,mx,my,mz] in the earth frame."
+    )]
+    Imu(ImuArgs),
     /// Convert between rotation forms: quat | matrix | rotvec | axis-angle | euler:SEQ.
     #[command(
         after_help = "Example:\n  quatflux convert --from euler:ZYX --to quat --degrees --input angles.csv --out q.csv\n\n\
@@ -144,6 +155,72 @@ pub struct IntegrateArgs {
     /// Initial orientation q_{−1} as x,y,z,w (w,x,y,z with --scalar-first).
     #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
     pub initial: String,
+}
+
+/// Where the IMU orientation comes from.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrientationArg {
+    /// Integrate the gyroscope from --initial.
+    Gyro,
+    /// Read qx,qy,qz,qw columns of the log, or --quats.
+    Given,
+}
+
+/// The earth frame of the results.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EarthFrameArg {
+    /// East, north, up.
+    Enu,
+    /// North, west, up.
+    Nwu,
+    /// North, east, down.
+    Ned,
+}
+
+#[derive(Args, Debug)]
+pub struct ImuArgs {
+    /// One CSV log holding all the sensor columns (see below).
+    #[arg(long, conflicts_with_all = ["gyro", "accel", "mag"])]
+    pub input: Option<PathBuf>,
+    /// Gyroscope CSV, gx,gy,gz rows (rad/s).
+    #[arg(long)]
+    pub gyro: Option<PathBuf>,
+    /// Accelerometer CSV, ax,ay,az rows (m/s², specific force).
+    #[arg(long)]
+    pub accel: Option<PathBuf>,
+    /// Magnetometer CSV, mx,my,mz rows.
+    #[arg(long)]
+    pub mag: Option<PathBuf>,
+    /// Orientations CSV (qx,qy,qz,qw rows) for --orientation given without --input.
+    #[arg(long)]
+    pub quats: Option<PathBuf>,
+    /// Sample period, seconds (default: from the log's t column).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where the orientation comes from.
+    #[arg(long, value_enum, default_value_t = OrientationArg::Gyro)]
+    pub orientation: OrientationArg,
+    /// Orientation before sample 0, x,y,z,w (w,x,y,z with --scalar-first).
+    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
+    pub initial: String,
+    /// Velocity at sample 0, x,y,z (m/s, earth frame).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub v0: String,
+    /// Position at sample 0, x,y,z (m, earth frame).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub p0: String,
+    /// Gravity, m/s².
+    #[arg(long, default_value_t = 9.80665)]
+    pub gravity: f64,
+    /// Earth frame of the results.
+    #[arg(long, value_enum, default_value_t = EarthFrameArg::Enu)]
+    pub frame: EarthFrameArg,
+    /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
+    #[arg(long, default_value = "")]
+    pub columns: String,
 }
 
 #[derive(Args, Debug)]
