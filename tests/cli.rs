@@ -546,3 +546,67 @@ fn imu_reprocesses_a_log_into_the_earth_frame() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!((table(&d.join("r.csv")).1[1][0] - 0.5).abs() < 1e-12);
 }
+
+#[test]
+fn bench_writes_checked_records_as_json() {
+    let d = dir("bench");
+    let json = d.join("bench.json");
+    let o = run(&[
+        "bench",
+        "--sizes",
+        "1024,4096",
+        "--reps",
+        "2",
+        "--ops",
+        "rotate_each,compose_each,integrate,imu",
+        "--backends",
+        "cpu",
+        "--json",
+        p(&json),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("copy bandwidth") && stdout.contains("rotate_each"),
+        "{stdout}"
+    );
+    let records: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let records = records.as_array().unwrap();
+    assert_eq!(records.len(), 2 * 4);
+    for r in records {
+        for key in [
+            "op",
+            "backend",
+            "adapter",
+            "n",
+            "median_s",
+            "elements_per_s",
+            "bytes_per_element",
+            "gb_per_s",
+            "copy_gb_per_s",
+        ] {
+            assert!(r.get(key).is_some(), "record lacks {key}: {r}");
+        }
+        let (n, median) = (r["n"].as_f64().unwrap(), r["median_s"].as_f64().unwrap());
+        assert!(
+            median > 0.0
+                && (r["elements_per_s"].as_f64().unwrap() - n / median).abs() < 1e-6 * n / median
+        );
+        assert!(r["copy_gb_per_s"].as_f64().unwrap() > 0.0);
+    }
+    let err = String::from_utf8_lossy(
+        &run(&[
+            "bench",
+            "--ops",
+            "nope",
+            "--backends",
+            "cpu",
+            "--sizes",
+            "16",
+        ])
+        .stderr,
+    )
+    .to_string();
+    assert!(err.contains("unknown operation \"nope\""), "{err}");
+}

@@ -157,7 +157,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         BackendArg::Gpu => quatflux::Backend::Gpu,
         BackendArg::Cpu => quatflux::Backend::Cpu,
     };
-    let computes = !matches!(cli.command, Command::Info);
+    let computes = !matches!(cli.command, Command::Info | Command::Bench(_));
     let engine = match cli.precision {
         Precision::F32 if computes => Some(quatflux::Engine::new(backend)?),
         Precision::F64 if computes && backend == quatflux::Backend::Gpu => {
@@ -186,6 +186,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Chain(a) => chain(&ctx, a)?,
         Command::Integrate(a) => integrate(&ctx, a)?,
         Command::Imu(a) => imu(&ctx, a)?,
+        Command::Bench(a) => super::bench::bench(&a)?,
         Command::Convert(a) => convert(&ctx, a)?,
         Command::Info => info(),
     }

@@ -1,5 +1,6 @@
 //! The `quatflux` command: options parsed once by clap, then one handler per subcommand.
 
+mod bench;
 mod commands;
 mod table;
 
@@ -95,6 +96,13 @@ pub enum Command {
         euler:SEQ 3 angles in sequence order (scipy naming: ZYX intrinsic, xyz extrinsic)."
     )]
     Convert(ConvertArgs),
+    /// Time the CPU and GPU engines side by side, with the ceilings measured by the same run.
+    #[command(
+        after_help = "Example:\n  quatflux bench --sizes 16384,1048576 --json bench.json\n\n\
+        Operations: rotate_each, rotate_all, compose_each, chain, euler_to_quat, quat_to_matrix, integrate, imu.\n\
+        Every timed result is checked against an f64 reference."
+    )]
+    Bench(BenchArgs),
     /// Show the engines this build has and the machine they run on.
     Info,
 }
@@ -221,6 +229,25 @@ pub struct ImuArgs {
     /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
     #[arg(long, default_value = "")]
     pub columns: String,
+}
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Operations, comma-separated, or `all`.
+    #[arg(long, default_value = "all")]
+    pub ops: String,
+    /// Backends, comma-separated: cpu, gpu (GPU rows are skipped, with a message, without an adapter).
+    #[arg(long, default_value = "cpu,gpu")]
+    pub backends: String,
+    /// Row counts, comma-separated.
+    #[arg(long, default_value = "1024,65536,1048576,4194304")]
+    pub sizes: String,
+    /// Timed runs per measurement (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+    /// Write the records as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
