@@ -248,6 +248,9 @@ pub struct BenchArgs {
     /// Write the records as JSON to this file.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Draw throughput against size (SVG) to this file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
