@@ -15,7 +15,7 @@ use serde::Serialize;
 
 use super::BenchArgs;
 use quatflux::cpu::{f32 as c32, f64 as c64};
-use quatflux::gpu::Gpu;
+use quatflux::gpu::{Gpu, Kernel};
 use quatflux::imu::{ImuConfig, Orientation};
 use quatflux::{AngleUnit, EulerSeq, Frame};
 
@@ -155,7 +155,10 @@ fn max_diff(got: &[f32], want: &[f64], quats: bool) -> f64 {
 /// output allocated once (so the timing holds no allocation or first-touch page faults), and the
 /// last output, flat, for the check (outside the timing).
 struct Op<'a> {
-    bytes: usize,
+    /// Bytes read and written per element.
+    bytes: (usize, usize),
+    /// The GPU kernel that does the work, for the kernel-only time (elementwise ones).
+    kernel: Option<(quatflux::gpu::Kernel, usize)>,
     quats: bool,
     tolerance: f64,
     reference: Vec<f64>,
@@ -199,7 +202,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let o_run = out(n, Vec3::ZERO);
             let output = output_of(&o_run);
             Op {
-                bytes: 40,
+                bytes: (28, 12),
+                kernel: Some((Kernel::RotateEach, 1)),
                 quats: false,
                 tolerance: 1e-5,
                 reference: flat64(&r),
@@ -220,7 +224,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let o_run = out(n, Vec3::ZERO);
             let output = output_of(&o_run);
             Op {
-                bytes: 24,
+                bytes: (12, 12),
+                kernel: Some((Kernel::RotateAll, 1)),
                 quats: false,
                 tolerance: 1e-5,
                 reference: flat64(&r),
@@ -242,7 +247,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let o_run = out(n, Quat::IDENTITY);
             let output = output_of(&o_run);
             Op {
-                bytes: 48,
+                bytes: (32, 16),
+                kernel: Some((Kernel::ComposeEach, 1)),
                 quats: true,
                 tolerance: 1e-5,
                 reference: flat64(&r),
@@ -265,7 +271,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let o_run = out(rows, Quat::IDENTITY);
             let output = output_of(&o_run);
             Op {
-                bytes: 20, // per input quaternion: 16 read, 16/4 written
+                bytes: (16, 4),
+                kernel: Some((Kernel::Chain, 4)),
                 quats: true,
                 tolerance: 1e-5,
                 reference: flat64(&r),
@@ -287,7 +294,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let o_run = out(n, Quat::IDENTITY);
             let output = output_of(&o_run);
             Op {
-                bytes: 28,
+                bytes: (12, 16),
+                kernel: Some((Kernel::EulerToQuat, 1)),
                 quats: true,
                 tolerance: 2e-5,
                 reference: flat64(&r),
@@ -308,7 +316,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let o_run = out(n, Mat3::IDENTITY);
             let output = output_of(&o_run);
             Op {
-                bytes: 52,
+                bytes: (16, 36),
+                kernel: Some((Kernel::QuatToMatrix, 1)),
                 quats: false,
                 tolerance: 1e-5,
                 reference: flat64(&r),
@@ -332,7 +341,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let output = output_of(&o_run);
             let scratch = out(n, Quat::IDENTITY);
             Op {
-                bytes: 28, // 12 B of rates in, 16 B of orientation out
+                bytes: (12, 16),
+                kernel: None,
                 quats: true,
                 tolerance: 2e-2, // f32 drift over up to millions of steps of random rates
                 reference: flat64(&r),
@@ -361,7 +371,8 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             let last = out(0, Quat::IDENTITY);
             let output = output_of(&last);
             Op {
-                bytes: 64, // 24 B in, 40 B out (q, a, v, p)
+                bytes: (24, 40),
+                kernel: None,
                 quats: true,
                 tolerance: 2e-2,
                 reference: flat64(&r.orientation),
@@ -590,17 +601,27 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                     worst = worst.max(check(&(op.output)())?);
                 }
                 let median_s = median(times);
-                let gb = (n * op.bytes) as f64 / median_s / 1e9;
+                let bytes = op.bytes.0 + op.bytes.1;
+                let gb = (n * bytes) as f64 / median_s / 1e9;
                 let (ceiling, ceiling_gb) = match (backend, ceilings) {
                     ("gpu", Some((_, transfer))) => ("host<->device transfer", transfer),
                     _ => ("host copy", copy),
                 };
-                // Kernel-only time with the data resident: measured for rotate_each.
-                let kernel_s = match (device, name) {
-                    (Some(g), "rotate_each") => {
-                        Some(g.measure_rotate_each_resident(n, 10)?.seconds)
+                // The GPU time split, each part measured alone in this run: the upload of the
+                // inputs, the kernel with its data resident (elementwise kernels), the readback.
+                let (upload_s, kernel_s, readback_s) = match device {
+                    Some(g) => {
+                        let kernel = match op.kernel {
+                            Some((kernel, k)) => {
+                                Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds)
+                            }
+                            None => None,
+                        };
+                        let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
+                        let down = g.measure_readback((n * op.bytes.1) as u64, 3)?.seconds;
+                        (Some(up), kernel, Some(down))
                     }
-                    _ => None,
+                    None => (None, None, None),
                 };
                 let record = Record {
                     op: name.to_string(),
@@ -609,14 +630,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                     n,
                     median_s,
                     elements_per_s: n as f64 / median_s,
-                    bytes_per_element: op.bytes,
+                    bytes_per_element: bytes,
                     gb_per_s: gb,
                     copy_gb_per_s: copy,
                     ceiling,
                     fraction_of_ceiling: gb / ceiling_gb,
-                    upload_s: None,
+                    upload_s,
                     kernel_s,
-                    readback_s: None,
+                    readback_s,
                     device_copy_gb_per_s: device.and(ceilings.map(|c| c.0)),
                     transfer_gb_per_s: device.and(ceilings.map(|c| c.1)),
                 };
@@ -629,10 +650,15 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                     record.elements_per_s,
                     gb,
                     100.0 * record.fraction_of_ceiling,
-                    kernel_s.map_or(String::new(), |k| format!(
-                        ", kernel alone {:.3} ms",
-                        k * 1e3
-                    ))
+                    match (upload_s, readback_s) {
+                        (Some(u), Some(r)) => format!(
+                            "; upload {:.3} ms, kernel {}, readback {:.3} ms",
+                            u * 1e3,
+                            kernel_s.map_or("n/a".to_string(), |k| format!("{:.3} ms", k * 1e3)),
+                            r * 1e3
+                        ),
+                        _ => String::new(),
+                    }
                 );
                 records.push(record);
             }

@@ -121,6 +121,200 @@ impl Gpu {
         })
     }
 
+    /// Upload alone: `bytes` written to a device buffer through the staging belt the engine uses,
+    /// from submit to completion. Bytes counted once (host → device).
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails.
+    pub fn measure_upload(&self, bytes: u64, reps: u32) -> Result<Measured> {
+        let bytes = bytes.clamp(4, self.report.max_binding).next_multiple_of(4);
+        let target = self.buffer(
+            bytes,
+            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        );
+        let host = vec![0x3cu8; bytes as usize];
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        let mut once = || -> Result<f64> {
+            let start = Instant::now();
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            let size = wgpu::BufferSize::new(bytes).expect("at least 4 bytes");
+            pool.belt
+                .write_buffer(&mut encoder, &target, 0, size)
+                .copy_from_slice(&host);
+            pool.belt.finish();
+            let index = self.queue.submit([encoder.finish()]);
+            pool.belt.recall();
+            self.wait(index)?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        once()?;
+        let total: f64 = (0..reps.max(1)).map(|_| once()).sum::<Result<f64>>()?;
+        Ok(Measured {
+            seconds: total / reps.max(1) as f64,
+            bytes,
+        })
+    }
+
+    /// Readback alone: `bytes` copied from a device buffer into a mapped readback buffer and out
+    /// into host memory, as the engine reads its results. Bytes counted once (device → host).
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails.
+    pub fn measure_readback(&self, bytes: u64, reps: u32) -> Result<Measured> {
+        let bytes = bytes.clamp(4, self.report.max_binding).next_multiple_of(4);
+        let source = self.buffer(
+            bytes,
+            wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+        );
+        let readback = self.buffer(
+            bytes,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        self.queue
+            .write_buffer(&source, 0, &vec![0x5au8; bytes as usize]);
+        let mut host = vec![0u8; bytes as usize];
+        let mut once = || -> Result<f64> {
+            let start = Instant::now();
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            encoder.copy_buffer_to_buffer(&source, 0, &readback, 0, bytes);
+            let index = self.queue.submit([encoder.finish()]);
+            let slice = readback.slice(..);
+            slice.map_async(wgpu::MapMode::Read, |_| {});
+            self.wait(index)?;
+            host.copy_from_slice(
+                &slice
+                    .get_mapped_range()
+                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?,
+            );
+            readback.unmap();
+            Ok(start.elapsed().as_secs_f64())
+        };
+        once()?;
+        let total: f64 = (0..reps.max(1)).map(|_| once()).sum::<Result<f64>>()?;
+        if host.iter().any(|b| *b != 0x5a) {
+            return Err(Error::Gpu(
+                "readback measurement read different bytes".into(),
+            ));
+        }
+        Ok(Measured {
+            seconds: total / reps.max(1) as f64,
+            bytes,
+        })
+    }
+
+    /// Any elementwise kernel with its data resident on the device: `rows` rows (capped to one
+    /// binding) of valid inputs (every float 0.5: unit quaternions, small vectors and angles),
+    /// `reps` dispatches in one submission; `k` is the chain length for [`Kernel::Chain`].
+    /// Returns seconds per dispatch and the kernel's bytes read + written.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails, or for a scan kernel (not elementwise).
+    pub fn measure_kernel(
+        &self,
+        kernel: Kernel,
+        rows: usize,
+        k: usize,
+        reps: u32,
+    ) -> Result<Measured> {
+        let (a_row, b_row, out_row) = match kernel {
+            Kernel::RotateEach => (16, 12, 12),
+            Kernel::RotateAll | Kernel::ImuEarth => {
+                (12, 16 * (kernel == Kernel::ImuEarth) as usize, 12)
+            }
+            Kernel::ComposeEach => (16, 16, 16),
+            Kernel::Chain => (16 * k.max(1), 0, 16),
+            Kernel::GyroToDelta | Kernel::RotvecToQuat | Kernel::EulerToQuat => (12, 0, 16),
+            Kernel::Normalize
+            | Kernel::QuatToAxisAngle
+            | Kernel::AxisAngleToQuat
+            | Kernel::QuatToEuler => (16, 0, 16),
+            Kernel::QuatToMatrix => (16, 0, 36),
+            Kernel::MatrixToQuat => (36, 0, 16),
+            Kernel::QuatToRotvec => (16, 0, 12),
+            _ => {
+                return Err(Error::Gpu(format!(
+                    "{} is not an elementwise kernel",
+                    kernel.file()
+                )));
+            }
+        };
+        let widest = a_row.max(b_row).max(out_row) as u64;
+        let rows = rows.clamp(1, (self.report.max_binding / widest) as usize);
+        let storage = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC;
+        let half = |row: usize| vec![0.5f32; (rows * row).max(4) / 4];
+        let a = self.buffer(((rows * a_row) as u64).max(16), storage);
+        let b = self.buffer(((rows * b_row) as u64).max(16), storage);
+        let out = self.buffer(((rows * out_row) as u64).max(16), storage);
+        let status = self.buffer(16, storage);
+        let params = self.buffer(
+            std::mem::size_of::<Params>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        self.queue
+            .write_buffer(&a, 0, bytemuck::cast_slice(&half(a_row)));
+        if b_row > 0 {
+            self.queue
+                .write_buffer(&b, 0, bytemuck::cast_slice(&half(b_row)));
+        }
+        let m = [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+        ];
+        let p = Params {
+            n: rows as u32,
+            k: k as u32,
+            s0: 1.0,
+            s1: 1e-4,
+            m,
+            ..Default::default()
+        };
+        self.queue.write_buffer(&params, 0, bytemuck::bytes_of(&p));
+        self.queue
+            .write_buffer(&status, 0, bytemuck::bytes_of(&Status::INITIAL));
+        let entries: Vec<wgpu::BindGroupEntry<'_>> = [&params, &a, &b, &out, &status]
+            .iter()
+            .enumerate()
+            .map(|(i, buf)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: buf.as_entire_binding(),
+            })
+            .collect();
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("measure"),
+            layout: &self.layout,
+            entries: &entries,
+        });
+        let groups = (rows as u32)
+            .div_ceil(WORKGROUP)
+            .clamp(1, self.report.max_workgroups.clamp(1, 65_535));
+        let run = |reps: u32| -> Result<f64> {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_compute_pass(&Default::default());
+                pass.set_pipeline(self.pipeline(kernel));
+                pass.set_bind_group(0, &bind_group, &[]);
+                for _ in 0..reps {
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+            }
+            let start = Instant::now();
+            let index = self.queue.submit([encoder.finish()]);
+            self.wait(index)?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        run(1)?;
+        let reps = reps.max(1);
+        Ok(Measured {
+            seconds: run(reps)? / reps as f64,
+            bytes: (rows * (a_row + b_row + out_row)) as u64,
+        })
+    }
+
     /// `rotate_each` with its data resident on the device: `n` rows (capped so that every buffer
     /// fits one binding) uploaded once, then `reps` dispatches in one submission. Counts the
     /// kernel's bytes read + written (16 + 12 in, 12 out per row).
