@@ -1,0 +1,205 @@
+//! Products and conversions, f32: `compose_each`, `chain` (rows of 4), `euler_to_quat` (ZYX),
+//! `quat_to_matrix`, at sizes 2^10 … 2^22 (QUATFLUX_BENCH_SIZES overrides, e.g. "1024,16777216";
+//! 1,024 only when run as a test). Series, side by side in one run:
+//!
+//! - `cpu_naive`: the plain single-threaded glam loop a user would write (`a * b`,
+//!   `Quat::from_euler`, `Mat3::from_quat`);
+//! - `cpu`: the engine's CPU path (multi-threaded, validated);
+//! - `gpu_kernel`: the GPU kernel alone, data resident on the device (many dispatches between two
+//!   synchronizations; the time reported is the GPU's per dispatch);
+//! - `gpu_end_to_end`: upload + compute + readback into the caller's slice.
+//!
+//! GPU series are skipped, with a message, when there is no adapter. Throughput in elements.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, Throughput};
+use glam::{EulerRot, Mat3, Quat, Vec3};
+use quatflux::cpu::f32 as c32;
+use quatflux::gpu::{Gpu, Kernel};
+use quatflux::{AngleUnit, EulerSeq};
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+
+fn sizes() -> Vec<usize> {
+    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
+        return list
+            .split(',')
+            .filter_map(|s| s.trim().parse().ok())
+            .collect();
+    }
+    if std::env::args().any(|a| a == "--bench") {
+        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22]
+    } else {
+        vec![1 << 10]
+    }
+}
+
+fn quats(n: usize, seed: u64) -> Vec<Quat> {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut g = || rng.sample::<f32, _>(StandardNormal);
+    (0..n)
+        .map(|_| Quat::from_xyzw(g(), g(), g(), g()).normalize())
+        .collect()
+}
+
+fn bench(c: &mut Criterion) {
+    let gpu = match Gpu::new(Default::default()) {
+        Ok(g) => {
+            eprintln!("GPU series on: {}", g.adapter());
+            Some(g)
+        }
+        Err(e) => {
+            eprintln!("GPU series SKIPPED: {e}");
+            None
+        }
+    };
+    let zyx: EulerSeq = "ZYX".parse().unwrap();
+    for n in sizes() {
+        let (a, b) = (quats(n, 1), quats(n, 2));
+        let angles: Vec<Vec3> = b.iter().map(|q| Vec3::new(q.x, q.y, q.z) * 3.0).collect();
+        let (mut oq, mut om) = (vec![Quat::IDENTITY; n], vec![Mat3::IDENTITY; n]);
+        let mut chains = vec![Quat::IDENTITY; n / 4];
+        let kernel_time = |kernel: Kernel, rows: usize, k: usize| {
+            move |iters: u64, gpu: &Gpu| {
+                Duration::from_secs_f64(
+                    gpu.measure_kernel(kernel, rows, k, iters as u32)
+                        .unwrap()
+                        .seconds
+                        * iters as f64,
+                )
+            }
+        };
+
+        let mut g = c.benchmark_group("compose_each");
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::new("cpu_naive", n), |bn| {
+            bn.iter(|| {
+                for ((x, y), o) in a.iter().zip(&b).zip(oq.iter_mut()) {
+                    *o = *x * *y;
+                }
+                black_box(&oq);
+            })
+        });
+        g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+            bn.iter(|| c32::compose_each(&a, &b, &mut oq).unwrap())
+        });
+        if let Some(gpu) = &gpu {
+            let t = kernel_time(Kernel::ComposeEach, n, 1);
+            g.bench_function(BenchmarkId::new("gpu_kernel", n), |bn| {
+                bn.iter_custom(|iters| t(iters, gpu))
+            });
+            g.bench_function(BenchmarkId::new("gpu_end_to_end", n), |bn| {
+                bn.iter(|| gpu.compose_each(&a, &b, &mut oq).unwrap())
+            });
+        }
+        g.finish();
+
+        let mut g = c.benchmark_group("chain");
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::new("cpu_naive", n), |bn| {
+            bn.iter(|| {
+                for (row, o) in a.chunks_exact(4).zip(chains.iter_mut()) {
+                    *o = row[3] * row[2] * row[1] * row[0];
+                }
+                black_box(&chains);
+            })
+        });
+        g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+            bn.iter(|| c32::chain(&a[..n / 4 * 4], 4, &mut chains).unwrap())
+        });
+        if let Some(gpu) = &gpu {
+            let t = kernel_time(Kernel::Chain, n / 4, 4);
+            g.bench_function(BenchmarkId::new("gpu_kernel", n), |bn| {
+                bn.iter_custom(|iters| t(iters, gpu))
+            });
+            g.bench_function(BenchmarkId::new("gpu_end_to_end", n), |bn| {
+                bn.iter(|| gpu.chain(&a[..n / 4 * 4], 4, &mut chains).unwrap())
+            });
+        }
+        g.finish();
+
+        let mut g = c.benchmark_group("euler_to_quat");
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::new("cpu_naive", n), |bn| {
+            bn.iter(|| {
+                for (e, o) in angles.iter().zip(oq.iter_mut()) {
+                    *o = Quat::from_euler(EulerRot::ZYX, e.x, e.y, e.z);
+                }
+                black_box(&oq);
+            })
+        });
+        g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+            bn.iter(|| c32::euler_to_quat(&angles, zyx, AngleUnit::Radians, &mut oq).unwrap())
+        });
+        if let Some(gpu) = &gpu {
+            let t = kernel_time(Kernel::EulerToQuat, n, 1);
+            g.bench_function(BenchmarkId::new("gpu_kernel", n), |bn| {
+                bn.iter_custom(|iters| t(iters, gpu))
+            });
+            g.bench_function(BenchmarkId::new("gpu_end_to_end", n), |bn| {
+                bn.iter(|| {
+                    gpu.euler_to_quat(&angles, zyx, AngleUnit::Radians, &mut oq)
+                        .unwrap()
+                })
+            });
+        }
+        g.finish();
+
+        let mut g = c.benchmark_group("quat_to_matrix");
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::new("cpu_naive", n), |bn| {
+            bn.iter(|| {
+                for (q, o) in a.iter().zip(om.iter_mut()) {
+                    *o = Mat3::from_quat(*q);
+                }
+                black_box(&om);
+            })
+        });
+        g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+            bn.iter(|| c32::quat_to_matrix(&a, &mut om).unwrap())
+        });
+        if let Some(gpu) = &gpu {
+            let t = kernel_time(Kernel::QuatToMatrix, n, 1);
+            g.bench_function(BenchmarkId::new("gpu_kernel", n), |bn| {
+                bn.iter_custom(|iters| t(iters, gpu))
+            });
+            g.bench_function(BenchmarkId::new("gpu_end_to_end", n), |bn| {
+                bn.iter(|| gpu.quat_to_matrix(&a, &mut om).unwrap())
+            });
+        }
+        g.finish();
+
+        // The results are checked once per size: a wrong fast answer is not a result.
+        c32::quat_to_matrix(&a, &mut om).unwrap();
+        for (q, m) in a.iter().zip(&om) {
+            assert!(m.abs_diff_eq(Mat3::from_quat(*q), 1e-5));
+        }
+        if let Some(gpu) = &gpu {
+            gpu.compose_each(&a, &b, &mut oq).unwrap();
+            for ((x, y), o) in a.iter().zip(&b).zip(&oq) {
+                assert!((*x * *y - *o).length() < 1e-5);
+            }
+        }
+    }
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    bench(&mut c);
+    c.final_summary();
+}
