@@ -310,23 +310,8 @@ impl Gpu {
             let index = self.queue.submit([encoder.finish()]);
             belt.recall();
             let slice = readback.slice(..16 + 64 * r);
-            let (tx, rx) = std::sync::mpsc::channel();
-            slice.map_async(wgpu::MapMode::Read, move |res| {
-                let _ = tx.send(res);
-            });
-            self.device
-                .poll(wgpu::PollType::Wait {
-                    submission_index: Some(index),
-                    timeout: None,
-                })
-                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
-            rx.recv()
-                .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
             {
-                let view = slice
-                    .get_mapped_range()
-                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
+                let view = self.map_read(slice, index)?;
                 let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
                 flagged |= st.first_bad != u32::MAX;
                 let (q_bytes, rest) = view[16..].split_at(16 * rows);

@@ -95,13 +95,7 @@ impl Gpu {
             encoder.copy_buffer_to_buffer(&device_buf, 0, &readback, 0, bytes);
             let index = self.queue.submit([encoder.finish()]);
             let slice = readback.slice(..);
-            slice.map_async(wgpu::MapMode::Read, |_| {});
-            self.wait(index)?;
-            back.copy_from_slice(
-                &slice
-                    .get_mapped_range()
-                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?,
-            );
+            back.copy_from_slice(&self.map_read(slice, index)?);
             readback.unmap();
             Ok(start.elapsed().as_secs_f64())
         };
@@ -181,13 +175,7 @@ impl Gpu {
             encoder.copy_buffer_to_buffer(&source, 0, &readback, 0, bytes);
             let index = self.queue.submit([encoder.finish()]);
             let slice = readback.slice(..);
-            slice.map_async(wgpu::MapMode::Read, |_| {});
-            self.wait(index)?;
-            host.copy_from_slice(
-                &slice
-                    .get_mapped_range()
-                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?,
-            );
+            host.copy_from_slice(&self.map_read(slice, index)?);
             readback.unmap();
             Ok(start.elapsed().as_secs_f64())
         };
@@ -403,14 +391,7 @@ impl Gpu {
         encoder.copy_buffer_to_buffer(&out, 0, &readback, 0, 12 * n as u64);
         let index = self.queue.submit([encoder.finish()]);
         let slice = readback.slice(..);
-        slice.map_async(wgpu::MapMode::Read, |_| {});
-        self.wait(index)?;
-        let got: Vec<glam::Vec3> = bytemuck::cast_slice(
-            &slice
-                .get_mapped_range()
-                .map_err(|e| Error::Gpu(e.to_string()))?,
-        )
-        .to_vec();
+        let got: Vec<glam::Vec3> = bytemuck::cast_slice(&self.map_read(slice, index)?).to_vec();
         readback.unmap();
         let mut want = vec![glam::Vec3::ZERO; n];
         crate::cpu::f32::rotate_each(&quats, &vectors, &mut want)?;

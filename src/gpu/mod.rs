@@ -408,6 +408,31 @@ impl Gpu {
         }
     }
 
+    /// Maps `slice` for reading once submission `index` has completed, and returns its view.
+    pub(super) fn map_read(
+        &self,
+        slice: wgpu::BufferSlice<'_>,
+        index: wgpu::SubmissionIndex,
+    ) -> Result<wgpu::BufferView> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("readback callback never ran".into()))?
+            .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+        self.device_error()?;
+        slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading back: {e}")))
+    }
+
     fn device_error(&self) -> Result<()> {
         match self
             .device_error
@@ -468,23 +493,8 @@ impl Gpu {
             };
             let bytes = (rows * job.out_row) as u64;
             let slice = set.readback.slice(..16 + bytes);
-            let (tx, rx) = std::sync::mpsc::channel();
-            slice.map_async(wgpu::MapMode::Read, move |r| {
-                let _ = tx.send(r);
-            });
-            self.device
-                .poll(wgpu::PollType::Wait {
-                    submission_index: Some(index),
-                    timeout: None,
-                })
-                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
-            rx.recv()
-                .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
             {
-                let view = slice
-                    .get_mapped_range()
-                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
+                let view = self.map_read(slice, index)?;
                 let status: Status = bytemuck::pod_read_unaligned(&view[..16]);
                 if status.first_bad != u32::MAX && report.first_bad.is_none() {
                     report.first_bad = Some(first + status.first_bad as usize);

@@ -10,7 +10,7 @@ use super::kernels::{Kernel, Params, Status};
 use super::{Gpu, WORKGROUP};
 use crate::convention::Frame;
 use crate::cpu::f32 as cpu;
-use crate::error::{Error, Result, check_len};
+use crate::error::{Result, check_len};
 
 /// Elements per thread (`ITEMS` in shaders/scan_common.wgsl).
 const SCAN_ITEMS: usize = 8;
@@ -229,23 +229,8 @@ impl Gpu {
             let index = self.queue.submit([encoder.finish()]);
             belt.recall();
             let slice = bufs.readback.slice(..16 + 16 * rows as u64);
-            let (tx, rx) = std::sync::mpsc::channel();
-            slice.map_async(wgpu::MapMode::Read, move |r| {
-                let _ = tx.send(r);
-            });
-            self.device
-                .poll(wgpu::PollType::Wait {
-                    submission_index: Some(index),
-                    timeout: None,
-                })
-                .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
-            rx.recv()
-                .map_err(|_| Error::Gpu("readback callback never ran".into()))?
-                .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
             let first_bad = {
-                let view = slice
-                    .get_mapped_range()
-                    .map_err(|e| Error::Gpu(format!("reading back: {e}")))?;
+                let view = self.map_read(slice, index)?;
                 let status: Status = bytemuck::pod_read_unaligned(&view[..16]);
                 bytemuck::cast_slice_mut::<Quat, u8>(&mut out[start..start + rows])
                     .copy_from_slice(&view[16..]);
