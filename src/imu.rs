@@ -182,45 +182,76 @@ fn rename(e: Error, from: &'static str, to: &'static str) -> Error {
     }
 }
 
-/// A prefix sum in parallel blocks, in f64: `y_0 = y0`, `y_k = y_{k−1} + term(k)` for k ≥ 1.
-/// Block totals first, then the carries in order, then every block from its carry.
-fn prefix_sum(n: usize, y0: DVec3, term: impl Fn(usize) -> DVec3 + Sync) -> Vec<DVec3> {
-    const BLOCK: usize = 1 << 14;
-    let totals: Vec<DVec3> = (0..n.div_ceil(BLOCK))
+/// Rows per block of the fused trapezoid integration (fixed: results do not depend on threads).
+const SUM_BLOCK: usize = 1 << 14;
+
+/// Subtracts gravity from the earth-frame acceleration and integrates it twice by the trapezoid
+/// rule, in two parallel passes with f64 accumulation: pass 1 subtracts g and reduces each block
+/// to the sums the carries need; the carries are chained in order; pass 2 sweeps v and p.
+///
+/// With `v_k = V + L_k` inside a block (V the velocity before it, L the block's own running sum
+/// of terms), the block adds `m·V·dt + Σ (L_{k−1} + L_k)·dt/2` to the position (m terms): so
+/// both carries follow from per-block sums alone.
+fn remove_gravity_and_integrate(
+    a: &mut [Vec3],
+    g: Vec3,
+    cfg: &ImuConfig,
+) -> (Vec<Vec3>, Vec<Vec3>) {
+    let n = a.len();
+    let half = 0.5 * cfg.dt;
+    a.par_chunks_mut(SUM_BLOCK)
+        .for_each(|block| block.iter_mut().for_each(|x| *x -= g));
+    let a = &*a;
+    // Pass 1: per block, Σ term (velocity increase), Σ (L_{k−1} + L_k)·dt/2, and the term count.
+    let sums: Vec<(DVec3, DVec3, f64)> = (0..n.div_ceil(SUM_BLOCK))
         .into_par_iter()
         .map(|b| {
-            ((b * BLOCK).max(1)..((b + 1) * BLOCK).min(n))
-                .map(&term)
-                .sum()
+            let (mut l, mut sl, mut m) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+            for k in (b * SUM_BLOCK).max(1)..((b + 1) * SUM_BLOCK).min(n) {
+                let next = l + (a[k - 1].as_dvec3() + a[k].as_dvec3()) * half;
+                sl += (l + next) * half;
+                l = next;
+                m += 1.0;
+            }
+            (l, sl, m)
         })
         .collect();
-    let mut carry = y0;
-    let carries: Vec<DVec3> = totals
+    // The carries: velocity and position before each block.
+    let (mut v, mut p) = (cfg.v0, cfg.p0);
+    let carries: Vec<(DVec3, DVec3)> = sums
         .iter()
-        .map(|t| {
-            let c = carry;
-            carry += *t;
+        .map(|(sa, sl, m)| {
+            let c = (v, p);
+            p += v * (m * cfg.dt) + *sl;
+            v += *sa;
             c
         })
         .collect();
-    let mut y = vec![DVec3::ZERO; n];
-    y.par_chunks_mut(BLOCK)
+    // Pass 2: every v and p from its block's carry.
+    let (mut velocity, mut position) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
+    velocity
+        .par_chunks_mut(SUM_BLOCK)
+        .zip(position.par_chunks_mut(SUM_BLOCK))
         .zip(carries)
         .enumerate()
-        .for_each(|(b, (out, mut acc))| {
-            for (i, o) in out.iter_mut().enumerate() {
-                let k = b * BLOCK + i;
+        .for_each(|(b, ((vo, po), (mut v, mut p)))| {
+            for (i, (vo, po)) in vo.iter_mut().zip(po.iter_mut()).enumerate() {
+                let k = b * SUM_BLOCK + i;
                 if k > 0 {
-                    acc += term(k);
+                    let next = v + (a[k - 1].as_dvec3() + a[k].as_dvec3()) * half;
+                    p += (v + next) * half;
+                    v = next;
                 }
-                *o = acc;
+                *vo = v.as_vec3();
+                *po = p.as_vec3();
             }
         });
-    y
+    (velocity, position)
 }
 
-/// The fast f32 pipeline: the parallel gyro scan, the parallel rotation, and the trapezoid sums
-/// as parallel blocked prefix sums accumulated in f64. The same contract as [`process_f64`].
+/// The fast f32 pipeline: the parallel gyro scan, the parallel rotation, then gravity removal and
+/// both trapezoid sums fused into two parallel passes accumulated in f64. The same contract as
+/// [`process_f64`].
 ///
 /// # Errors
 /// As [`process_f64`].
@@ -249,16 +280,7 @@ pub fn process(
     let mut a = vec![Vec3::ZERO; n];
     c32::to_fixed_basis(&q, accel, &mut a).map_err(|e| rename(e, "vectors", "accel"))?;
     let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
-    a.par_iter_mut().for_each(|x| *x -= g);
-    // Trapezoid sums in f64: f32 sums lose position over long recordings.
-    let half = 0.5 * cfg.dt;
-    let v64 = prefix_sum(n, cfg.v0, |k| {
-        (a[k - 1].as_dvec3() + a[k].as_dvec3()) * half
-    });
-    let velocity: Vec<Vec3> = v64.par_iter().map(|v| v.as_vec3()).collect();
-    // Position from the f64 velocities, so the rounding of v to f32 does not accumulate.
-    let p64 = prefix_sum(n, cfg.p0, |k| (v64[k - 1] + v64[k]) * half);
-    let position: Vec<Vec3> = p64.par_iter().map(|p| p.as_vec3()).collect();
+    let (velocity, position) = remove_gravity_and_integrate(&mut a, g, cfg);
     let mag = match mag {
         Some(m) => {
             check_len("mag", m.len(), "accel", n)?;
