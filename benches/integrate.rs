@@ -5,7 +5,10 @@
 //!   the latency-bound baseline a scan has to beat;
 //! - `cpu_naive`: a sequential glam chain a user would write, `q = (q * dq).normalize()`, one thread;
 //! - `cpu_sequential`: `prefix_product_sequential` (the reference loop, validated);
-//! - `cpu`: `prefix_product` (blocks of independent lanes on every core, then the carries).
+//! - `cpu`: `prefix_product` (blocks of independent lanes on every core, then the carries);
+//! - `gpu_end_to_end`: `Gpu::prefix_product` (upload, the three scan passes, readback), skipped
+//!   with a message when there is no adapter. (No `gpu_kernel` series: the scan is three
+//!   dispatches per chunk, timed together here.)
 //!
 //! Throughput is in elements (increments integrated per second).
 
@@ -107,6 +110,35 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    match quatflux::gpu::Gpu::new(Default::default()) {
+        Ok(gpu) => {
+            eprintln!("gpu_end_to_end on: {}", gpu.adapter());
+            let mut got = vec![Quat::IDENTITY; n];
+            gpu.prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut got)
+                .unwrap();
+            let worst = got
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| a.angle_between(*b))
+                .fold(0.0, f32::max);
+            assert!(
+                worst < 1e-2,
+                "the GPU scan drifted {worst} rad from the naive chain"
+            );
+            g.bench_function("gpu_end_to_end", |b| {
+                b.iter(|| {
+                    gpu.prefix_product(
+                        black_box(&dq),
+                        Quat::IDENTITY,
+                        Frame::Body,
+                        black_box(&mut got),
+                    )
+                    .unwrap()
+                })
+            });
+        }
+        Err(e) => eprintln!("gpu_end_to_end SKIPPED: {e}"),
+    }
     g.finish();
 }
 
