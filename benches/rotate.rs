@@ -5,6 +5,8 @@
 //! - `cpu_naive`: the fair baseline a user would write, one thread, `out[i] = q[i] * v[i]` with
 //!   glam over `Vec<Quat>` and `Vec<Vec3>` into a preallocated `Vec<Vec3>`.
 //! - `cpu`: `quatflux::cpu::f32::rotate_each` (multi-threaded, vectorized, validated);
+//! - `gpu_kernel`: the rotate_each kernel alone, its data resident on the device (at most one
+//!   binding of rows);
 //! - `gpu_end_to_end`: `quatflux::gpu::Gpu::rotate_each` on the adapter `Gpu::new` chooses
 //!   (`WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick another): upload, compute and readback of every
 //!   chunk, into the caller's slice. Skipped, with a message, when there is no adapter.
@@ -119,6 +121,15 @@ fn bench(c: &mut Criterion) -> Option<GpuCeilings> {
                 "GPU rotate_each disagrees with glam by {worst}"
             );
             eprintln!("gpu_end_to_end adapter: {}", gpu.adapter());
+            // The kernel alone, data resident: many dispatches between two synchronizations.
+            g.bench_function("gpu_kernel", |b| {
+                b.iter_custom(|iters| {
+                    let m = gpu
+                        .measure_kernel(quatflux::gpu::Kernel::RotateEach, n, 1, iters as u32)
+                        .unwrap();
+                    Duration::from_secs_f64(m.seconds * iters as f64)
+                })
+            });
             g.bench_function("gpu_end_to_end", |b| {
                 b.iter(|| {
                     gpu.rotate_each(black_box(&q), black_box(&v), black_box(&mut got))
