@@ -6,7 +6,7 @@
 //!   glam over `Vec<Quat>` and `Vec<Vec3>` into a preallocated `Vec<Vec3>`.
 //! - `cpu`: `quatflux::cpu::f32::rotate_each` (multi-threaded, vectorized, validated);
 //! - `gpu_kernel`: the rotate_each kernel alone, its data resident on the device (at most one
-//!   binding of rows);
+//!   binding of rows, the time scaled to N rows);
 //! - `gpu_end_to_end`: `quatflux::gpu::Gpu::rotate_each` on the adapter `Gpu::new` chooses
 //!   (`WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick another): upload, compute and readback of every
 //!   chunk, into the caller's slice. Skipped, with a message, when there is no adapter.
@@ -127,7 +127,9 @@ fn bench(c: &mut Criterion) -> Option<GpuCeilings> {
                     let m = gpu
                         .measure_kernel(quatflux::gpu::Kernel::RotateEach, n, 1, iters as u32)
                         .unwrap();
-                    Duration::from_secs_f64(m.seconds * iters as f64)
+                    // At most one binding of rows fits: scale the time to n rows (it is linear in rows).
+                    let rows = (m.bytes / 40) as f64;
+                    Duration::from_secs_f64(m.seconds * iters as f64 * n as f64 / rows)
                 })
             });
             g.bench_function("gpu_end_to_end", |b| {
