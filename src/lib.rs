@@ -22,6 +22,7 @@ pub mod engine;
 pub mod error;
 pub mod gpu;
 pub mod imu;
+pub mod io;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
 pub use engine::{Backend, Engine};

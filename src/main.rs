@@ -1,5 +1,6 @@
 //! `quatflux`: batch quaternion work on files. `main → run() → Result<ExitCode>`; every error is
-//! printed once as `quatflux: error: …` with its cause, and the exit status is 1.
+//! printed once as `quatflux: error: …` with its cause, and the exit status is 1 (130 when
+//! interrupted by Ctrl-C).
 
 mod cli;
 
@@ -13,7 +14,11 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(e) => {
             eprintln!("quatflux: error: {e:#}");
-            ExitCode::FAILURE
+            if e.downcast_ref::<cli::Interrupted>().is_some() {
+                ExitCode::from(130)
+            } else {
+                ExitCode::FAILURE
+            }
         }
     }
 }

@@ -2,15 +2,15 @@
 
 mod bench;
 mod commands;
-mod table;
 
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-pub use commands::run;
+pub use commands::{Interrupted, run};
 
-/// Batch quaternion rotations, chaining, orientation integration and conversions on CSV files.
+/// Batch quaternion rotations, chaining, orientation integration, IMU reprocessing and conversions
+/// on CSV, NPY and raw float files, streamed in chunks.
 #[derive(Parser, Debug)]
 #[command(name = "quatflux", version, about, propagate_version = true)]
 pub struct Cli {
@@ -23,12 +23,36 @@ pub struct Cli {
     /// The GPU kernels are f32: with --precision f64 the CPU engine runs.
     #[arg(long, global = true, value_enum, default_value_t = BackendArg::Auto)]
     pub backend: BackendArg,
-    /// Arithmetic precision of the engine.
-    #[arg(long, global = true, value_enum, default_value_t = Precision::F64)]
-    pub precision: Precision,
-    /// Print nothing but errors.
+    /// Arithmetic precision of the engine and of the output [default: the inputs' own: f32
+    /// when every input is float32 (.npy <f4, .f32), else f64].
+    #[arg(long, global = true, value_enum)]
+    pub precision: Option<Precision>,
+    /// Print nothing but errors (no progress bar, no notes).
     #[arg(long, global = true)]
     pub quiet: bool,
+    /// Rows per chunk: inputs stream through in chunks of this many rows, so memory stays
+    /// bounded whatever their size.
+    #[arg(long, global = true, default_value_t = 1 << 18, value_name = "ROWS")]
+    pub chunk_rows: usize,
+    /// What to do with an invalid row (NaN, infinity, a zero-norm quaternion, a singular
+    /// matrix): stop with an error naming it, leave it out of the output, or write NaN for it.
+    #[arg(long, global = true, value_enum, default_value_t = OnInvalid::Error)]
+    pub on_invalid: OnInvalid,
+    /// Shape of raw .f32/.f64 inputs, rows first (-1: as many as the file holds), e.g. -1,3 or
+    /// 1000,8,4. Without it a raw input holds rows of the shape the command reads.
+    #[arg(long, global = true, allow_hyphen_values = true, value_name = "SHAPE")]
+    pub shape: Option<String>,
+}
+
+/// The policy for invalid rows.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnInvalid {
+    /// Stop with an error naming the file, row and field.
+    Error,
+    /// Leave the row out of the output.
+    Skip,
+    /// Write NaN in the row's output.
+    Nan,
 }
 
 /// Which engine runs the work.
