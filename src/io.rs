@@ -775,7 +775,7 @@ pub struct Sink {
 }
 
 enum SinkBody {
-    Csv(csv::Writer<BufWriter<File>>),
+    Csv(Box<csv::Writer<BufWriter<File>>>),
     Npy {
         out: BufWriter<File>,
         dims: Vec<usize>,
@@ -848,7 +848,7 @@ impl Sink {
                 let mut w = csv::Writer::from_writer(out);
                 w.write_record(header)
                     .map_err(|e| FileError::new(path, format!("cannot write: {e}")))?;
-                (SinkBody::Csv(w), dtype)
+                (SinkBody::Csv(Box::new(w)), dtype)
             }
             Format::Npy => {
                 let mut out = out;
