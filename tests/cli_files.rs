@@ -793,7 +793,7 @@ fn an_interrupt_leaves_no_output_and_no_temporary_file() {
     let q = d.join("q.csv");
     std::fs::write(&q, "qx,qy,qz,qw\n0,0,1,1\n").unwrap();
     let out = d.join("o.csv");
-    let mut child = bin()
+    let child = bin()
         .args([
             "rotate",
             "--quats",
