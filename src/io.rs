@@ -670,6 +670,11 @@ fn npy_header(
             )));
         }
     };
+    // The shortest valid dict is far longer than 16 bytes; a shorter one would also end before
+    // the 12 bytes read above.
+    if text_len < 16 {
+        return Err(err(format!("corrupt: an NPY header of {text_len} bytes")));
+    }
     if text_len > MAX_NPY_HEADER {
         return Err(err(format!(
             "corrupt: an NPY header of {text_len} bytes (more than {MAX_NPY_HEADER})"
@@ -950,6 +955,58 @@ impl Sink {
             .map_err(|e| FileError::new(&path, format!("cannot create: {}", e.error)))?;
         Ok(self.rows)
     }
+}
+
+/// Reads `data` as a file of `format` under each of the shapes the commands read, to the end,
+/// returning the rows each gave or its error. For the fuzz targets (`fuzz/`) and their stable
+/// twin in the tests: whatever the bytes, this must return, never panic or allocate without
+/// bound.
+#[doc(hidden)]
+pub fn exercise(format: Format, data: &[u8]) -> Vec<Result<u64, FileError>> {
+    let expects = [
+        Expect::rows("vectors", 3),
+        Expect {
+            what: "quaternions".into(),
+            dims: vec![Some(4)],
+            single: true,
+        },
+        Expect {
+            what: "matrices".into(),
+            dims: vec![Some(3), Some(3)],
+            single: false,
+        },
+        Expect {
+            what: "chains".into(),
+            dims: vec![None, Some(4)],
+            single: false,
+        },
+        Expect {
+            what: "columns".into(),
+            dims: vec![None],
+            single: false,
+        },
+    ];
+    let path = Path::new("fuzz-input");
+    expects
+        .iter()
+        .map(|expect| {
+            let reader: Box<dyn Read> = Box::new(std::io::Cursor::new(data.to_vec()));
+            let mut source = Source::from_reader(
+                path,
+                reader,
+                data.len() as u64,
+                format,
+                expect,
+                (matches!(format, Format::Raw(_)) && expect.dims.contains(&None))
+                    .then_some(&[-1, 2, 4][..]),
+            )?;
+            let mut buf = Vec::new();
+            while source.read(1000, &mut buf)? > 0 {
+                assert_eq!(buf.len() % source.width().max(1), 0);
+            }
+            Ok(source.rows_read())
+        })
+        .collect()
 }
 
 #[cfg(test)]
