@@ -938,6 +938,15 @@ fn chunked_runs_write_what_one_chunk_writes() {
             chunk,
         ]));
     }
+    // An output gets an ordinary file's permissions, as a file the user made there would.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::File::create(d.join("plain")).unwrap();
+        let mode = |f: &str| std::fs::metadata(d.join(f)).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode("o1.npy"), mode("plain"));
+        assert_eq!(mode("e1.csv"), mode("plain"));
+    }
     let (_, shape, first) = npy(&d.join("o1.npy"));
     assert_eq!(shape, vec![1001, 3]);
     for chunk in ["10", "1000", "1001", "5000"] {
