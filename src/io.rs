@@ -905,9 +905,11 @@ impl Sink {
                 for row in values.chunks_exact(self.width) {
                     for &x in row {
                         self.text.clear();
+                        // Debug: the shortest text that reads back to the same value, with an
+                        // exponent for very small or large magnitudes (Display never has one).
                         match self.dtype {
-                            Dtype::F32 => write!(self.text, "{}", x as f32),
-                            Dtype::F64 => write!(self.text, "{x}"),
+                            Dtype::F32 => write!(self.text, "{:?}", x as f32),
+                            Dtype::F64 => write!(self.text, "{x:?}"),
                         }
                         .expect("formatting into a String cannot fail");
                         w.write_field(self.text.as_bytes()).map_err(|e| fail(&e))?;

@@ -673,9 +673,9 @@ fn invalid_rows_follow_the_policy() {
     assert_eq!(
         rows,
         [
-            "1,2,3",
+            "1.0,2.0,3.0",
             "NaN,NaN,NaN",
-            "-1,-2,3",
+            "-1.0,-2.0,3.0",
             "NaN,NaN,NaN",
             "NaN,NaN,NaN"
         ]
@@ -705,6 +705,57 @@ fn invalid_rows_follow_the_policy() {
     assert_eq!(rows.len(), 2);
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert!(max_diff(&rows[1], &[0.0, 0.0, h, h]) < 1e-12, "{rows:?}");
+}
+
+#[test]
+fn the_sample_log_gives_back_its_known_motion() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let truth = csv(&root.join("data/sample_imu_truth.csv"));
+    let d = dir("sample");
+    // (precision, orientation, velocity m/s, position m, magnetic field µT) bounds over 60 s.
+    for (precision, bq, bv, bp, bm) in [
+        ("f64", 1e-9, 1e-5, 1e-4, 1e-9),
+        ("f32", 1e-5, 1e-3, 1e-2, 1e-3),
+    ] {
+        let out = d.join(format!("track-{precision}.csv"));
+        ok(&run(&[
+            "imu",
+            "--input",
+            p(&root.join("data/sample_imu.csv")),
+            "--out",
+            p(&out),
+            "--precision",
+            precision,
+        ]));
+        let track = csv(&out);
+        assert_eq!(track.len(), truth.len());
+        for (got, want) in track.iter().zip(&truth) {
+            assert!((got[0] - want[0]).abs() < 1e-9, "t");
+            let q = max_diff(&got[1..5], &want[1..5]).min(max_diff(
+                &got[1..5].iter().map(|x| -x).collect::<Vec<_>>(),
+                &want[1..5],
+            ));
+            assert!(
+                q < bq,
+                "{precision} t = {}: orientation off by {q}",
+                want[0]
+            );
+            assert!(
+                max_diff(&got[8..11], &want[5..8]) < bv,
+                "{precision} t = {}: velocity",
+                want[0]
+            );
+            assert!(
+                max_diff(&got[11..14], &want[8..11]) < bp,
+                "{precision} t = {}: position",
+                want[0]
+            );
+            assert!(
+                max_diff(&got[14..17], &[0.0, 22.0, -42.0]) < bm,
+                "{precision}: magnetic field"
+            );
+        }
+    }
 }
 
 fn sensor_log(n: usize) -> String {
