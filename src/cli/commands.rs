@@ -628,7 +628,7 @@ fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
     // One quaternion for all vectors, or one per vector.
     let mut first = Vec::new();
     let broadcast = match q.rows() {
-        Some(n) => n == 1 && v.rows() != Some(1),
+        Some(n) => n == 1,
         None => q.read(2, &mut first)? == 1,
     };
     let p = ctx.precision(&[&q, &v])?;
