@@ -20,6 +20,7 @@ pub mod convention;
 pub mod cpu;
 pub mod engine;
 pub mod error;
+pub mod filter;
 pub mod gpu;
 pub mod imu;
 pub mod io;

@@ -126,3 +126,79 @@ pub fn sensors(
         .collect();
     (gyro, accel, mag)
 }
+
+/// A recording for the orientation filters: the true orientation of a smoothly turning sensor
+/// (ENU; yaw, pitch and roll all moving, rates up to about 0.6 rad/s) and what its sensors read,
+/// with white noise and a constant gyro bias.
+pub struct FilterRecording {
+    pub truth: Vec<DQuat>,
+    pub gyro: Vec<DVec3>,
+    pub accel: Vec<DVec3>,
+    pub mag: Vec<DVec3>,
+}
+
+/// The earth's field in the ENU frame (µT): north and down.
+pub const FIELD_ENU: DVec3 = DVec3::new(0.0, 22.0, -42.0);
+
+/// Samples of the turning sensor at `dt`; `phase` varies the motion between recordings;
+/// `gyro_noise` (rad/s), `accel_noise` (m/s²), `mag_noise` (µT) are standard deviations.
+pub fn filter_recording(
+    n: usize,
+    dt: f64,
+    phase: f64,
+    bias: DVec3,
+    noise: (f64, f64, f64),
+    seed: u64,
+) -> FilterRecording {
+    let mut r = rng(seed);
+    let q = |t: f64| {
+        let t = t + phase;
+        DQuat::from_euler(
+            glam::EulerRot::ZYX,
+            0.2 * t + 0.5 * (0.3 * t).sin(),
+            0.3 * (0.5 * t).sin(),
+            0.25 * (0.4 * t).cos(),
+        )
+    };
+    // A small linear acceleration (up to 0.03 m/s², 0.2° of apparent tilt) to see through: the
+    // accelerometer is trusted as the vertical, so more than that shows as tilt error by design.
+    let linear =
+        |t: f64| DVec3::new(0.03 * (0.7 * t).sin(), 0.02 * (0.3 * t).cos(), 0.01 * t.sin());
+    let g = DVec3::new(0.0, 0.0, 9.80665);
+    let mut out = FilterRecording {
+        truth: Vec::with_capacity(n),
+        gyro: Vec::with_capacity(n),
+        accel: Vec::with_capacity(n),
+        mag: Vec::with_capacity(n),
+    };
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let qk = q(t);
+        // The exact body-frame increment from the previous sample, over dt.
+        let step = q(t - dt).conjugate() * qk;
+        let w = step.to_scaled_axis() / dt;
+        let mut noise3 = |s: f64| gaussian_dvec3(&mut r) * s;
+        out.gyro.push(w + bias + noise3(noise.0));
+        out.accel.push(qk.conjugate() * (linear(t) + g) + noise3(noise.1));
+        out.mag.push(qk.conjugate() * FIELD_ENU + noise3(noise.2));
+        out.truth.push(qk);
+    }
+    out
+}
+
+/// The angle (rad) between the true and estimated vertical, seen from the sensor.
+pub fn tilt_error(truth: DQuat, est: DQuat) -> f64 {
+    let (a, b) = (truth.conjugate() * DVec3::Z, est.conjugate() * DVec3::Z);
+    a.cross(b).length().atan2(a.dot(b))
+}
+
+/// The angle (rad) between the true and estimated headings: the sensor's x axis in the earth
+/// frame, projected on the horizontal plane.
+pub fn heading_error(truth: DQuat, est: DQuat) -> f64 {
+    let flat = |q: DQuat| {
+        let x = q * DVec3::X;
+        DVec3::new(x.x, x.y, 0.0).normalize()
+    };
+    let (a, b) = (flat(truth), flat(est));
+    a.cross(b).length().atan2(a.dot(b))
+}

@@ -1,0 +1,178 @@
+// One filter step and the batch runner, written once for both precisions (included by
+// `precision!` in mod.rs with `Real`, `Q` (quaternion) and `V` (vector) set). The WGSL kernel
+// (shaders/filter.wgsl) is the same arithmetic, line for line.
+
+use rayon::prelude::*;
+
+/// ∇ of ½|q* ⊗ d ⊗ q − s|² over the four components of q, given f = q* ⊗ d ⊗ q − s:
+/// `−2·(d ⊗ q ⊗ f)` (d and f as pure quaternions).
+#[doc(hidden)]
+pub fn gradient(q: Q, d: V, f: V) -> Q {
+    let dq = Q::from_xyzw(d.x, d.y, d.z, 0.0) * q * Q::from_xyzw(f.x, f.y, f.z, 0.0);
+    dq * -2.0
+}
+
+/// The rotation of |r| about r (the exponential map; a series below 1e-3 rad, as the engine's).
+fn exp_map(r: V) -> Q {
+    let angle = r.length();
+    let scale = if angle <= 1e-3 {
+        let a2 = angle * angle;
+        0.5 - a2 / 48.0 + a2 * a2 / 3840.0
+    } else {
+        (angle * 0.5).sin() / angle
+    };
+    let v = r * scale;
+    Q::from_xyzw(v.x, v.y, v.z, (angle * 0.5).cos())
+}
+
+/// The filter settings in this precision.
+#[derive(Clone, Copy, Debug)]
+struct Gains {
+    mahony: bool,
+    /// β (Madgwick) or Kp (Mahony).
+    gain: Real,
+    ki: Real,
+    dt: Real,
+    up: V,
+    north: V,
+}
+
+impl Gains {
+    fn of(cfg: &FilterConfig) -> Gains {
+        let (mahony, gain, ki) = match cfg.kind {
+            FilterKind::Madgwick { beta } => (false, beta, 0.0),
+            FilterKind::Mahony { kp, ki } => (true, kp, ki),
+        };
+        let (up, north) = (cfg.up(), cfg.north());
+        Gains {
+            mahony,
+            gain: gain as Real,
+            ki: ki as Real,
+            dt: cfg.dt as Real,
+            up: V::new(up.x as Real, up.y as Real, up.z as Real),
+            north: V::new(north.x as Real, north.y as Real, north.z as Real),
+        }
+    }
+}
+
+/// The field's reference direction in the earth frame for measured unit field `m` at `q`:
+/// its horizontal magnitude along north, its vertical component kept.
+fn field_reference(p: &Gains, q: Q, m: V) -> V {
+    let h = q * m;
+    p.north * (h.x * h.x + h.y * h.y).sqrt() + V::new(0.0, 0.0, h.z)
+}
+
+/// One sample: the state advanced by gyro `g`, accelerometer `a`, magnetometer `m`.
+fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
+    let q = s.q;
+    let an = a.length();
+    let unit_m = m.and_then(|m| {
+        let n = m.length();
+        (n > 0.0).then(|| m / n)
+    });
+    if !p.mahony {
+        let mut grad = Q::from_xyzw(0.0, 0.0, 0.0, 0.0);
+        if an > 0.0 {
+            let a = a / an;
+            grad = gradient(q, p.up, q.conjugate() * p.up - a);
+            if let Some(m) = unit_m {
+                let b = field_reference(p, q, m);
+                grad = grad + gradient(q, b, q.conjugate() * b - m);
+            }
+        }
+        let mut next = q * exp_map(g * p.dt);
+        let gn = grad.length();
+        if gn > 0.0 {
+            next = next - grad * (p.gain * p.dt / gn);
+        }
+        s.q = next.normalize();
+    } else {
+        let mut e = V::ZERO;
+        if an > 0.0 {
+            let a = a / an;
+            e = a.cross(q.conjugate() * p.up);
+            if let Some(m) = unit_m {
+                let b = field_reference(p, q, m);
+                e = e + m.cross(q.conjugate() * b);
+            }
+        }
+        if p.ki > 0.0 {
+            s.integral = s.integral + e * (p.ki * p.dt);
+        } else {
+            s.integral = V::ZERO;
+        }
+        let w = g + e * p.gain + s.integral;
+        s.q = (q * exp_map(w * p.dt)).normalize();
+    }
+}
+
+/// Runs the filter over every recording of `batch` from its state in `states` (updated to the
+/// state after its last sample), writing the orientation after each sample to `out` (packed as
+/// the inputs). Recordings run in parallel; each is sequential, so results do not depend on the
+/// thread count. Calling again with the next samples continues each recording exactly.
+///
+/// # Errors
+/// Lengths or offsets that do not fit ([`Error::LengthMismatch`], [`Error::InvalidParameter`]);
+/// a bad dt or gain; a non-finite sample or state, as [`Error::InRecording`] naming the
+/// recording and its row.
+pub fn run(
+    cfg: &FilterConfig,
+    batch: &Batch<'_, V>,
+    states: &mut [FilterState<Q, V>],
+    out: &mut [Q],
+) -> Result<()> {
+    cfg.check()?;
+    batch.check_layout(states.len(), out.len())?;
+    for (r, s) in states.iter().enumerate() {
+        if !(s.q.is_finite() && s.integral.is_finite()) || s.q.length_squared() < Real::MIN_POSITIVE
+        {
+            return Err(Error::in_recording(
+                r,
+                Error::InvalidParameter {
+                    name: "state",
+                    reason: "the orientation must be finite and non-zero".into(),
+                },
+            ));
+        }
+    }
+    let p = Gains::of(cfg);
+    // Each recording's output slice, split off in order.
+    let mut slices = Vec::with_capacity(batch.recordings());
+    let mut rest = out;
+    for w in batch.offsets.windows(2) {
+        let (head, tail) = rest.split_at_mut(w[1] - w[0]);
+        slices.push(head);
+        rest = tail;
+    }
+    slices
+        .into_par_iter()
+        .zip(states.par_iter_mut())
+        .enumerate()
+        .try_for_each(|(r, (out, state))| {
+            let start = batch.offsets[r];
+            // Work on a copy: a recording that fails leaves its state as it was.
+            let mut s = *state;
+            s.q = s.q.normalize();
+            for (k, o) in out.iter_mut().enumerate() {
+                let i = start + k;
+                let (g, a) = (batch.gyro[i], batch.accel[i]);
+                let m = batch.mag.map(|m| m[i]);
+                let field = if !g.is_finite() {
+                    Some("gyro")
+                } else if !a.is_finite() {
+                    Some("accel")
+                } else if m.is_some_and(|m| !m.is_finite()) {
+                    Some("mag")
+                } else {
+                    None
+                };
+                if let Some(field) = field {
+                    return Err(Error::in_recording(r, Error::NonFinite { field, row: k }));
+                }
+                step(&p, &mut s, g, a, m);
+                *o = s.q;
+            }
+            *state = s;
+            Ok(())
+        })
+}
