@@ -16,12 +16,7 @@ const BIAS: DVec3 = DVec3::new(0.005, -0.004, 0.003);
 /// Gyro 0.01 rad/s, accelerometer 0.05 m/s², magnetometer 0.5 µT (standard deviations).
 const NOISE: (f64, f64, f64) = (0.01, 0.05, 0.5);
 
-fn run64(
-    cfg: &FilterConfig,
-    rec: &FilterRecording,
-    mag: bool,
-    initial: DQuat,
-) -> Vec<DQuat> {
+fn run64(cfg: &FilterConfig, rec: &FilterRecording, mag: bool, initial: DQuat) -> Vec<DQuat> {
     let n = rec.gyro.len();
     let mut out = vec![DQuat::IDENTITY; n];
     let mut states = [FilterState::<DQuat, DVec3>::new(initial)];
@@ -68,20 +63,27 @@ fn a_turning_sensor_with_noise_and_gyro_bias_is_tracked() {
         let imu = run64(&cfg, &rec, false, start);
         let (tilt, _) = worst(&rec.truth, &imu, 2000);
         eprintln!("{kind:?} IMU: worst tilt {tilt:.3}°");
-        assert!(tilt < 1.0, "{kind:?} without magnetometer: tilt error {tilt}°");
+        assert!(
+            tilt < 1.0,
+            "{kind:?} without magnetometer: tilt error {tilt}°"
+        );
     }
     // Without the correction (β = 0) the bias makes the same run drift far off: the bound above
     // is the filter's doing.
     let cfg = FilterConfig::new(FilterKind::Madgwick { beta: 0.0 }, DT, EarthFrame::Enu);
     let (tilt, heading) = worst(&rec.truth, &run64(&cfg, &rec, true, start), 2000);
-    assert!(tilt > 5.0 || heading > 5.0, "gyro only: {tilt}°, {heading}°");
+    assert!(
+        tilt > 5.0 || heading > 5.0,
+        "gyro only: {tilt}°, {heading}°"
+    );
 }
 
 #[test]
 fn a_stationary_sensor_started_30_degrees_off_converges_to_its_tilt() {
     // Level ENU sensor tilted 30° about a horizontal axis, at rest; the filter starts level.
     for frame in [EarthFrame::Enu, EarthFrame::Nwu, EarthFrame::Ned] {
-        let truth = DQuat::from_axis_angle(DVec3::new(1.0, 1.0, 0.0).normalize(), 30f64.to_radians());
+        let truth =
+            DQuat::from_axis_angle(DVec3::new(1.0, 1.0, 0.0).normalize(), 30f64.to_radians());
         let n = 6000;
         let reading = frame.gravity_reading(9.80665);
         let field = match frame {
@@ -101,14 +103,20 @@ fn a_stationary_sensor_started_30_degrees_off_converges_to_its_tilt() {
             let first = tilt_error(truth, est[0]).to_degrees();
             let last = tilt_error(truth, est[n - 1]).to_degrees();
             assert!(first > 29.0, "{kind:?} {frame:?}: starts off ({first}°)");
-            assert!(last < 1.0, "{kind:?} {frame:?}: after 60 s still {last}° off");
+            assert!(
+                last < 1.0,
+                "{kind:?} {frame:?}: after 60 s still {last}° off"
+            );
             // With the magnetometer the heading converges too.
             let est = run64(&cfg, &rec, true, DQuat::IDENTITY);
             let (t, h) = (
                 tilt_error(truth, est[n - 1]).to_degrees(),
                 heading_error(truth, est[n - 1]).to_degrees(),
             );
-            assert!(t < 1.0 && h < 2.0, "{kind:?} {frame:?} MARG: tilt {t}°, heading {h}°");
+            assert!(
+                t < 1.0 && h < 2.0,
+                "{kind:?} {frame:?} MARG: tilt {t}°, heading {h}°"
+            );
         }
     }
 }
@@ -116,13 +124,21 @@ fn a_stationary_sensor_started_30_degrees_off_converges_to_its_tilt() {
 #[test]
 fn the_f32_path_agrees_with_the_f64_reference_over_100000_samples() {
     let rec = filter_recording(100_000, DT, 0.4, BIAS, NOISE, 11);
-    for kind in [FilterKind::MADGWICK, FilterKind::Mahony { kp: 0.5, ki: 0.05 }] {
+    for kind in [
+        FilterKind::MADGWICK,
+        FilterKind::Mahony { kp: 0.5, ki: 0.05 },
+    ] {
         let cfg = FilterConfig::new(kind, DT, EarthFrame::Enu);
         let want = run64(&cfg, &rec, true, rec.truth[0]);
         let (g, a, m) = (v32(&rec.gyro), v32(&rec.accel), v32(&rec.mag));
         let mut out = vec![Quat::IDENTITY; g.len()];
         let mut states = [FilterState::<Quat, Vec3>::new(rec.truth[0].as_quat())];
-        let batch = Batch { offsets: &[0, g.len()], gyro: &g, accel: &a, mag: Some(&m) };
+        let batch = Batch {
+            offsets: &[0, g.len()],
+            gyro: &g,
+            accel: &a,
+            mag: Some(&m),
+        };
         f32f::run(&cfg, &batch, &mut states, &mut out).unwrap();
         let worst = out
             .iter()
@@ -151,7 +167,11 @@ fn packed(lengths: &[usize]) -> (Vec<usize>, Vec<FilterRecording>) {
 
 #[test]
 fn many_recordings_of_different_lengths_in_one_call() {
-    for lengths in [vec![500], vec![300, 0], (0..10_000).map(|i| (i * 7919) % 61).collect::<Vec<_>>()] {
+    for lengths in [
+        vec![500],
+        vec![300, 0],
+        (0..10_000).map(|i| (i * 7919) % 61).collect::<Vec<_>>(),
+    ] {
         let (offsets, recs) = packed(&lengths);
         let cat = |f: fn(&FilterRecording) -> &Vec<DVec3>| -> Vec<Vec3> {
             recs.iter().flat_map(|r| v32(f(r))).collect()
@@ -162,16 +182,32 @@ fn many_recordings_of_different_lengths_in_one_call() {
             .map(|i| FilterState::<Quat, Vec3>::new(Quat::from_rotation_z(0.1 * i as f32)))
             .collect();
         let mut out = vec![Quat::NAN; g.len()];
-        let batch = Batch { offsets: &offsets, gyro: &g, accel: &a, mag: Some(&m) };
+        let batch = Batch {
+            offsets: &offsets,
+            gyro: &g,
+            accel: &a,
+            mag: Some(&m),
+        };
         f32f::run(&cfg, &batch, &mut states, &mut out).unwrap();
         // Each recording alone gives the same, bit for bit; its final state is its last output.
         for (i, rec) in recs.iter().enumerate().take(50) {
             let (gi, ai, mi) = (v32(&rec.gyro), v32(&rec.accel), v32(&rec.mag));
             let mut alone = vec![Quat::NAN; gi.len()];
-            let mut s = [FilterState::<Quat, Vec3>::new(Quat::from_rotation_z(0.1 * i as f32))];
-            let b = Batch { offsets: &[0, gi.len()], gyro: &gi, accel: &ai, mag: Some(&mi) };
+            let mut s = [FilterState::<Quat, Vec3>::new(Quat::from_rotation_z(
+                0.1 * i as f32,
+            ))];
+            let b = Batch {
+                offsets: &[0, gi.len()],
+                gyro: &gi,
+                accel: &ai,
+                mag: Some(&mi),
+            };
             f32f::run(&cfg, &b, &mut s, &mut alone).unwrap();
-            assert_eq!(&out[offsets[i]..offsets[i + 1]], &alone[..], "recording {i}");
+            assert_eq!(
+                &out[offsets[i]..offsets[i + 1]],
+                &alone[..],
+                "recording {i}"
+            );
             assert_eq!(states[i], s[0], "recording {i}'s state");
         }
         assert!(out.iter().all(|q| q.is_finite()));
@@ -208,13 +244,33 @@ fn bad_input_is_named_by_recording_and_row() {
     let cfg = FilterConfig::new(FilterKind::MADGWICK, DT, EarthFrame::Enu);
     let mut states = vec![FilterState::<Quat, Vec3>::new(Quat::IDENTITY); 3];
     let mut out = vec![Quat::IDENTITY; 60];
-    let batch = Batch { offsets: &offsets, gyro: &g, accel: &a, mag: None };
+    let batch = Batch {
+        offsets: &offsets,
+        gyro: &g,
+        accel: &a,
+        mag: None,
+    };
     let e = f32f::run(&cfg, &batch, &mut states, &mut out).unwrap_err();
-    assert_eq!(e, Error::InRecording { index: 2, source: Box::new(Error::NonFinite { field: "gyro", row: 4 }) });
-    let bad_offsets = Batch { offsets: &[0, 40, 30, 60], ..batch };
+    assert_eq!(
+        e,
+        Error::InRecording {
+            index: 2,
+            source: Box::new(Error::NonFinite {
+                field: "gyro",
+                row: 4
+            })
+        }
+    );
+    let bad_offsets = Batch {
+        offsets: &[0, 40, 30, 60],
+        ..batch
+    };
     assert!(matches!(
         f32f::run(&cfg, &bad_offsets, &mut states, &mut out),
-        Err(Error::InvalidParameter { name: "offsets", .. })
+        Err(Error::InvalidParameter {
+            name: "offsets",
+            ..
+        })
     ));
     let cfg = FilterConfig::new(FilterKind::MADGWICK, 0.0, EarthFrame::Enu);
     assert!(matches!(

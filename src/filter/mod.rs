@@ -182,8 +182,20 @@ macro_rules! precision {
     };
 }
 
-precision!(f64, f64, DQuat, DVec3, "The filters in f64: the sequential reference.");
-precision!(f32, f32, Quat, Vec3, "The filters in f32: the fast CPU path (recordings in parallel).");
+precision!(
+    f64,
+    f64,
+    DQuat,
+    DVec3,
+    "The filters in f64: the sequential reference."
+);
+precision!(
+    f32,
+    f32,
+    Quat,
+    Vec3,
+    "The filters in f32: the fast CPU path (recordings in parallel)."
+);
 
 /// The running state of one recording's filter, carried from call to call (so a recording can
 /// be streamed in chunks).

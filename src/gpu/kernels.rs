@@ -98,16 +98,18 @@ kernels! {
     SumReduce => "sum_reduce.wgsl",
     SumPartials => "sum_partials.wgsl",
     SumDownsweep => "sum_downsweep.wgsl",
+    Filter => "filter.wgsl",
 }
 
 impl Kernel {
-    /// True for the passes of the prefix product and of the trapezoid sums, which use the scan
-    /// bind-group layout (binding 5, and binding 2 read-write) instead of the elementwise one.
+    /// True for the kernels that use the scan bind-group layout (binding 5, and binding 2
+    /// read-write) instead of the elementwise one: the passes of the prefix product and of the
+    /// trapezoid sums, and the orientation filter (its states in binding 5).
     pub fn is_scan(self) -> bool {
         self.is_sum()
             || matches!(
                 self,
-                Kernel::ScanReduce | Kernel::ScanPartials | Kernel::ScanDownsweep
+                Kernel::ScanReduce | Kernel::ScanPartials | Kernel::ScanDownsweep | Kernel::Filter
             )
     }
 
@@ -122,7 +124,7 @@ impl Kernel {
     pub fn module_source(self) -> String {
         if self.is_sum() {
             format!("{COMMON}\n{SUM_COMMON}\n{}", self.source())
-        } else if self.is_scan() {
+        } else if self.is_scan() && self != Kernel::Filter {
             format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source())
         } else {
             format!("{COMMON}\n{}", self.source())

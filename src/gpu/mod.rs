@@ -8,6 +8,7 @@
 //! dispatch of one chunk overlap the readback of the previous one, and the host memory beyond the
 //! caller's slices stays at two chunks of staging and two of readback.
 
+mod filter;
 mod imu;
 mod kernels;
 mod measure;

@@ -162,8 +162,13 @@ pub fn filter_recording(
     };
     // A small linear acceleration (up to 0.03 m/s², 0.2° of apparent tilt) to see through: the
     // accelerometer is trusted as the vertical, so more than that shows as tilt error by design.
-    let linear =
-        |t: f64| DVec3::new(0.03 * (0.7 * t).sin(), 0.02 * (0.3 * t).cos(), 0.01 * t.sin());
+    let linear = |t: f64| {
+        DVec3::new(
+            0.03 * (0.7 * t).sin(),
+            0.02 * (0.3 * t).cos(),
+            0.01 * t.sin(),
+        )
+    };
     let g = DVec3::new(0.0, 0.0, 9.80665);
     let mut out = FilterRecording {
         truth: Vec::with_capacity(n),
@@ -179,7 +184,8 @@ pub fn filter_recording(
         let w = step.to_scaled_axis() / dt;
         let mut noise3 = |s: f64| gaussian_dvec3(&mut r) * s;
         out.gyro.push(w + bias + noise3(noise.0));
-        out.accel.push(qk.conjugate() * (linear(t) + g) + noise3(noise.1));
+        out.accel
+            .push(qk.conjugate() * (linear(t) + g) + noise3(noise.1));
         out.mag.push(qk.conjugate() * FIELD_ENU + noise3(noise.2));
         out.truth.push(qk);
     }
