@@ -2,6 +2,8 @@
 //! from scipy, `tests/data/make_npy_fixtures.py`), every bad-input case named in the issue, the
 //! invalid-row policy, state carried across chunks, interrupts and the progress bar.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -1011,4 +1013,103 @@ fn chunked_runs_write_what_one_chunk_writes() {
             std::fs::read(d.join("e1.csv")).unwrap()
         );
     }
+}
+
+#[test]
+fn imu_with_an_orientation_filter_tracks_a_turning_sensor() {
+    use glam::{DQuat, DVec3};
+    // A turning sensor with noise and a gyro bias (tests/common), as a CSV log.
+    let bias = DVec3::new(0.005, -0.004, 0.003);
+    let rec = common::filter_recording(6000, 0.01, 0.0, bias, (0.01, 0.05, 0.5), 3);
+    let d = dir("filter");
+    let log = d.join("log.csv");
+    let mut text = String::from("t,gx,gy,gz,ax,ay,az,mx,my,mz\n");
+    for k in 0..rec.gyro.len() {
+        let (g, a, m) = (rec.gyro[k], rec.accel[k], rec.mag[k]);
+        text += &format!(
+            "{},{},{},{},{},{},{},{},{},{}\n",
+            k as f64 * 0.01,
+            g.x,
+            g.y,
+            g.z,
+            a.x,
+            a.y,
+            a.z,
+            m.x,
+            m.y,
+            m.z
+        );
+    }
+    std::fs::write(&log, text).unwrap();
+    let q0 = rec.truth[0];
+    let initial = format!("--initial={},{},{},{}", q0.x, q0.y, q0.z, q0.w);
+    for (orientation, gains) in [
+        ("madgwick", vec!["--beta", "0.1"]),
+        ("mahony", vec!["--kp", "0.5", "--ki", "0.1"]),
+    ] {
+        let mut tracks = Vec::new();
+        for chunk in ["100000", "7"] {
+            let out = d.join(format!("{orientation}-{chunk}.csv"));
+            let mut args = vec![
+                "imu",
+                "--input",
+                p(&log),
+                "--out",
+                p(&out),
+                "--orientation",
+                orientation,
+                &initial,
+                "--chunk-rows",
+                chunk,
+            ];
+            args.extend(&gains);
+            ok(&run(&args));
+            tracks.push(csv(&out));
+        }
+        let track = &tracks[0];
+        assert_eq!(track.len(), 6000);
+        // After 20 s: tilt < 1°, heading < 2° (the issue's known answer, through the command).
+        for (row, truth) in track.iter().zip(&rec.truth).skip(2000) {
+            let q = DQuat::from_xyzw(row[1], row[2], row[3], row[4]);
+            let (t, h) = (
+                common::tilt_error(*truth, q).to_degrees(),
+                common::heading_error(*truth, q).to_degrees(),
+            );
+            assert!(
+                t < 1.0 && h < 2.0,
+                "{orientation}: tilt {t}°, heading {h}° at t = {}",
+                row[0]
+            );
+        }
+        // The filter state crosses 7-row chunks exactly (f64).
+        for (a, b) in tracks[0].iter().zip(&tracks[1]) {
+            assert!(
+                max_diff(&a[1..5], &b[1..5]) < 1e-12,
+                "{orientation}: {a:?} vs {b:?}"
+            );
+            assert!(max_diff(a, b) < 1e-6, "{orientation}: {a:?} vs {b:?}");
+        }
+    }
+    // Separate files work too, and a bad sample is named in its file.
+    let g = d.join("g.csv");
+    let a = d.join("a.csv");
+    std::fs::write(&g, "gx,gy,gz\n0,0,0\n0,0,0\nnan,0,0\n").unwrap();
+    std::fs::write(&a, "ax,ay,az\n0,0,9.8\n0,0,9.8\n0,0,9.8\n").unwrap();
+    let e = err(&run(&[
+        "imu",
+        "--gyro",
+        p(&g),
+        "--accel",
+        p(&a),
+        "--dt",
+        "0.01",
+        "--out",
+        p(&d.join("x.csv")),
+        "--orientation",
+        "mahony",
+    ]));
+    assert!(
+        e.contains("g.csv: line 4 (data row 3): gyro is not finite"),
+        "{e}"
+    );
 }

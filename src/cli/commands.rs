@@ -1153,9 +1153,17 @@ struct ImuCarry {
     rows: Vec<Vec<f64>>,
     /// The orientation before it (x, y, z, w), for the gyro integration of the overlap.
     q_before: [f64; 4],
+    /// Its orientation (x, y, z, w), the overlap's given orientation under a filter.
+    q: [f64; 4],
     /// Its velocity and position.
     v: [f64; 3],
     p: [f64; 3],
+}
+
+/// The running states of the orientation filter across chunks, in the precision of the run.
+enum Filtering {
+    F64(quatflux::filter::FilterState<DQuat, DVec3>),
+    F32(quatflux::filter::FilterState<glam::Quat, glam::Vec3>),
 }
 
 fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
@@ -1211,6 +1219,21 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
     let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
     let mut bufs = vec![Vec::new(); inputs.len()];
     let mut carry: Option<ImuCarry> = None;
+    let filter_kind = match a.orientation {
+        OrientationArg::Madgwick => Some(quatflux::filter::FilterKind::Madgwick { beta: a.beta }),
+        OrientationArg::Mahony => Some(quatflux::filter::FilterKind::Mahony { kp: a.kp, ki: a.ki }),
+        _ => None,
+    };
+    let mut filtering = filter_kind.map(|_| match p {
+        Precision::F64 => Filtering::F64(quatflux::filter::FilterState::<DQuat, DVec3>::new(
+            DQuat::from_array(initial),
+        )),
+        Precision::F32 => Filtering::F32(
+            quatflux::filter::FilterState::<glam::Quat, glam::Vec3>::new(
+                DQuat::from_array(initial).as_quat(),
+            ),
+        ),
+    });
     let mut dt = a.dt;
     let mut last_t: Option<f64> = None;
     let mut rows = 0u64;
@@ -1273,7 +1296,79 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
         let gyro = layout.gyro.map(|(i, c)| pick(i, &c));
         let accel = pick(layout.accel.0, &layout.accel.1);
         let mag = layout.mag.map(|(i, c)| pick(i, &c));
-        let quats = layout.quats.map(|(i, c)| pick(i, &c));
+        let quats = match (filter_kind, &mut filtering) {
+            (Some(kind), Some(state)) => {
+                // The filtered orientation of this chunk's samples, the overlap's carried first.
+                let fcfg = quatflux::filter::FilterConfig::new(kind, dt, frame);
+                let rows = |layout: Option<(usize, [usize; 3])>| -> Vec<DVec3> {
+                    layout.map_or_else(Vec::new, |(i, c)| {
+                        bufs[i]
+                            .chunks_exact(widths[i])
+                            .map(|r| DVec3::new(r[c[0]], r[c[1]], r[c[2]]))
+                            .collect()
+                    })
+                };
+                let (g, acc, mg) = (
+                    rows(layout.gyro),
+                    rows(Some(layout.accel)),
+                    rows(layout.mag),
+                );
+                let offsets = [0, n];
+                let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
+                let place_filter = |e: quatflux::Error| {
+                    let e = match e {
+                        quatflux::Error::InRecording { source, .. } => *source,
+                        e => e,
+                    };
+                    place(e, &sources, &fields, start)
+                };
+                let filtered: Vec<[f64; 4]> = match state {
+                    Filtering::F64(s) => {
+                        let batch = quatflux::filter::Batch {
+                            offsets: &offsets,
+                            gyro: &g,
+                            accel: &acc,
+                            mag: layout.mag.map(|_| &mg[..]),
+                        };
+                        let mut out = vec![DQuat::IDENTITY; n];
+                        quatflux::filter::f64::run(
+                            &fcfg,
+                            &batch,
+                            std::slice::from_mut(s),
+                            &mut out,
+                        )
+                        .map_err(place_filter)?;
+                        out.iter().map(|q| q.to_array()).collect()
+                    }
+                    Filtering::F32(s) => {
+                        let v32 = |v: &[DVec3]| v.iter().map(|x| x.as_vec3()).collect::<Vec<_>>();
+                        let (g, acc, mg) = (v32(&g), v32(&acc), v32(&mg));
+                        let batch = quatflux::filter::Batch {
+                            offsets: &offsets,
+                            gyro: &g,
+                            accel: &acc,
+                            mag: layout.mag.map(|_| &mg[..]),
+                        };
+                        let mut out = vec![glam::Quat::IDENTITY; n];
+                        let states = std::slice::from_mut(s);
+                        match ctx.engine()?.gpu() {
+                            Some(gpu) => gpu.filter(&fcfg, &batch, states, &mut out),
+                            None => quatflux::filter::f32::run(&fcfg, &batch, states, &mut out),
+                        }
+                        .map_err(place_filter)?;
+                        out.iter().map(|q| q.to_array().map(|x| x as f64)).collect()
+                    }
+                };
+                let mut q: Vec<Vec<f64>> = Vec::with_capacity(m);
+                if let Some(c) = &carry {
+                    q.push(c.q.to_vec());
+                }
+                q.extend(filtered.iter().map(|r| r.to_vec()));
+                Some(q)
+            }
+            _ => layout.quats.map(|(i, c)| pick(i, &c)),
+        };
+
         let mut cfg = base;
         cfg.dt = dt;
         if let Some(c) = &carry {
@@ -1319,7 +1414,11 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                     Some(q) => quatflux::imu::Orientation::Given(&q[..]),
                     None => quatflux::imu::Orientation::Gyro,
                 };
-                let g = gyro.as_ref().map(v3).unwrap_or_default();
+                let g = if quats.is_some() {
+                    Vec::new()
+                } else {
+                    gyro.as_ref().map(v3).unwrap_or_default()
+                };
                 let mg = mag.as_ref().map(v3);
                 let t =
                     quatflux::imu::process_f64(orientation, &g, &v3(&accel), mg.as_deref(), &cfg)
@@ -1360,7 +1459,11 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                     Some(q) => quatflux::imu::Orientation::Given(&q[..]),
                     None => quatflux::imu::Orientation::Gyro,
                 };
-                let g = gyro.as_ref().map(v3).unwrap_or_default();
+                let g = if quats.is_some() {
+                    Vec::new()
+                } else {
+                    gyro.as_ref().map(v3).unwrap_or_default()
+                };
                 let mg = mag.as_ref().map(v3);
                 let acc = v3(&accel);
                 let t = match ctx.engine()?.gpu() {
@@ -1413,6 +1516,7 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                 .map(|(b, &w)| b[(n - 1) * w..n * w].to_vec())
                 .collect(),
             q_before,
+            q: [last[0], last[1], last[2], last[3]],
             v: [last[7], last[8], last[9]],
             p: [last[10], last[11], last[12]],
         });

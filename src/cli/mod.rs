@@ -106,7 +106,8 @@ pub enum Command {
     /// position by the trapezoid rule, and the earth-frame magnetic field.
     #[command(
         after_help = "Examples:\n  quatflux imu --input log.csv --out track.csv --dt 0.005 --frame ned\n  \
-        quatflux imu --gyro g.csv --accel a.csv --mag m.csv --dt 0.01 --out track.csv --v0=-0.3,0,1\n\n\
+        quatflux imu --gyro g.csv --accel a.csv --mag m.csv --dt 0.01 --out track.csv --v0=-0.3,0,1\n  \
+        quatflux imu --input log.csv --out track.csv --orientation madgwick --beta 0.05\n\n\
         log.csv: a header naming the columns t,gx,gy,gz,ax,ay,az[,mx,my,mz][,qx,qy,qz,qw] in any order\n\
         (rad/s, m/s², any magnetometer unit); --columns maps other names (gx=GyroX,ax=AccX,…).\n\
         The time step is --dt, or read from an evenly spaced t column. Output columns:\n\
@@ -196,6 +197,10 @@ pub enum OrientationArg {
     Gyro,
     /// Read qx,qy,qz,qw columns of the log, or --quats.
     Given,
+    /// Madgwick's filter: gyro + accelerometer (+ magnetometer for heading), gain --beta.
+    Madgwick,
+    /// Mahony's complementary filter: gains --kp, --ki.
+    Mahony,
 }
 
 /// The earth frame of the results.
@@ -250,6 +255,15 @@ pub struct ImuArgs {
     /// Earth frame of the results.
     #[arg(long, value_enum, default_value_t = EarthFrameArg::Enu)]
     pub frame: EarthFrameArg,
+    /// Madgwick's gain β, rad/s (--orientation madgwick).
+    #[arg(long, default_value_t = 0.1)]
+    pub beta: f64,
+    /// Mahony's proportional gain (--orientation mahony).
+    #[arg(long, default_value_t = 0.5)]
+    pub kp: f64,
+    /// Mahony's integral gain, which estimates the gyro bias (--orientation mahony).
+    #[arg(long, default_value_t = 0.0)]
+    pub ki: f64,
     /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
     #[arg(long, default_value = "")]
     pub columns: String,

@@ -77,13 +77,13 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
             grad = gradient(q, p.up, q.conjugate() * p.up - a);
             if let Some(m) = unit_m {
                 let b = field_reference(p, q, m);
-                grad = grad + gradient(q, b, q.conjugate() * b - m);
+                grad += gradient(q, b, q.conjugate() * b - m);
             }
         }
         let mut next = q * exp_map(g * p.dt);
         let gn = grad.length();
         if gn > 0.0 {
-            next = next - grad * (p.gain * p.dt / gn);
+            next -= grad * (p.gain * p.dt / gn);
         }
         s.q = next.normalize();
     } else {
@@ -93,11 +93,11 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
             e = a.cross(q.conjugate() * p.up);
             if let Some(m) = unit_m {
                 let b = field_reference(p, q, m);
-                e = e + m.cross(q.conjugate() * b);
+                e += m.cross(q.conjugate() * b);
             }
         }
         if p.ki > 0.0 {
-            s.integral = s.integral + e * (p.ki * p.dt);
+            s.integral += e * (p.ki * p.dt);
         } else {
             s.integral = V::ZERO;
         }
