@@ -1,5 +1,5 @@
 //! Products and conversions, f32: `compose_each`, `chain` (rows of 4), `euler_to_quat` (ZYX),
-//! `quat_to_matrix`, at sizes 2^10 … 2^22 (QUATFLUX_BENCH_SIZES overrides, e.g. "1024,16777216";
+//! `quat_to_matrix`, at sizes 2^10 … 2^24 (QUATFLUX_BENCH_SIZES overrides, e.g. "1024,16777216";
 //! 1,024 only when run as a test). Series, side by side in one run:
 //!
 //! - `cpu_naive`: the plain single-threaded glam loop a user would write (`a * b`,
@@ -31,7 +31,7 @@ fn sizes() -> Vec<usize> {
             .collect();
     }
     if std::env::args().any(|a| a == "--bench") {
-        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22]
+        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
     } else {
         vec![1 << 10]
     }

@@ -38,7 +38,11 @@ fn size() -> (usize, usize) {
 fn inputs(total: usize) -> (Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) {
     let mut r = Xoshiro256PlusPlus::seed_from_u64(7);
     let mut noise = |s: f32| {
-        Vec3::new(r.sample::<f32, _>(StandardNormal), r.sample::<f32, _>(StandardNormal), r.sample::<f32, _>(StandardNormal)) * s
+        Vec3::new(
+            r.sample::<f32, _>(StandardNormal),
+            r.sample::<f32, _>(StandardNormal),
+            r.sample::<f32, _>(StandardNormal),
+        ) * s
     };
     let mut g = Vec::with_capacity(total);
     let mut a = Vec::with_capacity(total);
@@ -59,21 +63,37 @@ fn bench(c: &mut Criterion) {
     let total = recordings * samples;
     let (g, a, m) = inputs(total);
     let offsets: Vec<usize> = (0..=recordings).map(|r| r * samples).collect();
-    let batch = Batch { offsets: &offsets, gyro: &g, accel: &a, mag: Some(&m) };
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let batch = Batch {
+        offsets: &offsets,
+        gyro: &g,
+        accel: &a,
+        mag: Some(&m),
+    };
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
     let mut out = vec![Quat::IDENTITY; total];
     let fresh = || vec![FilterState::<Quat, Vec3>::new(Quat::IDENTITY); recordings];
     let label = format!("{recordings}x{samples}");
-    for (name, kind) in [("madgwick", FilterKind::MADGWICK), ("mahony", FilterKind::Mahony { kp: 0.5, ki: 0.1 })] {
+    for (name, kind) in [
+        ("madgwick", FilterKind::MADGWICK),
+        ("mahony", FilterKind::Mahony { kp: 0.5, ki: 0.1 }),
+    ] {
         let cfg = FilterConfig::new(kind, 0.01, EarthFrame::Enu);
         // Every timed result is checked: the GPU's against the CPU's.
         let mut want = vec![Quat::IDENTITY; total];
         cpu::run(&cfg, &batch, &mut fresh(), &mut want).unwrap();
         let mut group = c.benchmark_group(format!("filter_{name}"));
         group.throughput(Throughput::Elements(total as u64));
-        group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+        group
+            .sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(3));
         group.bench_with_input(BenchmarkId::new("cpu_1_thread", &label), &(), |b, _| {
-            b.iter(|| one.install(|| cpu::run(&cfg, &batch, &mut fresh(), black_box(&mut out)).unwrap()))
+            b.iter(|| {
+                one.install(|| cpu::run(&cfg, &batch, &mut fresh(), black_box(&mut out)).unwrap())
+            })
         });
         assert_eq!(out, want, "the one-thread run is the parallel run");
         group.bench_with_input(BenchmarkId::new("cpu", &label), &(), |b, _| {
@@ -81,9 +101,16 @@ fn bench(c: &mut Criterion) {
         });
         if let Some(gpu) = &gpu {
             group.bench_with_input(BenchmarkId::new("gpu_end_to_end", &label), &(), |b, _| {
-                b.iter(|| gpu.filter(&cfg, &batch, &mut fresh(), black_box(&mut out)).unwrap())
+                b.iter(|| {
+                    gpu.filter(&cfg, &batch, &mut fresh(), black_box(&mut out))
+                        .unwrap()
+                })
             });
-            let worst = out.iter().zip(&want).map(|(x, y)| x.angle_between(*y)).fold(0.0f32, f32::max);
+            let worst = out
+                .iter()
+                .zip(&want)
+                .map(|(x, y)| x.angle_between(*y))
+                .fold(0.0f32, f32::max);
             assert!(worst < 5e-3, "GPU vs CPU: {worst} rad");
         }
         group.finish();

@@ -1,12 +1,13 @@
 //! The IMU pipeline (orientation from the gyro, earth-frame acceleration, trapezoid velocity and
-//! position), f32, at sizes 2^10 … 2^22 (QUATFLUX_BENCH_SIZES overrides; 1,024 as a test):
+//! position), f32, at sizes 2^10 … 2^24 (QUATFLUX_BENCH_SIZES overrides; 1,024 as a test):
 //!
 //! - `cpu_naive`: the sequential glam loop a user would write, one thread;
 //! - `cpu`: `imu::process` (parallel scan and rotation, f64 blocked sums);
+//! - `gpu_kernel`: every stage of the pipeline alone, the samples resident on the device (at most
+//!   one chunk, the time scaled to N), many runs between two synchronizations, the result checked;
 //! - `gpu_end_to_end`: `Gpu::imu`, resident on the device per chunk (upload, all stages, readback).
 //!
-//! There is no `gpu_kernel` series: the pipeline is eleven dispatches per chunk, timed together in
-//! `gpu_end_to_end`. Throughput in samples.
+//! Throughput in samples.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -26,7 +27,7 @@ fn sizes() -> Vec<usize> {
             .collect();
     }
     if std::env::args().any(|a| a == "--bench") {
-        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22]
+        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
     } else {
         vec![1 << 10]
     }
@@ -91,6 +92,14 @@ fn bench(c: &mut Criterion) {
             b.iter(|| black_box(process(Orientation::Gyro, &gyro, &accel, None, &cfg).unwrap()))
         });
         if let Some(gpu) = &gpu {
+            group.bench_function(BenchmarkId::new("gpu_kernel", n), |b| {
+                b.iter_custom(|iters| {
+                    let m = gpu.measure_imu_resident(n, false, iters as u32).unwrap();
+                    // At most one chunk fits: scale the time to n samples (linear in samples).
+                    let rows = (m.bytes / 76) as f64;
+                    Duration::from_secs_f64(m.seconds * iters as f64 * n as f64 / rows)
+                })
+            });
             group.bench_function(BenchmarkId::new("gpu_end_to_end", n), |b| {
                 b.iter(|| {
                     black_box(

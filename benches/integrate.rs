@@ -6,9 +6,10 @@
 //! - `cpu_naive`: a sequential glam chain a user would write, `q = (q * dq).normalize()`, one thread;
 //! - `cpu_sequential`: `prefix_product_sequential` (the reference loop, validated);
 //! - `cpu`: `prefix_product` (blocks of independent lanes on every core, then the carries);
+//! - `gpu_kernel`: the three scan passes alone, rates resident on the device (at most one chunk,
+//!   the time scaled to N rows), many runs between two synchronizations, the first checked;
 //! - `gpu_end_to_end`: `Gpu::prefix_product` (upload, the three scan passes, readback), skipped
-//!   with a message when there is no adapter. (No `gpu_kernel` series: the scan is three
-//!   dispatches per chunk, timed together here.)
+//!   with a message when there is no adapter.
 //!
 //! Throughput is in elements (increments integrated per second).
 
@@ -125,6 +126,14 @@ fn bench(c: &mut Criterion) {
                 worst < 1e-2,
                 "the GPU scan drifted {worst} rad from the naive chain"
             );
+            g.bench_function("gpu_kernel", |b| {
+                b.iter_custom(|iters| {
+                    let m = gpu.measure_scan_resident(n, iters as u32).unwrap();
+                    // At most one chunk fits: scale the time to n rows (linear in rows).
+                    let rows = (m.bytes / 40) as f64;
+                    Duration::from_secs_f64(m.seconds * iters as f64 * n as f64 / rows)
+                })
+            });
             g.bench_function("gpu_end_to_end", |b| {
                 b.iter(|| {
                     gpu.prefix_product(

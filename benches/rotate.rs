@@ -11,13 +11,16 @@
 //!   (`WGPU_BACKEND` / `WGPU_ADAPTER_NAME` pick another): upload, compute and readback of every
 //!   chunk, into the caller's slice. Skipped, with a message, when there is no adapter.
 //!
+//! A second group, `rotate_each_sweep`, runs cpu_naive, cpu, gpu_kernel and gpu_end_to_end at
+//! 2^10 … 2^24 rows (QUATFLUX_BENCH_SIZES overrides; 2^10 as a test).
+//!
 //! Throughput is in bytes for all three (rotate: 16 B quaternion + 12 B vector in, 12 B out),
 //! so criterion's GiB/s figures compare directly; the ratios are printed at the end.
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{Criterion, Throughput};
+use criterion::{BenchmarkId, Criterion, Throughput};
 use glam::{Quat, Vec3};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
@@ -232,8 +235,75 @@ fn summary(ceilings: Option<GpuCeilings>) {
     }
 }
 
+/// Sizes of the sweep: 2^10 … 2^24 under `cargo bench`, 2^10 as a test; QUATFLUX_BENCH_SIZES
+/// overrides.
+fn sweep_sizes() -> Vec<usize> {
+    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
+        return list
+            .split(',')
+            .filter_map(|s| s.trim().parse().ok())
+            .collect();
+    }
+    if std::env::args().any(|a| a == "--bench") {
+        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
+    } else {
+        vec![1 << 10]
+    }
+}
+
+/// The same series across sizes (group `rotate_each_sweep`), each result checked once.
+fn sweep(c: &mut Criterion) {
+    let gpu = quatflux::gpu::Gpu::new(Default::default()).ok();
+    let mut g = c.benchmark_group("rotate_each_sweep");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
+    for n in sweep_sizes() {
+        let (q, v) = inputs(n);
+        let mut out = vec![Vec3::ZERO; n];
+        let mut want = vec![Vec3::ZERO; n];
+        naive(&q, &v, &mut want);
+        g.throughput(Throughput::Bytes((n * 40) as u64));
+        g.bench_with_input(BenchmarkId::new("cpu_naive", n), &n, |b, _| {
+            b.iter(|| naive(black_box(&q), black_box(&v), black_box(&mut out)))
+        });
+        g.bench_with_input(BenchmarkId::new("cpu", n), &n, |b, _| {
+            b.iter(|| {
+                quatflux::cpu::f32::rotate_each(black_box(&q), black_box(&v), black_box(&mut out))
+                    .unwrap()
+            })
+        });
+        let close = |got: &[Vec3]| {
+            got.iter()
+                .zip(&want)
+                .all(|(a, b)| (*a - *b).abs().max_element() < 1e-5)
+        };
+        assert!(close(&out), "cpu at {n}");
+        if let Some(gpu) = &gpu {
+            g.bench_with_input(BenchmarkId::new("gpu_kernel", n), &n, |b, _| {
+                b.iter_custom(|iters| {
+                    let m = gpu
+                        .measure_kernel(quatflux::gpu::Kernel::RotateEach, n, 1, iters as u32)
+                        .unwrap();
+                    let rows = (m.bytes / 40) as f64;
+                    Duration::from_secs_f64(m.seconds * iters as f64 * n as f64 / rows)
+                })
+            });
+            g.bench_with_input(BenchmarkId::new("gpu_end_to_end", n), &n, |b, _| {
+                b.iter(|| {
+                    gpu.rotate_each(black_box(&q), black_box(&v), black_box(&mut out))
+                        .unwrap()
+                })
+            });
+            assert!(close(&out), "gpu at {n}");
+        }
+    }
+    g.finish();
+}
+
 fn main() {
     let mut c = Criterion::default().configure_from_args();
+    sweep(&mut c);
     let ceilings = bench(&mut c);
     c.final_summary();
     if std::env::args().any(|a| a == "--bench") {

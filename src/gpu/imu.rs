@@ -49,6 +49,80 @@ impl Gpu {
         mag: Option<&[Vec3]>,
         cfg: &ImuConfig,
     ) -> Result<ImuTrack<Quat, Vec3>> {
+        Ok(self.imu_timed(orientation, gyro, accel, mag, cfg, None)?.0)
+    }
+
+    /// The IMU pipeline resident on the device: `n` samples of a turning, accelerating sensor
+    /// (capped at one chunk), with a magnetometer or not, uploaded once, then `reps` runs of
+    /// every stage in one submission; the result is checked against the CPU path. Counts the
+    /// bytes the pipeline must move per sample: 24 in (gyro, accelerometer) and 52 out
+    /// (orientation, acceleration, velocity, position), 12 more each way with a magnetometer.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails or the result is wrong.
+    #[doc(hidden)]
+    pub fn measure_imu_resident(
+        &self,
+        n: usize,
+        with_mag: bool,
+        reps: u32,
+    ) -> Result<super::Measured> {
+        let limit = (self.report.max_binding / 16) as usize;
+        let n = n
+            .min(MAX_CHUNK)
+            .min(limit)
+            .min(self.options.chunk_rows.unwrap_or(usize::MAX))
+            .max(1);
+        let gyro: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.3 * (i as f32 * 1e-3).sin(), 0.2, -0.1))
+            .collect();
+        let accel: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.1 * (i as f32 * 2e-3).cos(), 0.0, 9.8))
+            .collect();
+        let field = vec![Vec3::new(0.2, 0.1, -0.4); n];
+        let mag = with_mag.then_some(&field[..]);
+        let cfg = ImuConfig {
+            dt: 0.005,
+            ..Default::default()
+        };
+        let (track, seconds) = self.imu_timed(
+            Orientation::Gyro,
+            &gyro,
+            &accel,
+            mag,
+            &cfg,
+            Some(reps.max(1)),
+        )?;
+        let want = crate::imu::process(Orientation::Gyro, &gyro, &accel, mag, &cfg)?;
+        let worst = track
+            .velocity
+            .iter()
+            .zip(&want.velocity)
+            .map(|(g, w)| (*g - *w).length() / (1.0 + w.length()))
+            .fold(0.0f32, |m, e| if e.is_nan() || e > m { e } else { m });
+        if worst.is_nan() || worst >= 1e-2 {
+            return Err(Error::Gpu(format!(
+                "the resident IMU pipeline differs from the CPU path by {worst}"
+            )));
+        }
+        Ok(super::Measured {
+            seconds: seconds.expect("timed"),
+            bytes: if with_mag { 100 } else { 76 } * n as u64,
+        })
+    }
+
+    /// [`Gpu::imu`]; with `reps`, the first chunk's passes then run `reps` more times in one
+    /// submission, timed (seconds per run).
+    fn imu_timed(
+        &self,
+        orientation: Orientation<'_, Quat>,
+        gyro: &[Vec3],
+        accel: &[Vec3],
+        mag: Option<&[Vec3]>,
+        cfg: &ImuConfig,
+        reps: Option<u32>,
+    ) -> Result<(ImuTrack<Quat, Vec3>, Option<f64>)> {
+        let mut timed = None;
         // Parameters and lengths: the CPU path's verdict on an empty recording of the same shape.
         crate::imu::process(Orientation::Gyro, &[], &[], None, cfg)?;
         let n = accel.len();
@@ -67,7 +141,7 @@ impl Gpu {
             mag: mag.map(|_| vec![Vec3::ZERO; n]),
         };
         if n == 0 {
-            return Ok(track);
+            return Ok((track, None));
         }
         let given = match orientation {
             Orientation::Given(q) => {
@@ -286,7 +360,7 @@ impl Gpu {
                     (Kernel::SumDownsweep, g, blocks),
                 ]);
             }
-            for (kernel, bind_group, workgroups) in passes {
+            for &(kernel, bind_group, workgroups) in &passes {
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some(kernel.file()),
                     timestamp_writes: None,
@@ -332,6 +406,27 @@ impl Gpu {
             if flagged {
                 break;
             }
+            if let (Some(reps), 0) = (reps, start) {
+                let mut encoder = self.device.create_command_encoder(&Default::default());
+                for _ in 0..reps {
+                    for &(kernel, bind_group, workgroups) in &passes {
+                        let mut pass = encoder.begin_compute_pass(&Default::default());
+                        pass.set_pipeline(self.pipeline(kernel));
+                        pass.set_bind_group(0, bind_group, &[]);
+                        pass.dispatch_workgroups(workgroups, 1, 1);
+                    }
+                }
+                let clock = std::time::Instant::now();
+                let index = self.queue.submit([encoder.finish()]);
+                self.device
+                    .poll(wgpu::PollType::Wait {
+                        submission_index: Some(index),
+                        timeout: None,
+                    })
+                    .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+                self.device_error()?;
+                timed = Some(clock.elapsed().as_secs_f64() / reps as f64);
+            }
             start += rows;
             turn += 1;
         }
@@ -339,8 +434,11 @@ impl Gpu {
             // A kernel flagged a row: the CPU path names the error (or, for a GPU artefact, gives
             // the result).
             drop(pool);
-            return crate::imu::process(orientation, gyro, accel, mag, cfg);
+            return Ok((
+                crate::imu::process(orientation, gyro, accel, mag, cfg)?,
+                None,
+            ));
         }
-        Ok(track)
+        Ok((track, timed))
     }
 }

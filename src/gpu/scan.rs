@@ -267,4 +267,99 @@ impl Gpu {
         }
         Ok(())
     }
+
+    /// The gyro scan with its data resident on the device: `n` rates (capped at one chunk)
+    /// uploaded once, then `reps` runs of the three passes in one submission; the first run is
+    /// checked against the CPU engine (a wrong fast answer is not a result). Counts the bytes a
+    /// reduce-then-scan moves per row: 12 read by the reduce, 12 again by the down-sweep, 16
+    /// written.
+    ///
+    /// # Errors
+    /// [`crate::Error::Gpu`] when the device fails or the result is wrong.
+    #[doc(hidden)]
+    pub fn measure_scan_resident(&self, n: usize, reps: u32) -> Result<super::measure::Measured> {
+        let limit = (self.report.max_binding / 16) as usize;
+        let n = n.min(MAX_BLOCKS * BLOCK).min(limit).max(1);
+        let dt = 0.005f32;
+        let rates: Vec<Vec3> = (0..n)
+            .map(|i| {
+                Vec3::new(
+                    0.3 * (i as f32 * 1e-3).sin(),
+                    0.2,
+                    -0.1 * (i as f32 * 7e-4).cos(),
+                )
+            })
+            .collect();
+        let bufs = self.scan_buffers(n);
+        let blocks = n.div_ceil(BLOCK);
+        let params = Params {
+            n: n as u32,
+            flags: 1,
+            k: blocks as u32,
+            s0: dt,
+            ..Default::default()
+        };
+        self.queue
+            .write_buffer(&bufs.input, 0, bytemuck::cast_slice(&rates));
+        self.queue
+            .write_buffer(&bufs.params, 0, bytemuck::bytes_of(&params));
+        self.queue
+            .write_buffer(&bufs.status, 0, bytemuck::bytes_of(&Status::INITIAL));
+        self.queue
+            .write_buffer(&bufs.carry, 0, bytemuck::bytes_of(&Quat::IDENTITY));
+        let run = |reps: u32| -> Result<f64> {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            for _ in 0..reps {
+                for (kernel, groups) in [
+                    (Kernel::ScanReduce, blocks),
+                    (Kernel::ScanPartials, 1),
+                    (Kernel::ScanDownsweep, blocks),
+                ] {
+                    let mut pass = encoder.begin_compute_pass(&Default::default());
+                    pass.set_pipeline(self.pipeline(kernel));
+                    pass.set_bind_group(0, &bufs.bind_group, &[]);
+                    pass.dispatch_workgroups(groups as u32, 1, 1);
+                }
+            }
+            let start = std::time::Instant::now();
+            let index = self.queue.submit([encoder.finish()]);
+            self.device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: Some(index),
+                    timeout: None,
+                })
+                .map_err(|e| crate::Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+            self.device_error()?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        // The first run, from the identity, checked.
+        run(1)?;
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&bufs.out, 0, &bufs.readback, 0, 16 * n as u64);
+        let index = self.queue.submit([encoder.finish()]);
+        let got: Vec<Quat> = {
+            let view = self.map_read(bufs.readback.slice(..16 * n as u64), index)?;
+            bytemuck::cast_slice(&view).to_vec()
+        };
+        bufs.readback.unmap();
+        let mut dq = vec![Quat::IDENTITY; n];
+        let mut want = vec![Quat::IDENTITY; n];
+        cpu::gyro_to_delta(&rates, dt, &mut dq)?;
+        cpu::prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut want)?;
+        let worst = got
+            .iter()
+            .zip(&want)
+            .map(|(g, w)| (*g - *w).length().min((*g + *w).length()))
+            .fold(0.0f32, |m, e| if e.is_nan() || e > m { e } else { m });
+        if worst.is_nan() || worst >= 1e-2 {
+            return Err(crate::Error::Gpu(format!(
+                "the resident scan differs from the CPU engine by {worst}"
+            )));
+        }
+        let reps = reps.max(1);
+        Ok(super::measure::Measured {
+            seconds: run(reps)? / reps as f64,
+            bytes: 40 * n as u64,
+        })
+    }
 }
