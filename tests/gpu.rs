@@ -852,50 +852,136 @@ fn the_imu_pipeline_on_the_gpu_recovers_an_analytic_motion_and_matches_the_cpu_p
 
 #[test]
 fn many_imu_recordings_in_one_gpu_call() {
-    use quatflux::imu::{ImuConfig, Orientation, Recording, process};
-    let lengths = [1usize, 2, 2049, 1000, 5000];
-    let data: Vec<(Vec<Vec3>, Vec<Vec3>)> = lengths
+    use quatflux::imu::{ImuConfig, Orientation, Recording, process_f64};
+    // Short ones (batched, one per thread) and one longer than BATCH_MAX (the scans), with and
+    // without magnetometer, integrated or given orientations, each its own settings.
+    let lengths = [
+        1usize,
+        2,
+        2049,
+        1000,
+        5000,
+        0,
+        7,
+        quatflux::gpu::BATCH_MAX + 3000,
+        300,
+    ];
+    // gyro, accelerometer, magnetometer, orientation
+    type Sensors<V, Q> = (Vec<V>, Vec<V>, Vec<V>, Vec<Q>);
+    let data: Vec<Sensors<DVec3, DQuat>> = lengths
         .iter()
         .enumerate()
         .map(|(i, &n)| {
+            let w = smooth_rates(n, i as u64);
+            let mut q = vec![DQuat::IDENTITY; n];
+            let mut dq = vec![DQuat::IDENTITY; n];
+            c64::gyro_to_delta(&w, 0.005, &mut dq).unwrap();
+            c64::prefix_product_sequential(&dq, DQuat::IDENTITY, quatflux::Frame::Body, &mut q)
+                .unwrap();
             (
-                f32v(&smooth_rates(n, i as u64)),
-                f32v(&gaussian_dvec3s(i as u64, n)),
+                w,
+                gaussian_dvec3s(i as u64, n),
+                gaussian_dvec3s(100 + i as u64, n),
+                q,
             )
         })
         .collect();
-    let cfg = ImuConfig {
-        dt: 0.005,
+    let f32data: Vec<Sensors<Vec3, Quat>> = data
+        .iter()
+        .map(|(w, a, m, q)| (f32v(w), f32v(a), f32v(m), f32q(q)))
+        .collect();
+    let config = |i: usize| ImuConfig {
+        dt: 0.005 * (1.0 + 0.1 * i as f64),
+        initial: DQuat::from_rotation_z(0.1 * i as f64),
+        v0: DVec3::new(0.1 * i as f64, 0.0, -0.2),
+        p0: DVec3::new(1.0, i as f64, 0.0),
+        frame: if i % 3 == 2 {
+            quatflux::imu::EarthFrame::Ned
+        } else {
+            quatflux::imu::EarthFrame::Enu
+        },
         ..Default::default()
     };
-    let recordings: Vec<Recording<'_>> = data
+    let given = |i: usize| i % 4 == 3;
+    let with_mag = |i: usize| i % 2 == 1;
+    let recordings: Vec<Recording<'_>> = f32data
         .iter()
-        .map(|(g, a)| Recording {
-            orientation: Orientation::Gyro,
-            gyro: g,
+        .enumerate()
+        .map(|(i, (w, a, m, q))| Recording {
+            orientation: if given(i) {
+                Orientation::Given(q)
+            } else {
+                Orientation::Gyro
+            },
+            gyro: if given(i) { &[] } else { w },
             accel: a,
-            mag: None,
-            config: cfg,
+            mag: with_mag(i).then_some(&m[..]),
+            config: config(i),
         })
         .collect();
+    let cpu = quatflux::imu::process_many(&recordings).unwrap();
     for d in devices() {
-        let tracks = d.small.imu_many(&recordings).unwrap();
-        for (i, t) in tracks.iter().enumerate() {
-            let cpu = process(Orientation::Gyro, &data[i].0, &data[i].1, None, &cfg).unwrap();
-            assert_eq!(t.position.len(), lengths[i]);
-            for k in 0..lengths[i] {
-                // Random accelerations (and gravity left in: they are not a level sensor) over up to
-                // 25 s reach 2 km; f32 holds that to 2.4e-4 m: agree within 2e-6 relative + 0.1 mm.
-                let bound = 2e-6 * cpu.position[k].length() + 1e-4;
+        for gpu in [&d.small, &d.full] {
+            let tracks = gpu.imu_many(&recordings).unwrap();
+            for (i, t) in tracks.iter().enumerate() {
+                let (w, a, m, q) = &data[i];
+                let orientation = if given(i) {
+                    Orientation::Given(&q[..])
+                } else {
+                    Orientation::Gyro
+                };
+                let want =
+                    process_f64(orientation, w, a, with_mag(i).then_some(&m[..]), &config(i))
+                        .unwrap();
+                assert_eq!(t.position.len(), lengths[i]);
+                assert_eq!(t.mag.is_some(), with_mag(i));
+                // Against the f64 reference: random accelerations with gravity left in reach
+                // 140 km in 165 s; f32 positions hold that to about 1e-6 relative (measured: the
+                // batched kernel 5e-7, the scans 7e-7; the CPU f32 path, summing in f64, 1e-7):
+                // within 2e-6 of the largest |p|, plus 1 mm.
+                let worst = |x: &[Vec3]| {
+                    x.iter()
+                        .zip(&want.position)
+                        .map(|(g, w)| (g.as_dvec3() - *w).length())
+                        .fold(0.0, f64::max)
+                };
+                let (eg, ec) = (worst(&t.position), worst(&cpu[i].position));
+                let scale = want.position.iter().map(|p| p.length()).fold(0.0, f64::max);
                 assert!(
-                    (t.position[k] - cpu.position[k]).length() < bound,
-                    "{} recording {i} row {k}: {} vs {}",
-                    d.small.adapter(),
-                    t.position[k],
-                    cpu.position[k]
+                    eg <= 2e-6 * scale + 1e-3,
+                    "{} recording {i} ({} samples, |p| up to {scale:.0} m): GPU {eg:.2e} m (CPU f32 {ec:.2e} m)",
+                    gpu.adapter(),
+                    lengths[i]
                 );
+                for (k, (got, w)) in t.orientation.iter().zip(&want.orientation).enumerate() {
+                    assert!(
+                        angle_between(got.as_dquat(), *w) < 1e-4,
+                        "recording {i} row {k}"
+                    );
+                }
+                if let (Some(gm), Some(wm)) = (&t.mag, &want.mag) {
+                    for (g, w) in gm.iter().zip(wm) {
+                        assert!((g.as_dvec3() - *w).length() < 1e-4 * (1.0 + w.length()));
+                    }
+                }
             }
         }
+        // The first bad recording in index order, with the CPU path's own error.
+        let mut bad = f32data[4].1.clone();
+        bad[17].y = f32::NAN;
+        let mut broken = recordings.clone();
+        broken[4].accel = &bad;
+        let e = d.full.imu_many(&broken).unwrap_err();
+        assert_eq!(
+            e,
+            Error::InRecording {
+                index: 4,
+                source: Box::new(Error::NonFinite {
+                    field: "accel",
+                    row: 17
+                })
+            }
+        );
     }
 }
 

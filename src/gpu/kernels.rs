@@ -99,17 +99,22 @@ kernels! {
     SumPartials => "sum_partials.wgsl",
     SumDownsweep => "sum_downsweep.wgsl",
     Filter => "filter.wgsl",
+    ImuBatch => "imu_batch.wgsl",
 }
 
 impl Kernel {
     /// True for the kernels that use the scan bind-group layout (binding 5, and binding 2
     /// read-write) instead of the elementwise one: the passes of the prefix product and of the
-    /// trapezoid sums, and the orientation filter (its states in binding 5).
+    /// trapezoid sums, and the per-recording kernels (their states in binding 5).
     pub fn is_scan(self) -> bool {
         self.is_sum()
             || matches!(
                 self,
-                Kernel::ScanReduce | Kernel::ScanPartials | Kernel::ScanDownsweep | Kernel::Filter
+                Kernel::ScanReduce
+                    | Kernel::ScanPartials
+                    | Kernel::ScanDownsweep
+                    | Kernel::Filter
+                    | Kernel::ImuBatch
             )
     }
 
@@ -124,7 +129,7 @@ impl Kernel {
     pub fn module_source(self) -> String {
         if self.is_sum() {
             format!("{COMMON}\n{SUM_COMMON}\n{}", self.source())
-        } else if self.is_scan() && self != Kernel::Filter {
+        } else if self.is_scan() && !matches!(self, Kernel::Filter | Kernel::ImuBatch) {
             format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source())
         } else {
             format!("{COMMON}\n{}", self.source())

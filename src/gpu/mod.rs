@@ -13,10 +13,12 @@ mod imu;
 mod kernels;
 mod measure;
 mod ops;
+mod records;
 mod scan;
 
 use std::sync::{Arc, Mutex};
 
+pub use imu::BATCH_MAX;
 pub use kernels::Kernel;
 use kernels::{Params, Status};
 pub use measure::Measured;
