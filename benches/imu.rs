@@ -113,8 +113,80 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// Many short recordings in one call: 1,000 × 1,000 samples (20 × 100 as a test).
+/// `cpu`: `imu::process_many` (rayon across recordings); `gpu_end_to_end`: `Gpu::imu_many`
+/// (batched, one recording per thread); `gpu_one_by_one`: `Gpu::imu` per recording, as
+/// `imu_many` ran before batching. Results checked against each other.
+fn many(c: &mut Criterion) {
+    use quatflux::imu::{Recording, process_many};
+    let (count, len) = if std::env::args().any(|a| a == "--bench") {
+        (1000, 1000)
+    } else {
+        (20, 100)
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let mut r = || rng.sample::<f32, _>(StandardNormal);
+    let data: Vec<(Vec<Vec3>, Vec<Vec3>)> = (0..count)
+        .map(|_| {
+            let g: Vec<Vec3> = (0..len).map(|_| Vec3::new(r(), r(), r()) * 0.5).collect();
+            let a: Vec<Vec3> = (0..len).map(|_| Vec3::new(r(), r(), r() + 9.8)).collect();
+            (g, a)
+        })
+        .collect();
+    let cfg = ImuConfig {
+        dt: 0.005,
+        ..Default::default()
+    };
+    let recordings: Vec<Recording<'_>> = data
+        .iter()
+        .map(|(g, a)| Recording {
+            orientation: Orientation::Gyro,
+            gyro: g,
+            accel: a,
+            mag: None,
+            config: cfg,
+        })
+        .collect();
+    let want = process_many(&recordings).unwrap();
+    let mut group = c.benchmark_group(format!("imu_many_{count}x{len}"));
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    group.throughput(Throughput::Elements((count * len) as u64));
+    group.bench_function("cpu", |b| {
+        b.iter(|| black_box(process_many(&recordings).unwrap()))
+    });
+    if let Ok(gpu) = quatflux::gpu::Gpu::new(Default::default()) {
+        let got = gpu.imu_many(&recordings).unwrap();
+        for (g, w) in got.iter().zip(&want) {
+            for (a, b) in g.position.iter().zip(&w.position) {
+                assert!(
+                    (*a - *b).length() < 1e-3 * (1.0 + b.length()),
+                    "imu_many: {a} vs {b}"
+                );
+            }
+        }
+        group.bench_function("gpu_end_to_end", |b| {
+            b.iter(|| black_box(gpu.imu_many(&recordings).unwrap()))
+        });
+        group.bench_function("gpu_one_by_one", |b| {
+            b.iter(|| {
+                for r in &recordings {
+                    black_box(
+                        gpu.imu(r.orientation, r.gyro, r.accel, r.mag, &r.config)
+                            .unwrap(),
+                    );
+                }
+            })
+        });
+    }
+    group.finish();
+}
+
 fn main() {
     let mut c = Criterion::default().configure_from_args();
     bench(&mut c);
+    many(&mut c);
     c.final_summary();
 }
