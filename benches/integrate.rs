@@ -11,12 +11,15 @@
 //! - `gpu_end_to_end`: `Gpu::prefix_product` (upload, the three scan passes, readback), skipped
 //!   with a message when there is no adapter.
 //!
+//! A second group, `integrate_sweep`, runs cpu_naive, cpu, gpu_kernel and gpu_end_to_end at
+//! 2^10 … 2^24 (QUATFLUX_BENCH_SIZES overrides; 2^10 as a test).
+//!
 //! Throughput is in elements (increments integrated per second).
 
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{Criterion, Throughput};
+use criterion::{BenchmarkId, Criterion, Throughput};
 use glam::Quat;
 use quatflux::Frame;
 use quatflux::cpu::f32 as c32;
@@ -151,8 +154,98 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+/// Sizes of the sweep: 2^10 … 2^24 under `cargo bench`, 2^10 as a test; QUATFLUX_BENCH_SIZES
+/// overrides.
+fn sweep_sizes() -> Vec<usize> {
+    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
+        return list
+            .split(',')
+            .filter_map(|s| s.trim().parse().ok())
+            .collect();
+    }
+    if std::env::args().any(|a| a == "--bench") {
+        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
+    } else {
+        vec![1 << 10]
+    }
+}
+
+/// cpu_naive, cpu, gpu_kernel and gpu_end_to_end across sizes (group `integrate_sweep`), the
+/// results checked once per size.
+fn sweep(c: &mut Criterion) {
+    let gpu = quatflux::gpu::Gpu::new(Default::default()).ok();
+    let mut g = c.benchmark_group("integrate_sweep");
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(2));
+    for n in sweep_sizes() {
+        let dq: Vec<Quat> = (0..n)
+            .map(|i| {
+                Quat::from_scaled_axis(glam::Vec3::new(
+                    0.01,
+                    -0.004,
+                    0.007 * ((i % 17) as f32 - 8.0) / 8.0,
+                ))
+            })
+            .collect();
+        let mut out = vec![Quat::IDENTITY; n];
+        let mut want = vec![Quat::IDENTITY; n];
+        naive(&dq, &mut want);
+        let check = |got: &[Quat], what: &str| {
+            let worst = got
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| a.angle_between(*b))
+                .fold(0.0, f32::max);
+            assert!(
+                worst < 1e-2,
+                "{what} at {n}: {worst} rad from the naive chain"
+            );
+        };
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::new("cpu_naive", n), &n, |b, _| {
+            b.iter(|| naive(black_box(&dq), black_box(&mut out)))
+        });
+        g.bench_with_input(BenchmarkId::new("cpu", n), &n, |b, _| {
+            b.iter(|| {
+                c32::prefix_product(
+                    black_box(&dq),
+                    Quat::IDENTITY,
+                    Frame::Body,
+                    black_box(&mut out),
+                )
+                .unwrap()
+            })
+        });
+        check(&out, "cpu");
+        if let Some(gpu) = &gpu {
+            g.bench_with_input(BenchmarkId::new("gpu_kernel", n), &n, |b, _| {
+                b.iter_custom(|iters| {
+                    let m = gpu.measure_scan_resident(n, iters as u32).unwrap();
+                    let rows = (m.bytes / 40) as f64;
+                    Duration::from_secs_f64(m.seconds * iters as f64 * n as f64 / rows)
+                })
+            });
+            g.bench_with_input(BenchmarkId::new("gpu_end_to_end", n), &n, |b, _| {
+                b.iter(|| {
+                    gpu.prefix_product(
+                        black_box(&dq),
+                        Quat::IDENTITY,
+                        Frame::Body,
+                        black_box(&mut out),
+                    )
+                    .unwrap()
+                })
+            });
+            check(&out, "gpu");
+        }
+    }
+    g.finish();
+}
+
 fn main() {
     let mut c = Criterion::default().configure_from_args();
+    sweep(&mut c);
     bench(&mut c);
     c.final_summary();
 }

@@ -12,7 +12,7 @@
 //!   chunk, into the caller's slice. Skipped, with a message, when there is no adapter.
 //!
 //! A second group, `rotate_each_sweep`, runs cpu_naive, cpu, gpu_kernel and gpu_end_to_end at
-//! 2^10 … 2^24 rows (QUATFLUX_BENCH_SIZES overrides; 2^10 as a test).
+//! 2^10 … 2^24 rows (QUATFLUX_BENCH_SIZES overrides; 2^10 as a test), throughput in elements.
 //!
 //! Throughput is in bytes for all three (rotate: 16 B quaternion + 12 B vector in, 12 B out),
 //! so criterion's GiB/s figures compare directly; the ratios are printed at the end.
@@ -263,7 +263,7 @@ fn sweep(c: &mut Criterion) {
         let mut out = vec![Vec3::ZERO; n];
         let mut want = vec![Vec3::ZERO; n];
         naive(&q, &v, &mut want);
-        g.throughput(Throughput::Bytes((n * 40) as u64));
+        g.throughput(Throughput::Elements(n as u64));
         g.bench_with_input(BenchmarkId::new("cpu_naive", n), &n, |b, _| {
             b.iter(|| naive(black_box(&q), black_box(&v), black_box(&mut out)))
         });
