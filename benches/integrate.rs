@@ -189,17 +189,26 @@ fn sweep(c: &mut Criterion) {
             })
             .collect();
         let mut out = vec![Quat::IDENTITY; n];
-        let mut want = vec![Quat::IDENTITY; n];
-        naive(&dq, &mut want);
+        // The f64 sequential chain checks every path; over 2^24 f32 steps of 0.01 rad the naive
+        // chain itself drifts 1.6e-2 rad from it, so the bound is 5e-2 (a wrong answer is O(1)).
+        let wide: Vec<glam::DQuat> = dq.iter().map(|q| q.as_dquat()).collect();
+        let mut want = vec![glam::DQuat::IDENTITY; n];
+        quatflux::cpu::f64::prefix_product_sequential(
+            &wide,
+            glam::DQuat::IDENTITY,
+            Frame::Body,
+            &mut want,
+        )
+        .unwrap();
         let check = |got: &[Quat], what: &str| {
             let worst = got
                 .iter()
                 .zip(&want)
-                .map(|(a, b)| a.angle_between(*b))
-                .fold(0.0, f32::max);
+                .map(|(a, b)| a.as_dquat().angle_between(*b))
+                .fold(0.0, f64::max);
             assert!(
-                worst < 1e-2,
-                "{what} at {n}: {worst} rad from the naive chain"
+                worst < 5e-2,
+                "{what} at {n}: {worst} rad from the f64 chain"
             );
         };
         g.throughput(Throughput::Elements(n as u64));
