@@ -226,6 +226,8 @@ fn sweep(c: &mut Criterion) {
                 .unwrap()
             })
         });
+        // Checked on a run of its own: a filtered-out bench leaves `out` untouched.
+        c32::prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut out).unwrap();
         check(&out, "cpu");
         if let Some(gpu) = &gpu {
             g.bench_with_input(BenchmarkId::new("gpu_kernel", n), &n, |b, _| {
@@ -246,6 +248,8 @@ fn sweep(c: &mut Criterion) {
                     .unwrap()
                 })
             });
+            gpu.prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut out)
+                .unwrap();
             check(&out, "gpu");
         }
     }

@@ -278,6 +278,8 @@ fn sweep(c: &mut Criterion) {
                 .zip(&want)
                 .all(|(a, b)| (*a - *b).abs().max_element() < 1e-5)
         };
+        // Checked on a run of its own: a filtered-out bench leaves `out` untouched.
+        quatflux::cpu::f32::rotate_each(&q, &v, &mut out).unwrap();
         assert!(close(&out), "cpu at {n}");
         if let Some(gpu) = &gpu {
             g.bench_with_input(BenchmarkId::new("gpu_kernel", n), &n, |b, _| {
@@ -295,6 +297,7 @@ fn sweep(c: &mut Criterion) {
                         .unwrap()
                 })
             });
+            gpu.rotate_each(&q, &v, &mut out).unwrap();
             assert!(close(&out), "gpu at {n}");
         }
     }

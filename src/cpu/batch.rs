@@ -556,13 +556,48 @@ fn lane(g: &Lanes, l: usize) -> Quat {
     Quat::from_xyzw(g[0][l], g[1][l], g[2][l], g[3][l])
 }
 
+/// One product step of every lane without the renormalization (pass 1 only needs the lanes'
+/// totals: a unit product drifts from norm 1 by about one rounding per step, renormalized in
+/// blocks of 64 steps and at the end).
+#[inline(always)]
+fn lanes_product<const WORLD: bool>(acc: &mut Lanes, dq: &Lanes) {
+    for l in 0..SCAN_LANES {
+        let q = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+        let d = [dq[0][l], dq[1][l], dq[2][l], dq[3][l]];
+        let (a, b) = if WORLD { (d, q) } else { (q, d) };
+        acc[0][l] = a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1];
+        acc[1][l] = a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0];
+        acc[2][l] = a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3];
+        acc[3][l] = a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2];
+    }
+}
+
+#[inline(always)]
+fn lanes_renormalize(acc: &mut Lanes) {
+    for l in 0..SCAN_LANES {
+        let inv = 1.0
+            / (acc[0][l] * acc[0][l]
+                + acc[1][l] * acc[1][l]
+                + acc[2][l] * acc[2][l]
+                + acc[3][l] * acc[3][l])
+                .sqrt();
+        for c in acc.iter_mut() {
+            c[l] *= inv;
+        }
+    }
+}
+
 /// The lane totals of one full scan block (pass 1 of [`prefix_product`]).
 #[inline(always)]
 fn reduce_block_body<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
     let mut acc = lanes_from(&[Quat::IDENTITY; SCAN_LANES]);
     for t in 0..lane_len {
-        lanes_step::<WORLD>(&mut acc, &gather(block, lane_len, t));
+        lanes_product::<WORLD>(&mut acc, &gather(block, lane_len, t));
+        if t % 64 == 63 {
+            lanes_renormalize(&mut acc);
+        }
     }
+    lanes_renormalize(&mut acc);
     acc
 }
 
