@@ -1,7 +1,10 @@
 //! quatflux: batch quaternion rotation and chaining for millions of vectors and IMU samples.
 //!
 //! The CPU engine ([`cpu::f32`], [`cpu::f64`]) is built on glam and rayon; it is the engine
-//! where no GPU is present and the reference that checks every GPU result.
+//! where no GPU is present and the reference that checks every GPU result. The GPU engine
+//! ([`gpu::Gpu`]) runs WGSL kernels through wgpu; [`Engine`] puts one API over both. On top:
+//! the IMU pipeline ([`imu`]), the Madgwick and Mahony filters for many recordings ([`filter`]),
+//! and the chunked, atomic file I/O of the `quatflux` command ([`io`]).
 //!
 //! # Conventions
 //! - Hamilton product (`i² = j² = k² = ijk = −1`); active rotations `v_r = r ⊗ v ⊗ r*`.
