@@ -2,7 +2,8 @@
 //! position), f32, at sizes 2^10 … 2^24 (QUATFLUX_BENCH_SIZES overrides; 1,024 as a test):
 //!
 //! - `cpu_naive`: the sequential glam loop a user would write, one thread;
-//! - `cpu`: `imu::process` (parallel scan and rotation, f64 blocked sums);
+//! - `cpu`: `imu::process_into` (parallel scan and rotation, f64 blocked sums) into a track
+//!   allocated once, as the naive loop writes into a buffer allocated once;
 //! - `gpu_kernel`: every stage of the pipeline alone, the samples resident on the device (at most
 //!   one chunk, the time scaled to N), many runs between two synchronizations, the result checked;
 //! - `gpu_end_to_end`: `Gpu::imu`, resident on the device per chunk (upload, all stages, readback).
@@ -88,8 +89,20 @@ fn bench(c: &mut Criterion) {
         group.bench_function(BenchmarkId::new("cpu_naive", n), |b| {
             b.iter(|| naive(black_box(&gyro), black_box(&accel), 0.005, g, &mut out))
         });
+        // Into a track allocated once, as the naive loop writes into its preallocated buffer.
+        let mut track = quatflux::imu::ImuTrack::default();
         group.bench_function(BenchmarkId::new("cpu", n), |b| {
-            b.iter(|| black_box(process(Orientation::Gyro, &gyro, &accel, None, &cfg).unwrap()))
+            b.iter(|| {
+                quatflux::imu::process_into(
+                    Orientation::Gyro,
+                    &gyro,
+                    &accel,
+                    None,
+                    &cfg,
+                    black_box(&mut track),
+                )
+                .unwrap()
+            })
         });
         if let Some(gpu) = &gpu {
             group.bench_function(BenchmarkId::new("gpu_kernel", n), |b| {

@@ -196,7 +196,9 @@ fn remove_gravity_and_integrate(
     a: &mut [Vec3],
     g: Vec3,
     cfg: &ImuConfig,
-) -> (Vec<Vec3>, Vec<Vec3>) {
+    velocity: &mut [Vec3],
+    position: &mut [Vec3],
+) {
     let n = a.len();
     let half = 0.5 * cfg.dt;
     a.par_chunks_mut(SUM_BLOCK)
@@ -228,7 +230,6 @@ fn remove_gravity_and_integrate(
         })
         .collect();
     // Pass 2: every v and p from its block's carry.
-    let (mut velocity, mut position) = (vec![Vec3::ZERO; n], vec![Vec3::ZERO; n]);
     velocity
         .par_chunks_mut(SUM_BLOCK)
         .zip(position.par_chunks_mut(SUM_BLOCK))
@@ -246,7 +247,6 @@ fn remove_gravity_and_integrate(
                 *po = p.as_vec3();
             }
         });
-    (velocity, position)
 }
 
 /// The fast f32 pipeline: the parallel gyro scan, the parallel rotation, then gravity removal and
@@ -262,41 +262,68 @@ pub fn process(
     mag: Option<&[Vec3]>,
     cfg: &ImuConfig,
 ) -> Result<ImuTrack<Quat, Vec3>> {
+    let mut track = ImuTrack::default();
+    process_into(orientation, gyro, accel, mag, cfg, &mut track)?;
+    Ok(track)
+}
+
+/// [`process`] into `track`, whose buffers are resized and reused (no new memory for calls of
+/// the same size: the chunks of a stream, recordings one after another). The orientation is
+/// integrated in place in `track.orientation`. After an error `track` holds no meaningful data.
+///
+/// # Errors
+/// As [`process_f64`].
+pub fn process_into(
+    orientation: Orientation<'_, Quat>,
+    gyro: &[Vec3],
+    accel: &[Vec3],
+    mag: Option<&[Vec3]>,
+    cfg: &ImuConfig,
+    track: &mut ImuTrack<Quat, Vec3>,
+) -> Result<()> {
     check_config(cfg)?;
     let n = accel.len();
-    let mut q = vec![Quat::IDENTITY; n];
+    match orientation {
+        Orientation::Gyro => check_len("gyro", gyro.len(), "accel", n)?,
+        Orientation::Given(given) => check_len("orientation", given.len(), "accel", n)?,
+    }
+    if let Some(m) = mag {
+        check_len("mag", m.len(), "accel", n)?;
+    }
+    let q = &mut track.orientation;
+    q.resize(n, Quat::IDENTITY);
     match orientation {
         Orientation::Gyro => {
-            check_len("gyro", gyro.len(), "accel", n)?;
-            let mut dq = vec![Quat::IDENTITY; n];
-            c32::gyro_to_delta(gyro, cfg.dt as f32, &mut dq)?;
-            c32::prefix_product(&dq, cfg.initial.as_quat(), Frame::Body, &mut q)?;
+            c32::gyro_to_delta(gyro, cfg.dt as f32, q)?;
+            c32::prefix_product_in_place(q, cfg.initial.as_quat(), Frame::Body)?;
         }
         Orientation::Given(given) => {
-            check_len("orientation", given.len(), "accel", n)?;
-            c32::normalize(given, &mut q)?;
+            c32::normalize(given, q)?;
         }
     }
-    let mut a = vec![Vec3::ZERO; n];
-    c32::to_fixed_basis(&q, accel, &mut a).map_err(|e| rename(e, "vectors", "accel"))?;
+    track.accel.resize(n, Vec3::ZERO);
+    c32::to_fixed_basis(&track.orientation, accel, &mut track.accel)
+        .map_err(|e| rename(e, "vectors", "accel"))?;
     let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
-    let (velocity, position) = remove_gravity_and_integrate(&mut a, g, cfg);
-    let mag = match mag {
+    track.velocity.resize(n, Vec3::ZERO);
+    track.position.resize(n, Vec3::ZERO);
+    remove_gravity_and_integrate(
+        &mut track.accel,
+        g,
+        cfg,
+        &mut track.velocity,
+        &mut track.position,
+    );
+    match mag {
         Some(m) => {
-            check_len("mag", m.len(), "accel", n)?;
-            let mut out = vec![Vec3::ZERO; n];
-            c32::to_fixed_basis(&q, m, &mut out).map_err(|e| rename(e, "vectors", "mag"))?;
-            Some(out)
+            let out = track.mag.get_or_insert_with(Vec::new);
+            out.resize(n, Vec3::ZERO);
+            c32::to_fixed_basis(&track.orientation, m, out)
+                .map_err(|e| rename(e, "vectors", "mag"))?;
         }
-        None => None,
-    };
-    Ok(ImuTrack {
-        orientation: q,
-        accel: a,
-        velocity,
-        position,
-        mag,
-    })
+        None => track.mag = None,
+    }
+    Ok(())
 }
 
 /// One recording's inputs, for [`process_many`] and [`crate::gpu::Gpu::imu_many`].

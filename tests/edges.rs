@@ -539,3 +539,49 @@ fn a_slightly_non_orthogonal_f32_matrix_is_projected_and_counted() {
         "projection stays near the rotation"
     );
 }
+
+#[test]
+fn the_scan_in_place_is_the_scan_bit_for_bit() {
+    use quatflux::cpu::f32 as c32;
+    // Sizes across the 16,384-row scan block: empty, one, a lane ±1, a block ±1, several blocks.
+    for n in [
+        0usize,
+        1,
+        2047,
+        2048,
+        2049,
+        16383,
+        16384,
+        16385,
+        3 * 16384 + 5,
+    ] {
+        for frame in [quatflux::Frame::Body, quatflux::Frame::World] {
+            let dq: Vec<glam::Quat> = (0..n)
+                .map(|i| {
+                    glam::Quat::from_scaled_axis(glam::Vec3::new(
+                        0.01,
+                        -0.02 * (i % 7) as f32,
+                        0.005,
+                    ))
+                })
+                .collect();
+            let initial = glam::Quat::from_rotation_y(0.3);
+            let mut out = vec![glam::Quat::NAN; n];
+            c32::prefix_product(&dq, initial, frame, &mut out).unwrap();
+            let mut inplace = dq.clone();
+            c32::prefix_product_in_place(&mut inplace, initial, frame).unwrap();
+            assert_eq!(inplace, out, "n = {n}, {frame:?}");
+        }
+    }
+    let mut bad = vec![glam::Quat::IDENTITY; 20000];
+    bad[17000] = glam::Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
+    let e = c32::prefix_product_in_place(&mut bad, glam::Quat::IDENTITY, quatflux::Frame::Body)
+        .unwrap_err();
+    assert_eq!(
+        e,
+        quatflux::Error::ZeroNorm {
+            field: "increments",
+            row: 17000
+        }
+    );
+}

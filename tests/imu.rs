@@ -259,3 +259,65 @@ fn many_recordings_of_different_lengths_in_one_call() {
         "recording 4: accel at row 10 is not finite (NaN or infinity)"
     );
 }
+
+#[test]
+fn process_into_reuses_its_buffers_and_matches_process() {
+    use glam::{Quat, Vec3};
+    use quatflux::imu::{ImuConfig, ImuTrack, Orientation, process, process_into};
+    let n = 40_000;
+    let gyro: Vec<Vec3> = (0..n)
+        .map(|i| Vec3::new(0.2 * (i as f32 * 1e-3).sin(), 0.1, -0.3))
+        .collect();
+    let accel: Vec<Vec3> = (0..n)
+        .map(|i| Vec3::new(0.1, 0.05 * (i as f32 * 2e-3).cos(), 9.8))
+        .collect();
+    let mag = vec![Vec3::new(0.2, 0.1, -0.4); n];
+    let cfg = ImuConfig {
+        dt: 0.005,
+        ..Default::default()
+    };
+    let want = process(Orientation::Gyro, &gyro, &accel, Some(&mag), &cfg).unwrap();
+    let mut track: ImuTrack<Quat, Vec3> = ImuTrack::default();
+    process_into(
+        Orientation::Gyro,
+        &gyro,
+        &accel,
+        Some(&mag),
+        &cfg,
+        &mut track,
+    )
+    .unwrap();
+    let pointers = (track.orientation.as_ptr(), track.position.as_ptr());
+    // A second call of the same size: the same results, in the same memory.
+    process_into(
+        Orientation::Gyro,
+        &gyro,
+        &accel,
+        Some(&mag),
+        &cfg,
+        &mut track,
+    )
+    .unwrap();
+    assert_eq!(
+        (track.orientation.as_ptr(), track.position.as_ptr()),
+        pointers
+    );
+    assert_eq!(track.orientation, want.orientation);
+    assert_eq!(track.accel, want.accel);
+    assert_eq!(track.velocity, want.velocity);
+    assert_eq!(track.position, want.position);
+    assert_eq!(track.mag, want.mag);
+    // A shorter call without magnetometer shrinks the track and drops the field.
+    process_into(
+        Orientation::Gyro,
+        &gyro[..10],
+        &accel[..10],
+        None,
+        &cfg,
+        &mut track,
+    )
+    .unwrap();
+    assert_eq!(track.position.len(), 10);
+    assert!(track.mag.is_none());
+    assert_eq!(track.position[..], want.position[..10]);
+}

@@ -1219,6 +1219,7 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
     let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
     let mut bufs = vec![Vec::new(); inputs.len()];
     let mut carry: Option<ImuCarry> = None;
+    let mut cpu_track = quatflux::imu::ImuTrack::default();
     let filter_kind = match a.orientation {
         OrientationArg::Madgwick => Some(quatflux::filter::FilterKind::Madgwick { beta: a.beta }),
         OrientationArg::Mahony => Some(quatflux::filter::FilterKind::Mahony { kp: a.kp, ki: a.ki }),
@@ -1466,11 +1467,28 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                 };
                 let mg = mag.as_ref().map(v3);
                 let acc = v3(&accel);
+                let gpu_track;
                 let t = match ctx.engine()?.gpu() {
-                    Some(gpu) => gpu.imu(orientation, &g, &acc, mg.as_deref(), &cfg),
-                    None => quatflux::imu::process(orientation, &g, &acc, mg.as_deref(), &cfg),
-                }
-                .map_err(place_imu)?;
+                    Some(gpu) => {
+                        gpu_track = gpu
+                            .imu(orientation, &g, &acc, mg.as_deref(), &cfg)
+                            .map_err(place_imu)?;
+                        &gpu_track
+                    }
+                    None => {
+                        // The CPU path reuses one track's buffers from chunk to chunk.
+                        quatflux::imu::process_into(
+                            orientation,
+                            &g,
+                            &acc,
+                            mg.as_deref(),
+                            &cfg,
+                            &mut cpu_track,
+                        )
+                        .map_err(place_imu)?;
+                        &cpu_track
+                    }
+                };
                 let f = |v: glam::Vec3| v.to_array().map(|x| x as f64);
                 (0..m)
                     .map(|k| {

@@ -604,14 +604,19 @@ fn reduce_block_body<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lane
 /// Every orientation of one full scan block from its lanes' carries (pass 2).
 #[inline(always)]
 fn sweep_block_body<const WORLD: bool>(
-    block: &[Quat],
+    block: Option<&[Quat]>,
     lane_len: usize,
     carry: &[Quat],
     o: &mut [Quat],
 ) {
     let mut acc = lanes_from(carry);
     for t in 0..lane_len {
-        lanes_step::<WORLD>(&mut acc, &gather(block, lane_len, t));
+        // In place (`block` None) the increments are read from `o`, each before it is replaced.
+        let d = match block {
+            Some(b) => gather(b, lane_len, t),
+            None => gather(o, lane_len, t),
+        };
+        lanes_step::<WORLD>(&mut acc, &d);
         for l in 0..SCAN_LANES {
             o[l * lane_len + t] = lane(&acc, l);
         }
@@ -630,7 +635,7 @@ fn reduce_block_avx<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 fn sweep_block_avx<const WORLD: bool>(
-    block: &[Quat],
+    block: Option<&[Quat]>,
     lane_len: usize,
     carry: &[Quat],
     o: &mut [Quat],
@@ -647,7 +652,12 @@ fn reduce_block<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
     reduce_block_body::<WORLD>(block, lane_len)
 }
 
-fn sweep_block<const WORLD: bool>(block: &[Quat], lane_len: usize, carry: &[Quat], o: &mut [Quat]) {
+fn sweep_block<const WORLD: bool>(
+    block: Option<&[Quat]>,
+    lane_len: usize,
+    carry: &[Quat],
+    o: &mut [Quat],
+) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: AVX is present (checked just above).
@@ -694,23 +704,37 @@ pub fn prefix_product_sequential(
 /// # Errors
 /// Mismatched lengths; an increment or `initial` that is not finite or has zero norm.
 pub fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]) -> Result<()> {
+    check_len("increments", dq.len(), "out", out.len())?;
     match frame {
-        Frame::Body => prefix_product_lanes::<false>(dq, initial, out),
-        Frame::World => prefix_product_lanes::<true>(dq, initial, out),
+        Frame::Body => prefix_product_lanes::<false>(Some(dq), initial, out),
+        Frame::World => prefix_product_lanes::<true>(Some(dq), initial, out),
     }
 }
 
+/// [`prefix_product`] in place: `q` holds the increments and receives the orientations (the
+/// same results, without a second buffer).
+///
+/// # Errors
+/// As [`prefix_product`].
+pub fn prefix_product_in_place(q: &mut [Quat], initial: Quat, frame: Frame) -> Result<()> {
+    match frame {
+        Frame::Body => prefix_product_lanes::<false>(None, initial, q),
+        Frame::World => prefix_product_lanes::<true>(None, initial, q),
+    }
+}
+
+/// The lane scan; `dq` None: in place, the increments read from `out`.
 fn prefix_product_lanes<const WORLD: bool>(
-    dq: &[Quat],
+    dq: Option<&[Quat]>,
     initial: Quat,
     out: &mut [Quat],
 ) -> Result<()> {
     let frame = if WORLD { Frame::World } else { Frame::Body };
     check_quat("initial", 0, initial)?;
-    check_len("increments", dq.len(), "out", out.len())?;
     let lane_len = SCAN_BLOCK / SCAN_LANES;
+    let input: &[Quat] = dq.unwrap_or(&*out);
     // Pass 1: the product of every lane (the last, short lanes too), in parallel by block.
-    let lane_totals: Vec<Quat> = dq
+    let lane_totals: Vec<Quat> = input
         .par_chunks(SCAN_BLOCK)
         .flat_map_iter(|block| {
             let mut totals = [Quat::IDENTITY; SCAN_LANES];
@@ -731,8 +755,8 @@ fn prefix_product_lanes<const WORLD: bool>(
         .collect();
     if let Some(bad) = lane_totals.iter().position(|t| !t.is_finite()) {
         let start = bad * lane_len;
-        let end = (start + lane_len).min(dq.len());
-        for (i, d) in dq[start..end].iter().enumerate() {
+        let end = (start + lane_len).min(input.len());
+        for (i, d) in input[start..end].iter().enumerate() {
             check_quat("increments", start + i, *d)?;
         }
     }
@@ -745,20 +769,18 @@ fn prefix_product_lanes<const WORLD: bool>(
     }
     // Pass 2: sweep every lane from its carry, lanes in lockstep.
     out.par_chunks_mut(SCAN_BLOCK)
-        .zip(dq.par_chunks(SCAN_BLOCK))
+        .enumerate()
         .zip(carries.par_chunks(SCAN_LANES))
-        .for_each(|((o, block), carry)| {
-            if block.len() == SCAN_BLOCK {
+        .for_each(|((b, o), carry)| {
+            let block = dq.map(|d| &d[b * SCAN_BLOCK..b * SCAN_BLOCK + o.len()]);
+            if o.len() == SCAN_BLOCK {
                 sweep_block::<WORLD>(block, lane_len, carry, o);
             } else {
-                for ((o, lane), start) in o
-                    .chunks_mut(lane_len)
-                    .zip(block.chunks(lane_len))
-                    .zip(carry)
-                {
+                for (l, (o, start)) in o.chunks_mut(lane_len).zip(carry).enumerate() {
                     let mut a = *start;
-                    for (o, d) in o.iter_mut().zip(lane) {
-                        a = step(frame, a, *d);
+                    for (i, o) in o.iter_mut().enumerate() {
+                        let d = block.map_or(*o, |b| b[l * lane_len + i]);
+                        a = step(frame, a, d);
                         *o = a;
                     }
                 }
