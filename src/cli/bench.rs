@@ -339,7 +339,6 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             c64::prefix_product_sequential(&dq, DQuat::IDENTITY, Frame::Body, &mut r)?;
             let o_run = out(n, Quat::IDENTITY);
             let output = output_of(&o_run);
-            let scratch = out(n, Quat::IDENTITY);
             Op {
                 bytes: (12, 16),
                 kernel: None,
@@ -354,9 +353,9 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                             g.integrate_gyro(&x.w, 0.005, Quat::IDENTITY, Frame::Body, &mut o[..])?
                         }
                         None => {
-                            let mut dq = scratch.borrow_mut();
-                            c32::gyro_to_delta(&x.w, 0.005, &mut dq[..])?;
-                            c32::prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut o[..])?;
+                            // Increments into the output, then the scan in place.
+                            c32::gyro_to_delta(&x.w, 0.005, &mut o[..])?;
+                            c32::prefix_product_in_place(&mut o[..], Quat::IDENTITY, Frame::Body)?;
                         }
                     }
                     Ok(())
@@ -367,9 +366,31 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
             // Orientation from the gyro, accelerometer = the vectors (m/s²); checked on the
             // orientation column (the double integral of random input is not a useful check).
             let r = quatflux::imu::process_f64(Orientation::Gyro, &x.w64, &x.v64, None, &imu_cfg)?;
-            // The pipeline returns its track (owned vectors): their allocation is part of the call.
+            // The CPU path writes into a track allocated outside the timing (`process_into`), as
+            // every other op writes into its preallocated output; the GPU path returns its track.
             let last = out(0, Quat::IDENTITY);
-            let output = output_of(&last);
+            let track =
+                std::rc::Rc::new(std::cell::RefCell::new(quatflux::imu::ImuTrack::default()));
+            // The latest run's orientations: the GPU's copied into `last`, the CPU's read in place.
+            let output: Box<dyn Fn() -> Vec<f32>> = {
+                let (last, track) = (last.clone(), track.clone());
+                Box::new(move || {
+                    let l = last.borrow();
+                    if l.is_empty() {
+                        flat(&track.borrow().orientation)
+                    } else {
+                        flat(&l)
+                    }
+                })
+            };
+            quatflux::imu::process_into(
+                Orientation::Gyro,
+                &x.w,
+                &x.v,
+                None,
+                &imu_cfg,
+                &mut track.borrow_mut(),
+            )?;
             Op {
                 bytes: (24, 40),
                 kernel: None,
@@ -378,13 +399,24 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 reference: flat64(&r.orientation),
                 output,
                 run: Box::new(move |gpu| {
-                    let t = match gpu {
-                        Some(g) => g.imu(Orientation::Gyro, &x.w, &x.v, None, &imu_cfg)?,
-                        None => {
-                            quatflux::imu::process(Orientation::Gyro, &x.w, &x.v, None, &imu_cfg)?
+                    match gpu {
+                        Some(g) => {
+                            let t = g.imu(Orientation::Gyro, &x.w, &x.v, None, &imu_cfg)?;
+                            *last.borrow_mut() = t.orientation;
                         }
-                    };
-                    *last.borrow_mut() = t.orientation;
+                        None => {
+                            let mut t = track.borrow_mut();
+                            quatflux::imu::process_into(
+                                Orientation::Gyro,
+                                &x.w,
+                                &x.v,
+                                None,
+                                &imu_cfg,
+                                &mut t,
+                            )?;
+                            last.borrow_mut().clear();
+                        }
+                    }
                     Ok(())
                 }),
             }
@@ -611,11 +643,21 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 // inputs, the kernel with its data resident (elementwise kernels), the readback.
                 let (upload_s, kernel_s, readback_s) = match device {
                     Some(g) => {
-                        let kernel = match op.kernel {
-                            Some((kernel, k)) => {
+                        // The multi-pass ones resident too (at most one chunk, scaled to n rows).
+                        let scaled = |m: quatflux::gpu::Measured, row_bytes: u64| {
+                            m.seconds * n as f64 / (m.bytes / row_bytes).max(1) as f64
+                        };
+                        let kernel = match (op.kernel, name) {
+                            (Some((kernel, k)), _) => {
                                 Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds)
                             }
-                            None => None,
+                            (None, "integrate") => {
+                                Some(scaled(g.measure_scan_resident(n, 10)?, 40))
+                            }
+                            (None, "imu") => {
+                                Some(scaled(g.measure_imu_resident(n, false, 10)?, 76))
+                            }
+                            (None, _) => None,
                         };
                         let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
                         let down = g.measure_readback((n * op.bytes.1) as u64, 3)?.seconds;
