@@ -363,10 +363,10 @@ struct Input {
 
 /// Reads the next chunk of every input in lockstep; 0 at the end. Inputs of different lengths
 /// are an error naming both files and their row counts.
-fn read_lockstep(ctx: &Ctx, inputs: &mut [Input], bufs: &mut [Vec<f64>]) -> Result<usize> {
+fn read_lockstep(rows: usize, inputs: &mut [Input], bufs: &mut [Vec<f64>]) -> Result<usize> {
     let mut n = None;
     for i in 0..inputs.len() {
-        let got = inputs[i].source.read(ctx.chunk, &mut bufs[i])?;
+        let got = inputs[i].source.read(rows, &mut bufs[i])?;
         match n {
             None => n = Some(got),
             Some(m) if m != got => return Err(length_mismatch(inputs)),
@@ -444,7 +444,7 @@ fn stream_rows(
     loop {
         check_interrupt()?;
         let start = inputs[0].source.rows_read();
-        let n = read_lockstep(ctx, inputs, &mut bufs)?;
+        let n = read_lockstep(ctx.chunk, inputs, &mut bufs)?;
         if n == 0 {
             break;
         }
@@ -1242,7 +1242,8 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
     loop {
         check_interrupt()?;
         let start = inputs[0].source.rows_read();
-        let n = read_lockstep(ctx, &mut inputs, &mut bufs)?;
+        // At least two rows, so that the first chunk gives the time step of a `t` column.
+        let n = read_lockstep(ctx.chunk.max(2), &mut inputs, &mut bufs)?;
         if n == 0 {
             break;
         }
