@@ -11,6 +11,8 @@
 //!
 //! GPU series are skipped, with a message, when there is no adapter. Throughput in elements.
 
+mod common;
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -22,20 +24,6 @@ use quatflux::{AngleUnit, EulerSeq};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
-
-fn sizes() -> Vec<usize> {
-    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
-        return list
-            .split(',')
-            .filter_map(|s| s.trim().parse().ok())
-            .collect();
-    }
-    if std::env::args().any(|a| a == "--bench") {
-        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
-    } else {
-        vec![1 << 10]
-    }
-}
 
 fn quats(n: usize, seed: u64) -> Vec<Quat> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -57,7 +45,7 @@ fn bench(c: &mut Criterion) {
         }
     };
     let zyx: EulerSeq = "ZYX".parse().unwrap();
-    for n in sizes() {
+    for n in common::sizes() {
         let (a, b) = (quats(n, 1), quats(n, 2));
         let angles: Vec<Vec3> = b.iter().map(|q| Vec3::new(q.x, q.y, q.z) * 3.0).collect();
         let (mut oq, mut om) = (vec![Quat::IDENTITY; n], vec![Mat3::IDENTITY; n]);

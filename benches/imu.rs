@@ -10,6 +10,8 @@
 //!
 //! Throughput in samples.
 
+mod common;
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -19,20 +21,6 @@ use quatflux::imu::{ImuConfig, Orientation, process};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
-
-fn sizes() -> Vec<usize> {
-    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
-        return list
-            .split(',')
-            .filter_map(|s| s.trim().parse().ok())
-            .collect();
-    }
-    if std::env::args().any(|a| a == "--bench") {
-        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
-    } else {
-        vec![1 << 10]
-    }
-}
 
 /// What a user would write: integrate, rotate, remove gravity, integrate twice, one sample at a time.
 fn naive(gyro: &[Vec3], accel: &[Vec3], dt: f32, g: Vec3, out: &mut [(Quat, Vec3, Vec3, Vec3)]) {
@@ -60,7 +48,7 @@ fn bench(c: &mut Criterion) {
         ..Default::default()
     };
     let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
-    for n in sizes() {
+    for n in common::sizes() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(n as u64);
         let mut r = || rng.sample::<f32, _>(StandardNormal);
         let gyro: Vec<Vec3> = (0..n).map(|_| Vec3::new(r(), r(), r()) * 0.5).collect();

@@ -16,6 +16,8 @@
 //!
 //! Throughput is in elements (increments integrated per second).
 
+mod common;
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -154,22 +156,6 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-/// Sizes of the sweep: 2^10 … 2^24 under `cargo bench`, 2^10 as a test; QUATFLUX_BENCH_SIZES
-/// overrides.
-fn sweep_sizes() -> Vec<usize> {
-    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
-        return list
-            .split(',')
-            .filter_map(|s| s.trim().parse().ok())
-            .collect();
-    }
-    if std::env::args().any(|a| a == "--bench") {
-        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
-    } else {
-        vec![1 << 10]
-    }
-}
-
 /// cpu_naive, cpu, gpu_kernel and gpu_end_to_end across sizes (group `integrate_sweep`), the
 /// results checked once per size.
 fn sweep(c: &mut Criterion) {
@@ -178,7 +164,7 @@ fn sweep(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
-    for n in sweep_sizes() {
+    for n in common::sizes() {
         let dq: Vec<Quat> = (0..n)
             .map(|i| {
                 Quat::from_scaled_axis(glam::Vec3::new(

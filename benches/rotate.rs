@@ -17,6 +17,8 @@
 //! Throughput is in bytes for all three (rotate: 16 B quaternion + 12 B vector in, 12 B out),
 //! so criterion's GiB/s figures compare directly; the ratios are printed at the end.
 
+mod common;
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -235,22 +237,6 @@ fn summary(ceilings: Option<GpuCeilings>) {
     }
 }
 
-/// Sizes of the sweep: 2^10 … 2^24 under `cargo bench`, 2^10 as a test; QUATFLUX_BENCH_SIZES
-/// overrides.
-fn sweep_sizes() -> Vec<usize> {
-    if let Ok(list) = std::env::var("QUATFLUX_BENCH_SIZES") {
-        return list
-            .split(',')
-            .filter_map(|s| s.trim().parse().ok())
-            .collect();
-    }
-    if std::env::args().any(|a| a == "--bench") {
-        vec![1 << 10, 1 << 14, 1 << 18, 1 << 22, 1 << 24]
-    } else {
-        vec![1 << 10]
-    }
-}
-
 /// The same series across sizes (group `rotate_each_sweep`), each result checked once.
 fn sweep(c: &mut Criterion) {
     let gpu = quatflux::gpu::Gpu::new(Default::default()).ok();
@@ -258,7 +244,7 @@ fn sweep(c: &mut Criterion) {
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(300))
         .measurement_time(Duration::from_secs(2));
-    for n in sweep_sizes() {
+    for n in common::sizes() {
         let (q, v) = inputs(n);
         let mut out = vec![Vec3::ZERO; n];
         let mut want = vec![Vec3::ZERO; n];

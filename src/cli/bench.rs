@@ -383,14 +383,6 @@ fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                     }
                 })
             };
-            quatflux::imu::process_into(
-                Orientation::Gyro,
-                &x.w,
-                &x.v,
-                None,
-                &imu_cfg,
-                &mut track.borrow_mut(),
-            )?;
             Op {
                 bytes: (24, 40),
                 kernel: None,

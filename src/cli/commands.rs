@@ -83,9 +83,9 @@ impl Cpu64 {
         frame: Frame,
         out: &mut [DQuat],
     ) -> quatflux::Result<()> {
-        let mut dq = vec![DQuat::IDENTITY; omega.len()];
-        quatflux::cpu::f64::gyro_to_delta(omega, dt, &mut dq)?;
-        quatflux::cpu::f64::prefix_product(&dq, initial, frame, out)
+        // The increments into `out`, then the scan in place: no second buffer.
+        quatflux::cpu::f64::gyro_to_delta(omega, dt, out)?;
+        quatflux::cpu::f64::prefix_product_in_place(out, initial, frame)
     }
 }
 
@@ -113,9 +113,8 @@ impl Integrate for quatflux::Engine {
         match self.gpu() {
             Some(gpu) => gpu.integrate_gyro(omega, dt, initial, frame, out),
             None => {
-                let mut dq = vec![glam::Quat::IDENTITY; omega.len()];
-                quatflux::cpu::f32::gyro_to_delta(omega, dt, &mut dq)?;
-                quatflux::cpu::f32::prefix_product(&dq, initial, frame, out)
+                quatflux::cpu::f32::gyro_to_delta(omega, dt, out)?;
+                quatflux::cpu::f32::prefix_product_in_place(out, initial, frame)
             }
         }
     }
@@ -794,44 +793,37 @@ fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
             a.initial
         );
     }
-    let mut g = ctx.open(&a.gyro, &Expect::rows("angular rates", 3))?;
+    let g = ctx.open(&a.gyro, &Expect::rows("angular rates", 3))?;
     let frame = match a.frame {
         FrameArg::Body => Frame::Body,
         FrameArg::World => Frame::World,
     };
     let p = ctx.precision(&[&g])?;
     let mut sink = Sink::create(&a.out, &ctx.quat_header(), &[4], dtype(p))?;
-    let progress = Progress::new(ctx, g.len());
-    let mut buf = Vec::new();
-    by_precision!(ctx, p, m, e => {
+    let mut inputs = [Input {
+        source: g,
+        role: Role::Values,
+        field: "gyro",
+    }];
+    let order = ctx.order;
+    let done = by_precision!(ctx, p, m, e => {
         // The orientation carried from chunk to chunk: q_{−1}, then the last of each chunk.
         let mut carry = m::Quat::from_array(initial.map(|x| x as m::Real));
-        let (mut rates, mut res, mut flat) = (Vec::new(), Vec::new(), Vec::new());
-        loop {
-            check_interrupt()?;
-            let start = g.rows_read();
-            let n = g.read(ctx.chunk, &mut buf)?;
-            if n == 0 {
-                break;
-            }
+        let mut rates = Vec::new();
+        stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
             rates.clear();
-            rates.extend(buf.chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
-            res.clear();
-            res.resize(n, m::Quat::IDENTITY);
-            e.integrate_gyro(&rates, a.dt as m::Real, carry, frame, &mut res)
-                .map_err(|err| place(err, &[&g], &["gyro"], start))?;
+            rates.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
+            let mut res = vec![m::Quat::IDENTITY; n];
+            e.integrate_gyro(&rates, a.dt as m::Real, carry, frame, &mut res)?;
             carry = res[n - 1];
-            flat.clear();
-            flat.extend(res.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
-            sink.write(&flat)?;
-            progress.update(g.position(), g.rows_read());
-        }
+            out.extend(res.iter().flat_map(|q| order.from_xyzw(q.to_array())).map(|x| x as f64));
+            Ok(())
+        })?
     });
-    progress.finish();
     sink.finish()?;
     ctx.note(format!(
         "integrated {} samples into {}",
-        g.rows_read(),
+        done.rows,
         a.out.display()
     ));
     Ok(())
@@ -1166,6 +1158,27 @@ enum Filtering {
     F32(quatflux::filter::FilterState<glam::Quat, glam::Vec3>),
 }
 
+/// A track as rows of f64: q (x, y, z, w), a, v, p, then m (zero without a magnetometer).
+fn track_rows<Q: Copy, V: Copy>(
+    t: &quatflux::imu::ImuTrack<Q, V>,
+    q: impl Fn(Q) -> [f64; 4],
+    v: impl Fn(V) -> [f64; 3],
+) -> Vec<[f64; 17]> {
+    (0..t.orientation.len())
+        .map(|k| {
+            let mut r = [0.0; 17];
+            r[..4].copy_from_slice(&q(t.orientation[k]));
+            r[4..7].copy_from_slice(&v(t.accel[k]));
+            r[7..10].copy_from_slice(&v(t.velocity[k]));
+            r[10..13].copy_from_slice(&v(t.position[k]));
+            if let Some(m) = &t.mag {
+                r[13..16].copy_from_slice(&v(m[k]));
+            }
+            r
+        })
+        .collect()
+}
+
 fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
     let paths: Vec<&Path> = [&a.input, &a.gyro, &a.accel, &a.mag, &a.quats]
         .into_iter()
@@ -1425,19 +1438,7 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                 let t =
                     quatflux::imu::process_f64(orientation, &g, &v3(&accel), mg.as_deref(), &cfg)
                         .map_err(place_imu)?;
-                (0..m)
-                    .map(|k| {
-                        let mut r = [0.0; 17];
-                        r[..4].copy_from_slice(&t.orientation[k].to_array());
-                        r[4..7].copy_from_slice(&t.accel[k].to_array());
-                        r[7..10].copy_from_slice(&t.velocity[k].to_array());
-                        r[10..13].copy_from_slice(&t.position[k].to_array());
-                        if let Some(mo) = &t.mag {
-                            r[13..16].copy_from_slice(&mo[k].to_array());
-                        }
-                        r
-                    })
-                    .collect()
+                track_rows(&t, |q: DQuat| q.to_array(), |v: DVec3| v.to_array())
             }
             Precision::F32 => {
                 let v3 = |v: &Vec<Vec<f64>>| {
@@ -1490,20 +1491,11 @@ fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                         &cpu_track
                     }
                 };
-                let f = |v: glam::Vec3| v.to_array().map(|x| x as f64);
-                (0..m)
-                    .map(|k| {
-                        let mut r = [0.0; 17];
-                        r[..4].copy_from_slice(&t.orientation[k].to_array().map(|x| x as f64));
-                        r[4..7].copy_from_slice(&f(t.accel[k]));
-                        r[7..10].copy_from_slice(&f(t.velocity[k]));
-                        r[10..13].copy_from_slice(&f(t.position[k]));
-                        if let Some(mo) = &t.mag {
-                            r[13..16].copy_from_slice(&f(mo[k]));
-                        }
-                        r
-                    })
-                    .collect()
+                track_rows(
+                    t,
+                    |q: glam::Quat| q.to_array().map(|x| x as f64),
+                    |v: glam::Vec3| v.to_array().map(|x| x as f64),
+                )
             }
         };
         out.clear();

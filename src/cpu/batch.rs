@@ -451,7 +451,7 @@ pub fn normalize(quats: &[Quat], out: &mut [Quat]) -> Result<Real> {
 /// The exponential map: the unit quaternion of the rotation by |r| about r, exact for zero and
 /// tiny angles (a Taylor series below 1e-3 rad, the threshold and terms scipy uses).
 #[inline(always)]
-fn rotvec_to_quat_row(r: Vec3) -> Quat {
+pub(crate) fn rotvec_to_quat_row(r: Vec3) -> Quat {
     let angle = r.length();
     let scale = if angle <= 1e-3 {
         let a2 = angle * angle;

@@ -171,6 +171,8 @@ macro_rules! precision {
         #[doc = $doc]
         pub mod $name {
             use super::*;
+            /// The engine of this precision (its exponential map is the gyro step's).
+            use crate::cpu::$name as cpu;
             #[allow(unused_imports)]
             use glam::{DQuat, DVec3, Quat, Vec3};
             /// The scalar type.

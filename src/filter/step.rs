@@ -12,19 +12,6 @@ pub fn gradient(q: Q, d: V, f: V) -> Q {
     dq * -2.0
 }
 
-/// The rotation of |r| about r (the exponential map; a series below 1e-3 rad, as the engine's).
-fn exp_map(r: V) -> Q {
-    let angle = r.length();
-    let scale = if angle <= 1e-3 {
-        let a2 = angle * angle;
-        0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    } else {
-        (angle * 0.5).sin() / angle
-    };
-    let v = r * scale;
-    Q::from_xyzw(v.x, v.y, v.z, (angle * 0.5).cos())
-}
-
 /// The filter settings in this precision.
 #[derive(Clone, Copy, Debug)]
 struct Gains {
@@ -80,7 +67,7 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
                 grad += gradient(q, b, q.conjugate() * b - m);
             }
         }
-        let mut next = q * exp_map(g * p.dt);
+        let mut next = q * cpu::rotvec_to_quat_row(g * p.dt);
         let gn = grad.length();
         if gn > 0.0 {
             next -= grad * (p.gain * p.dt / gn);
@@ -102,7 +89,7 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
             s.integral = V::ZERO;
         }
         let w = g + e * p.gain + s.integral;
-        s.q = (q * exp_map(w * p.dt)).normalize();
+        s.q = (q * cpu::rotvec_to_quat_row(w * p.dt)).normalize();
     }
 }
 

@@ -493,15 +493,7 @@ impl Gpu {
                     (Kernel::SumDownsweep, g, blocks),
                 ]);
             }
-            for &(kernel, bind_group, workgroups) in &passes {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some(kernel.file()),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(self.pipeline(kernel));
-                pass.set_bind_group(0, bind_group, &[]);
-                pass.dispatch_workgroups(workgroups, 1, 1);
-            }
+            self.encode_passes(&mut encoder, &passes);
             let r = rows as u64;
             encoder.copy_buffer_to_buffer(&status, 0, &readback, 0, 16);
             encoder.copy_buffer_to_buffer(&q_buf, 0, &readback, 16, 16 * r);
@@ -542,22 +534,11 @@ impl Gpu {
             if let (Some(reps), 0) = (reps, start) {
                 let mut encoder = self.device.create_command_encoder(&Default::default());
                 for _ in 0..reps {
-                    for &(kernel, bind_group, workgroups) in &passes {
-                        let mut pass = encoder.begin_compute_pass(&Default::default());
-                        pass.set_pipeline(self.pipeline(kernel));
-                        pass.set_bind_group(0, bind_group, &[]);
-                        pass.dispatch_workgroups(workgroups, 1, 1);
-                    }
+                    self.encode_passes(&mut encoder, &passes);
                 }
                 let clock = std::time::Instant::now();
                 let index = self.queue.submit([encoder.finish()]);
-                self.device
-                    .poll(wgpu::PollType::Wait {
-                        submission_index: Some(index),
-                        timeout: None,
-                    })
-                    .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
-                self.device_error()?;
+                self.wait(index)?;
                 timed = Some(clock.elapsed().as_secs_f64() / reps as f64);
             }
             start += rows;

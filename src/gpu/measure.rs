@@ -35,7 +35,8 @@ impl Gpu {
         })
     }
 
-    fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+    /// Blocks until submission `index` has run, then reports any device error.
+    pub(super) fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
         self.device
             .poll(wgpu::PollType::Wait {
                 submission_index: Some(index),

@@ -334,6 +334,23 @@ impl Gpu {
         &self.report
     }
 
+    /// Records one compute pass per (kernel, bind group, workgroups), in order.
+    pub(super) fn encode_passes(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        passes: &[(Kernel, &wgpu::BindGroup, u32)],
+    ) {
+        for &(kernel, bind_group, workgroups) in passes {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(kernel.file()),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(self.pipeline(kernel));
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(workgroups, 1, 1);
+        }
+    }
+
     fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {
         &self
             .pipelines

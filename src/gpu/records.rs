@@ -140,18 +140,10 @@ impl Gpu {
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                             label: Some(job.kernel.file()),
                         });
-                {
-                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                        label: Some(job.kernel.file()),
-                        timestamp_writes: None,
-                    });
-                    pass.set_pipeline(self.pipeline(job.kernel));
-                    pass.set_bind_group(0, &group, &[]);
-                    let workgroups = g
-                        .div_ceil(WORKGROUP)
-                        .min(self.report.max_workgroups.clamp(1, 65_535) as usize);
-                    pass.dispatch_workgroups(workgroups as u32, 1, 1);
-                }
+                let workgroups = g
+                    .div_ceil(WORKGROUP)
+                    .min(self.report.max_workgroups.clamp(1, 65_535) as usize);
+                self.encode_passes(&mut encoder, &[(job.kernel, &group, workgroups as u32)]);
                 let out_bytes = ((ow * samples) as u64).max(16);
                 let state_bytes = (sw * g) as u64;
                 encoder.copy_buffer_to_buffer(&out_buf, 0, &readback, 0, out_bytes);

@@ -55,6 +55,15 @@ impl Source<'_> {
     }
 }
 
+/// The three passes of one chunk's scan over `blocks` blocks.
+fn scan_passes(group: &wgpu::BindGroup, blocks: usize) -> [(Kernel, &wgpu::BindGroup, u32); 3] {
+    [
+        (Kernel::ScanReduce, group, blocks as u32),
+        (Kernel::ScanPartials, group, 1),
+        (Kernel::ScanDownsweep, group, blocks as u32),
+    ]
+}
+
 impl Gpu {
     fn scan_buffers(&self, rows: usize) -> ScanBuffers {
         let storage = |label, size: u64| {
@@ -211,19 +220,7 @@ impl Gpu {
                 upload(&bufs.carry, bytemuck::bytes_of(&initial.normalize()));
             }
             belt.finish();
-            for (kernel, groups) in [
-                (Kernel::ScanReduce, blocks),
-                (Kernel::ScanPartials, 1),
-                (Kernel::ScanDownsweep, blocks),
-            ] {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some(kernel.file()),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(self.pipeline(kernel));
-                pass.set_bind_group(0, &bufs.bind_group, &[]);
-                pass.dispatch_workgroups(groups as u32, 1, 1);
-            }
+            self.encode_passes(&mut encoder, &scan_passes(&bufs.bind_group, blocks));
             encoder.copy_buffer_to_buffer(&bufs.status, 0, &bufs.readback, 0, 16);
             encoder.copy_buffer_to_buffer(&bufs.out, 0, &bufs.readback, 16, 16 * rows as u64);
             let index = self.queue.submit([encoder.finish()]);
@@ -310,26 +307,11 @@ impl Gpu {
         let run = |reps: u32| -> Result<f64> {
             let mut encoder = self.device.create_command_encoder(&Default::default());
             for _ in 0..reps {
-                for (kernel, groups) in [
-                    (Kernel::ScanReduce, blocks),
-                    (Kernel::ScanPartials, 1),
-                    (Kernel::ScanDownsweep, blocks),
-                ] {
-                    let mut pass = encoder.begin_compute_pass(&Default::default());
-                    pass.set_pipeline(self.pipeline(kernel));
-                    pass.set_bind_group(0, &bufs.bind_group, &[]);
-                    pass.dispatch_workgroups(groups as u32, 1, 1);
-                }
+                self.encode_passes(&mut encoder, &scan_passes(&bufs.bind_group, blocks));
             }
             let start = std::time::Instant::now();
             let index = self.queue.submit([encoder.finish()]);
-            self.device
-                .poll(wgpu::PollType::Wait {
-                    submission_index: Some(index),
-                    timeout: None,
-                })
-                .map_err(|e| crate::Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
-            self.device_error()?;
+            self.wait(index)?;
             Ok(start.elapsed().as_secs_f64())
         };
         // The first run, from the identity, checked.
