@@ -18,7 +18,7 @@ use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
 
 /// Rows per scan block and the largest chunk, as in the prefix product (scan.rs).
 const BLOCK: usize = 2048;
-const MAX_CHUNK: usize = 2048 * BLOCK;
+pub(super) const MAX_CHUNK: usize = 2048 * BLOCK;
 /// The longest recording [`Gpu::imu_many`] sends through the batched kernel: below this the
 /// three-pass scans would not fill the device, and sequential blocked f32 sums are accurate.
 pub const BATCH_MAX: usize = 1 << 14;
@@ -185,68 +185,9 @@ impl Gpu {
         Ok(self.imu_timed(orientation, gyro, accel, mag, cfg, None)?.0)
     }
 
-    /// The IMU pipeline resident on the device: `n` samples of a turning, accelerating sensor
-    /// (capped at one chunk), with a magnetometer or not, uploaded once, then `reps` runs of
-    /// every stage in one submission; the result is checked against the CPU path. Counts the
-    /// bytes the pipeline must move per sample: 24 in (gyro, accelerometer) and 52 out
-    /// (orientation, acceleration, velocity, position), 12 more each way with a magnetometer.
-    ///
-    /// # Errors
-    /// [`Error::Gpu`] when the device fails or the result is wrong.
-    #[doc(hidden)]
-    pub fn measure_imu_resident(
-        &self,
-        n: usize,
-        with_mag: bool,
-        reps: u32,
-    ) -> Result<super::Measured> {
-        let limit = (self.report.max_binding / 16) as usize;
-        let n = n
-            .min(MAX_CHUNK)
-            .min(limit)
-            .min(self.options.chunk_rows.unwrap_or(usize::MAX))
-            .max(1);
-        let gyro: Vec<Vec3> = (0..n)
-            .map(|i| Vec3::new(0.3 * (i as f32 * 1e-3).sin(), 0.2, -0.1))
-            .collect();
-        let accel: Vec<Vec3> = (0..n)
-            .map(|i| Vec3::new(0.1 * (i as f32 * 2e-3).cos(), 0.0, 9.8))
-            .collect();
-        let field = vec![Vec3::new(0.2, 0.1, -0.4); n];
-        let mag = with_mag.then_some(&field[..]);
-        let cfg = ImuConfig {
-            dt: 0.005,
-            ..Default::default()
-        };
-        let (track, seconds) = self.imu_timed(
-            Orientation::Gyro,
-            &gyro,
-            &accel,
-            mag,
-            &cfg,
-            Some(reps.max(1)),
-        )?;
-        let want = crate::imu::process(Orientation::Gyro, &gyro, &accel, mag, &cfg)?;
-        let worst = track
-            .velocity
-            .iter()
-            .zip(&want.velocity)
-            .map(|(g, w)| (*g - *w).length() / (1.0 + w.length()))
-            .fold(0.0f32, |m, e| if e.is_nan() || e > m { e } else { m });
-        if worst.is_nan() || worst >= 1e-2 {
-            return Err(Error::Gpu(format!(
-                "the resident IMU pipeline differs from the CPU path by {worst}"
-            )));
-        }
-        Ok(super::Measured {
-            seconds: seconds.expect("timed"),
-            bytes: if with_mag { 100 } else { 76 } * n as u64,
-        })
-    }
-
     /// [`Gpu::imu`]; with `reps`, the first chunk's passes then run `reps` more times in one
     /// submission, timed (seconds per run).
-    fn imu_timed(
+    pub(super) fn imu_timed(
         &self,
         orientation: Orientation<'_, Quat>,
         gyro: &[Vec3],

@@ -5,9 +5,14 @@
 
 use std::time::Instant;
 
+use glam::{Quat, Vec3};
+
 use super::kernels::{Kernel, Params, Status};
-use super::{Gpu, WORKGROUP};
+use super::{Gpu, WORKGROUP, imu, scan};
+use crate::convention::Frame;
+use crate::cpu::f32 as cpu;
 use crate::error::{Error, Result};
+use crate::imu::{ImuConfig, Orientation};
 
 /// One kernel-only or ceiling measurement.
 #[derive(Clone, Copy, Debug)]
@@ -33,17 +38,6 @@ impl Gpu {
             usage,
             mapped_at_creation: false,
         })
-    }
-
-    /// Blocks until submission `index` has run, then reports any device error.
-    pub(super) fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(index),
-                timeout: None,
-            })
-            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
-        self.device_error()
     }
 
     /// Device copy bandwidth: `reps` buffer-to-buffer copies of `bytes` (capped at one binding),
@@ -409,6 +403,145 @@ impl Gpu {
         Ok(Measured {
             seconds,
             bytes: 40 * n as u64,
+        })
+    }
+
+    /// The gyro scan with its data resident on the device: `n` rates (capped at one chunk)
+    /// uploaded once, then `reps` runs of the three passes in one submission; the first run is
+    /// checked against the CPU engine (a wrong fast answer is not a result). Counts the bytes a
+    /// reduce-then-scan moves per row: 12 read by the reduce, 12 again by the down-sweep, 16
+    /// written.
+    ///
+    /// # Errors
+    /// [`crate::Error::Gpu`] when the device fails or the result is wrong.
+    #[doc(hidden)]
+    pub fn measure_scan_resident(&self, n: usize, reps: u32) -> Result<Measured> {
+        let limit = (self.report.max_binding / 16) as usize;
+        let n = n.min(scan::MAX_BLOCKS * scan::BLOCK).min(limit).max(1);
+        let dt = 0.005f32;
+        let rates: Vec<Vec3> = (0..n)
+            .map(|i| {
+                Vec3::new(
+                    0.3 * (i as f32 * 1e-3).sin(),
+                    0.2,
+                    -0.1 * (i as f32 * 7e-4).cos(),
+                )
+            })
+            .collect();
+        let bufs = self.scan_buffers(n);
+        let blocks = n.div_ceil(scan::BLOCK);
+        let params = Params {
+            n: n as u32,
+            flags: 1,
+            k: blocks as u32,
+            s0: dt,
+            ..Default::default()
+        };
+        self.queue
+            .write_buffer(&bufs.input, 0, bytemuck::cast_slice(&rates));
+        self.queue
+            .write_buffer(&bufs.params, 0, bytemuck::bytes_of(&params));
+        self.queue
+            .write_buffer(&bufs.status, 0, bytemuck::bytes_of(&Status::INITIAL));
+        self.queue
+            .write_buffer(&bufs.carry, 0, bytemuck::bytes_of(&Quat::IDENTITY));
+        let run = |reps: u32| -> Result<f64> {
+            let mut encoder = self.device.create_command_encoder(&Default::default());
+            for _ in 0..reps {
+                self.encode_passes(&mut encoder, &scan::scan_passes(&bufs.bind_group, blocks));
+            }
+            let start = std::time::Instant::now();
+            let index = self.queue.submit([encoder.finish()]);
+            self.wait(index)?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        // The first run, from the identity, checked.
+        run(1)?;
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        encoder.copy_buffer_to_buffer(&bufs.out, 0, &bufs.readback, 0, 16 * n as u64);
+        let index = self.queue.submit([encoder.finish()]);
+        let got: Vec<Quat> = {
+            let view = self.map_read(bufs.readback.slice(..16 * n as u64), index)?;
+            bytemuck::cast_slice(&view).to_vec()
+        };
+        bufs.readback.unmap();
+        let mut dq = vec![Quat::IDENTITY; n];
+        let mut want = vec![Quat::IDENTITY; n];
+        cpu::gyro_to_delta(&rates, dt, &mut dq)?;
+        cpu::prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut want)?;
+        let worst = got
+            .iter()
+            .zip(&want)
+            .map(|(g, w)| (*g - *w).length().min((*g + *w).length()))
+            .fold(0.0f32, |m, e| if e.is_nan() || e > m { e } else { m });
+        if worst.is_nan() || worst >= 1e-2 {
+            return Err(crate::Error::Gpu(format!(
+                "the resident scan differs from the CPU engine by {worst}"
+            )));
+        }
+        let reps = reps.max(1);
+        Ok(Measured {
+            seconds: run(reps)? / reps as f64,
+            bytes: 40 * n as u64,
+        })
+    }
+
+    /// The IMU pipeline resident on the device: `n` samples of a turning, accelerating sensor
+    /// (capped at one chunk), with a magnetometer or not, uploaded once, then `reps` runs of
+    /// every stage in one submission; the result is checked against the CPU path. Counts the
+    /// bytes the pipeline must move per sample: 24 in (gyro, accelerometer) and 52 out
+    /// (orientation, acceleration, velocity, position), 12 more each way with a magnetometer.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails or the result is wrong.
+    #[doc(hidden)]
+    pub fn measure_imu_resident(
+        &self,
+        n: usize,
+        with_mag: bool,
+        reps: u32,
+    ) -> Result<Measured> {
+        let limit = (self.report.max_binding / 16) as usize;
+        let n = n
+            .min(imu::MAX_CHUNK)
+            .min(limit)
+            .min(self.options.chunk_rows.unwrap_or(usize::MAX))
+            .max(1);
+        let gyro: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.3 * (i as f32 * 1e-3).sin(), 0.2, -0.1))
+            .collect();
+        let accel: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.1 * (i as f32 * 2e-3).cos(), 0.0, 9.8))
+            .collect();
+        let field = vec![Vec3::new(0.2, 0.1, -0.4); n];
+        let mag = with_mag.then_some(&field[..]);
+        let cfg = ImuConfig {
+            dt: 0.005,
+            ..Default::default()
+        };
+        let (track, seconds) = self.imu_timed(
+            Orientation::Gyro,
+            &gyro,
+            &accel,
+            mag,
+            &cfg,
+            Some(reps.max(1)),
+        )?;
+        let want = crate::imu::process(Orientation::Gyro, &gyro, &accel, mag, &cfg)?;
+        let worst = track
+            .velocity
+            .iter()
+            .zip(&want.velocity)
+            .map(|(g, w)| (*g - *w).length() / (1.0 + w.length()))
+            .fold(0.0f32, |m, e| if e.is_nan() || e > m { e } else { m });
+        if worst.is_nan() || worst >= 1e-2 {
+            return Err(Error::Gpu(format!(
+                "the resident IMU pipeline differs from the CPU path by {worst}"
+            )));
+        }
+        Ok(Measured {
+            seconds: seconds.expect("timed"),
+            bytes: if with_mag { 100 } else { 76 } * n as u64,
         })
     }
 }

@@ -11,6 +11,7 @@
 mod filter;
 mod imu;
 mod kernels;
+#[cfg(feature = "measure")]
 mod measure;
 mod ops;
 mod records;
@@ -21,6 +22,7 @@ use std::sync::{Arc, Mutex};
 pub use imu::BATCH_MAX;
 pub use kernels::Kernel;
 use kernels::{Params, Status};
+#[cfg(feature = "measure")]
 pub use measure::Measured;
 /// The wgpu this engine is built with (its types appear in [`AdapterReport`] and [`GpuOptions`]).
 pub use wgpu;
@@ -451,6 +453,17 @@ impl Gpu {
         slice
             .get_mapped_range()
             .map_err(|e| Error::Gpu(format!("reading back: {e}")))
+    }
+
+    /// Blocks until submission `index` has run, then reports any device error.
+    pub(super) fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+        self.device_error()
     }
 
     fn device_error(&self) -> Result<()> {

@@ -15,48 +15,48 @@ use crate::error::{Result, check_len};
 /// Elements per thread (`ITEMS` in shaders/scan_common.wgsl).
 const SCAN_ITEMS: usize = 8;
 /// Elements per workgroup block.
-const BLOCK: usize = WORKGROUP as usize * SCAN_ITEMS;
+pub(super) const BLOCK: usize = WORKGROUP as usize * SCAN_ITEMS;
 /// Blocks whose totals one workgroup scans in pass 2, hence the largest chunk (4,194,304 rows).
-const MAX_BLOCKS: usize = WORKGROUP as usize * SCAN_ITEMS;
+pub(super) const MAX_BLOCKS: usize = WORKGROUP as usize * SCAN_ITEMS;
 
 /// The scan's device buffers, kept and reused across calls (grown when a call needs more).
 pub(super) struct ScanBuffers {
     rows: usize,
-    input: wgpu::Buffer,
+    pub(super) input: wgpu::Buffer,
     /// Bound in `bind_group` only; kept here so the pool's ownership of it is plain.
     _partials: wgpu::Buffer,
-    out: wgpu::Buffer,
-    status: wgpu::Buffer,
-    carry: wgpu::Buffer,
-    params: wgpu::Buffer,
-    readback: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
+    pub(super) out: wgpu::Buffer,
+    pub(super) status: wgpu::Buffer,
+    pub(super) carry: wgpu::Buffer,
+    pub(super) params: wgpu::Buffer,
+    pub(super) readback: wgpu::Buffer,
+    pub(super) bind_group: wgpu::BindGroup,
 }
 
 /// What the scan reads: increments, or rates with their time step.
-enum Source<'a> {
+enum ScanInput<'a> {
     Increments(&'a [Quat]),
     Rates(&'a [Vec3], f32),
 }
 
-impl Source<'_> {
+impl ScanInput<'_> {
     fn len(&self) -> usize {
         match self {
-            Source::Increments(q) => q.len(),
-            Source::Rates(w, _) => w.len(),
+            ScanInput::Increments(q) => q.len(),
+            ScanInput::Rates(w, _) => w.len(),
         }
     }
 
     fn bytes(&self, start: usize, rows: usize) -> &[u8] {
         match self {
-            Source::Increments(q) => bytemuck::cast_slice(&q[start..start + rows]),
-            Source::Rates(w, _) => bytemuck::cast_slice(&w[start..start + rows]),
+            ScanInput::Increments(q) => bytemuck::cast_slice(&q[start..start + rows]),
+            ScanInput::Rates(w, _) => bytemuck::cast_slice(&w[start..start + rows]),
         }
     }
 }
 
 /// The three passes of one chunk's scan over `blocks` blocks.
-fn scan_passes(group: &wgpu::BindGroup, blocks: usize) -> [(Kernel, &wgpu::BindGroup, u32); 3] {
+pub(super) fn scan_passes(group: &wgpu::BindGroup, blocks: usize) -> [(Kernel, &wgpu::BindGroup, u32); 3] {
     [
         (Kernel::ScanReduce, group, blocks as u32),
         (Kernel::ScanPartials, group, 1),
@@ -65,7 +65,7 @@ fn scan_passes(group: &wgpu::BindGroup, blocks: usize) -> [(Kernel, &wgpu::BindG
 }
 
 impl Gpu {
-    fn scan_buffers(&self, rows: usize) -> ScanBuffers {
+    pub(super) fn scan_buffers(&self, rows: usize) -> ScanBuffers {
         let storage = |label, size: u64| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -140,7 +140,7 @@ impl Gpu {
         out: &mut [Quat],
     ) -> Result<()> {
         check_len("increments", dq.len(), "out", out.len())?;
-        self.scan(Source::Increments(dq), initial, frame, out)
+        self.scan(ScanInput::Increments(dq), initial, frame, out)
     }
 
     /// Integrates angular rates (rad/s) into orientations in one pass over them: the increments
@@ -160,12 +160,12 @@ impl Gpu {
     ) -> Result<()> {
         cpu::gyro_to_delta(&[], dt, &mut [])?; // the CPU engine's verdict on dt
         check_len("gyro", omega.len(), "out", out.len())?;
-        self.scan(Source::Rates(omega, dt), initial, frame, out)
+        self.scan(ScanInput::Rates(omega, dt), initial, frame, out)
     }
 
     fn scan(
         &self,
-        source: Source<'_>,
+        source: ScanInput<'_>,
         initial: Quat,
         frame: Frame,
         out: &mut [Quat],
@@ -184,11 +184,11 @@ impl Gpu {
         let bufs = slot.as_mut().expect("allocated above");
         let mut flags = matches!(frame, Frame::World) as u32 * 2;
         let dt = match source {
-            Source::Rates(_, dt) => {
+            ScanInput::Rates(_, dt) => {
                 flags |= 1;
                 dt
             }
-            Source::Increments(_) => 0.0,
+            ScanInput::Increments(_) => 0.0,
         };
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
         let belt = &mut pool.belt;
@@ -238,13 +238,13 @@ impl Gpu {
             if first_bad != u32::MAX {
                 let r = start + first_bad as usize;
                 let verdict = match source {
-                    Source::Increments(dq) => cpu::prefix_product_sequential(
+                    ScanInput::Increments(dq) => cpu::prefix_product_sequential(
                         &dq[r..=r],
                         Quat::IDENTITY,
                         frame,
                         &mut [Quat::IDENTITY],
                     ),
-                    Source::Rates(w, dt) => {
+                    ScanInput::Rates(w, dt) => {
                         cpu::gyro_to_delta(&w[r..=r], dt, &mut [Quat::IDENTITY])
                     }
                 };
@@ -252,8 +252,8 @@ impl Gpu {
                 // The CPU finds the row fine (a GPU artefact): the whole call on the CPU.
                 drop(pool);
                 return match source {
-                    Source::Increments(dq) => cpu::prefix_product(dq, initial, frame, out),
-                    Source::Rates(w, dt) => {
+                    ScanInput::Increments(dq) => cpu::prefix_product(dq, initial, frame, out),
+                    ScanInput::Rates(w, dt) => {
                         let mut dq = vec![Quat::IDENTITY; w.len()];
                         cpu::gyro_to_delta(w, dt, &mut dq)?;
                         cpu::prefix_product(&dq, initial, frame, out)
@@ -263,85 +263,5 @@ impl Gpu {
             start += rows;
         }
         Ok(())
-    }
-
-    /// The gyro scan with its data resident on the device: `n` rates (capped at one chunk)
-    /// uploaded once, then `reps` runs of the three passes in one submission; the first run is
-    /// checked against the CPU engine (a wrong fast answer is not a result). Counts the bytes a
-    /// reduce-then-scan moves per row: 12 read by the reduce, 12 again by the down-sweep, 16
-    /// written.
-    ///
-    /// # Errors
-    /// [`crate::Error::Gpu`] when the device fails or the result is wrong.
-    #[doc(hidden)]
-    pub fn measure_scan_resident(&self, n: usize, reps: u32) -> Result<super::measure::Measured> {
-        let limit = (self.report.max_binding / 16) as usize;
-        let n = n.min(MAX_BLOCKS * BLOCK).min(limit).max(1);
-        let dt = 0.005f32;
-        let rates: Vec<Vec3> = (0..n)
-            .map(|i| {
-                Vec3::new(
-                    0.3 * (i as f32 * 1e-3).sin(),
-                    0.2,
-                    -0.1 * (i as f32 * 7e-4).cos(),
-                )
-            })
-            .collect();
-        let bufs = self.scan_buffers(n);
-        let blocks = n.div_ceil(BLOCK);
-        let params = Params {
-            n: n as u32,
-            flags: 1,
-            k: blocks as u32,
-            s0: dt,
-            ..Default::default()
-        };
-        self.queue
-            .write_buffer(&bufs.input, 0, bytemuck::cast_slice(&rates));
-        self.queue
-            .write_buffer(&bufs.params, 0, bytemuck::bytes_of(&params));
-        self.queue
-            .write_buffer(&bufs.status, 0, bytemuck::bytes_of(&Status::INITIAL));
-        self.queue
-            .write_buffer(&bufs.carry, 0, bytemuck::bytes_of(&Quat::IDENTITY));
-        let run = |reps: u32| -> Result<f64> {
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            for _ in 0..reps {
-                self.encode_passes(&mut encoder, &scan_passes(&bufs.bind_group, blocks));
-            }
-            let start = std::time::Instant::now();
-            let index = self.queue.submit([encoder.finish()]);
-            self.wait(index)?;
-            Ok(start.elapsed().as_secs_f64())
-        };
-        // The first run, from the identity, checked.
-        run(1)?;
-        let mut encoder = self.device.create_command_encoder(&Default::default());
-        encoder.copy_buffer_to_buffer(&bufs.out, 0, &bufs.readback, 0, 16 * n as u64);
-        let index = self.queue.submit([encoder.finish()]);
-        let got: Vec<Quat> = {
-            let view = self.map_read(bufs.readback.slice(..16 * n as u64), index)?;
-            bytemuck::cast_slice(&view).to_vec()
-        };
-        bufs.readback.unmap();
-        let mut dq = vec![Quat::IDENTITY; n];
-        let mut want = vec![Quat::IDENTITY; n];
-        cpu::gyro_to_delta(&rates, dt, &mut dq)?;
-        cpu::prefix_product(&dq, Quat::IDENTITY, Frame::Body, &mut want)?;
-        let worst = got
-            .iter()
-            .zip(&want)
-            .map(|(g, w)| (*g - *w).length().min((*g + *w).length()))
-            .fold(0.0f32, |m, e| if e.is_nan() || e > m { e } else { m });
-        if worst.is_nan() || worst >= 1e-2 {
-            return Err(crate::Error::Gpu(format!(
-                "the resident scan differs from the CPU engine by {worst}"
-            )));
-        }
-        let reps = reps.max(1);
-        Ok(super::measure::Measured {
-            seconds: run(reps)? / reps as f64,
-            bytes: 40 * n as u64,
-        })
     }
 }
