@@ -1,16 +1,21 @@
-//! One API over both engines: the same f32 calls on the GPU or the CPU, chosen once.
+//! One API over both engines, chosen once: [`Engine::f32`] runs on the GPU or the CPU engine,
+//! [`Engine::f64`] on the CPU engine, with the same method names and contracts.
+//!
+//! The facades are generated from one list of operations (`facade_ops!` below), so the f32 and
+//! f64 APIs cannot drift apart, and adding an elementwise operation to the engine is one line
+//! here. The library never prints: what a front-end may want to show (the engine chosen, why a
+//! software adapter was passed over) is in [`Engine::notes`] and goes to the `log` facade.
 
-use glam::{Mat3, Quat, Vec3, Vec4};
-
-use crate::convention::{AngleUnit, EulerSeq};
-use crate::cpu::f32 as cpu;
 use crate::error::{Error, Result};
+use crate::filter::{Batch, FilterConfig, FilterState};
 use crate::gpu::{Gpu, GpuOptions};
+use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
+use crate::{AngleUnit, EulerSeq, Frame};
 
-/// Which engine runs the calls.
+/// Which engine runs the f32 calls.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Backend {
-    /// A real GPU when one is found; otherwise the CPU engine, saying so on stderr. A software
+    /// A real GPU when one is found; otherwise the CPU engine, with a note saying why. A software
     /// adapter (lavapipe, llvmpipe, WARP) is not chosen automatically: on the same cores the CPU
     /// engine is much faster (measured 14× on `rotate_each`); [`Backend::Gpu`] forces it.
     #[default]
@@ -21,27 +26,22 @@ pub enum Backend {
     Cpu,
 }
 
-/// The f32 batch operations, on the engine chosen at creation (f64 is [`crate::cpu::f64`]).
+/// The engines, chosen once: the GPU context when the f32 calls run there, and the notes of
+/// that choice.
 pub struct Engine {
     gpu: Option<Gpu>,
+    notes: Vec<String>,
 }
 
-macro_rules! delegate {
-    ($($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
-        $(
-            $(#[$doc])*
-            ///
-            /// # Errors
-            /// As the engine's function of the same name.
-            pub fn $name(&self, $($arg: $ty),*) -> Result<$ret> {
-                match &self.gpu {
-                    Some(gpu) => gpu.$name($($arg),*),
-                    None => cpu::$name($($arg),*),
-                }
-            }
-        )*
-    };
+/// The f32 operations, on the GPU when the [`Engine`] has one, else on [`crate::cpu::f32`].
+#[derive(Clone, Copy)]
+pub struct F32<'a> {
+    gpu: Option<&'a Gpu>,
 }
+
+/// The f64 operations, on [`crate::cpu::f64`] (the GPU kernels are f32).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct F64;
 
 impl Engine {
     /// An engine on `backend`, with the default GPU options.
@@ -52,41 +52,64 @@ impl Engine {
         Engine::with_options(backend, GpuOptions::default())
     }
 
+    /// The CPU engine: no GPU instance is created.
+    pub fn cpu() -> Engine {
+        Engine {
+            gpu: None,
+            notes: Vec::new(),
+        }
+    }
+
     /// An engine on `backend`, choosing the adapter with `options`.
     ///
     /// # Errors
     /// As [`Engine::new`].
     pub fn with_options(backend: Backend, options: GpuOptions) -> Result<Engine> {
-        match backend {
-            Backend::Cpu => Ok(Engine { gpu: None }),
-            Backend::Gpu => Ok(Engine {
-                gpu: Some(Gpu::new(options)?),
-            }),
+        let (gpu, note) = match backend {
+            Backend::Cpu => (None, None),
+            Backend::Gpu => (Some(Gpu::new(options)?), None),
             Backend::Auto => match Gpu::new(options) {
                 Ok(gpu) if gpu.adapter().device_type == wgpu::DeviceType::Cpu => {
-                    eprintln!(
-                        "quatflux: only a software GPU adapter ({}), using the CPU engine, which is faster on the same cores \
-                         (--backend gpu / Backend::Gpu forces the adapter)",
+                    let note = format!(
+                        "only a software GPU adapter ({}), using the CPU engine, which is faster on the same cores \
+                         (Backend::Gpu, or --backend gpu in the command, forces the adapter)",
                         gpu.adapter().name
                     );
-                    Ok(Engine { gpu: None })
+                    (None, Some(note))
                 }
-                Ok(gpu) => Ok(Engine { gpu: Some(gpu) }),
+                Ok(gpu) => (Some(gpu), None),
                 Err(Error::NoAdapter(why)) => {
-                    eprintln!("quatflux: no GPU adapter, using the CPU engine ({why})");
-                    Ok(Engine { gpu: None })
+                    (None, Some(format!("no GPU adapter, using the CPU engine ({why})")))
                 }
-                Err(e) => Err(e),
+                Err(e) => return Err(e),
             },
+        };
+        let mut engine = Engine {
+            gpu,
+            notes: Vec::new(),
+        };
+        if let Some(note) = note {
+            log::info!("{note}");
+            engine.notes.push(note);
         }
+        let chosen = engine.describe();
+        log::info!("{chosen}");
+        engine.notes.push(chosen);
+        Ok(engine)
     }
 
-    /// The GPU context, when the engine runs on the GPU.
+    /// What the choice of engine has to say, in order: why a GPU was passed over, if it was, then
+    /// the engine in use ([`Engine::describe`]). Also sent to the `log` facade at `info` level.
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+
+    /// The GPU context, when the f32 calls run on the GPU.
     pub fn gpu(&self) -> Option<&Gpu> {
         self.gpu.as_ref()
     }
 
-    /// Which engine runs the calls, in words.
+    /// Which engine runs the f32 calls, in words.
     pub fn describe(&self) -> String {
         match &self.gpu {
             Some(gpu) => format!("GPU: {}", gpu.adapter()),
@@ -94,42 +117,259 @@ impl Engine {
         }
     }
 
-    delegate! {
-        /// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
-        fn rotate_each(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> ();
-        /// Rotates each vector by the inverse of its quaternion.
-        fn rotate_each_inverse(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> ();
-        /// Rotates every vector by one quaternion.
-        fn rotate_all(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> ();
-        /// Rotates every vector by the inverse of one quaternion.
-        fn rotate_all_inverse(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> ();
-        /// Change of basis B → B_R: `orientation[i]` is r_BR→B.
-        fn to_rotated_basis(orientation: &[Quat], v_fixed: &[Vec3], out: &mut [Vec3]) -> ();
-        /// Change of basis B_R → B: `orientation[i]` is r_BR→B.
-        fn to_fixed_basis(orientation: &[Quat], v_rotated: &[Vec3], out: &mut [Vec3]) -> ();
-        /// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]`.
-        fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> ();
-        /// Chains each row of `k` quaternions, the first applied first.
-        fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> ();
-        /// Turns angular rates into increments: the rotation of |ω|·dt about ω.
-        fn gyro_to_delta(omega: &[Vec3], dt: f32, out: &mut [Quat]) -> ();
-        /// Normalizes each quaternion; returns the largest |‖q‖ − 1| corrected.
-        fn normalize(quats: &[Quat], out: &mut [Quat]) -> f32;
-        /// Converts quaternions to rotation matrices.
-        fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> ();
-        /// Converts matrices to quaternions (projecting non-orthogonal ones); returns how many were projected.
-        fn matrix_to_quat(matrices: &[Mat3], out: &mut [Quat]) -> usize;
-        /// Converts quaternions to rotation vectors.
-        fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> ();
-        /// Converts rotation vectors to unit quaternions.
-        fn rotvec_to_quat(rotvecs: &[Vec3], unit: AngleUnit, out: &mut [Quat]) -> ();
-        /// Converts quaternions to axis–angle rows.
-        fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> ();
-        /// Converts axis–angle rows to unit quaternions.
-        fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]) -> ();
-        /// Converts Euler angles to unit quaternions.
-        fn euler_to_quat(angles: &[Vec3], seq: EulerSeq, unit: AngleUnit, out: &mut [Quat]) -> ();
-        /// Converts quaternions to Euler angles; returns the rows at gimbal lock.
-        fn quat_to_euler(quats: &[Quat], seq: EulerSeq, unit: AngleUnit, out: &mut [Vec3], locked: Option<&mut [bool]>) -> usize;
+    /// The f32 operations, on the engine chosen at creation.
+    pub fn f32(&self) -> F32<'_> {
+        F32 {
+            gpu: self.gpu.as_ref(),
+        }
+    }
+
+    /// The f64 operations (the CPU engine).
+    pub fn f64(&self) -> F64 {
+        F64
+    }
+}
+
+impl std::fmt::Debug for Engine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.describe())
+    }
+}
+
+/// The elementwise operations of both facades, in one list: each line names an operation of
+/// [`crate::cpu::f32`] / [`crate::cpu::f64`] and of [`Gpu`] with the same signature, written with
+/// the precision's type names (`Quat`, `Vec3`, `Vec4`, `Mat3`, `Real`). `$emit` receives the list.
+macro_rules! facade_ops {
+    ($emit:ident) => {
+        $emit! {
+            /// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
+            fn rotate_each(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> ();
+            /// Rotates each vector by the inverse of its quaternion: `out[i] = q[i]* ⊗ v[i] ⊗ q[i]`.
+            fn rotate_each_inverse(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> ();
+            /// Rotates every vector by one quaternion (turned once into a matrix).
+            fn rotate_all(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> ();
+            /// Rotates every vector by the inverse of one quaternion.
+            fn rotate_all_inverse(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> ();
+            /// Change of basis B → B_R (`v_BR = r* ⊗ v_B ⊗ r`): `orientation[i]` is r_BR→B.
+            fn to_rotated_basis(orientation: &[Quat], v_fixed: &[Vec3], out: &mut [Vec3]) -> ();
+            /// Change of basis B_R → B (`v_B = r ⊗ v_BR ⊗ r*`): `orientation[i]` is r_BR→B.
+            fn to_fixed_basis(orientation: &[Quat], v_rotated: &[Vec3], out: &mut [Vec3]) -> ();
+            /// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
+            fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> ();
+            /// Chains each row of `k` quaternions, the first applied first.
+            fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> ();
+            /// Turns angular rates (rad/s) into increments: the rotation of |ω|·dt about ω.
+            fn gyro_to_delta(omega: &[Vec3], dt: Real, out: &mut [Quat]) -> ();
+            /// Normalizes each quaternion; returns the largest |‖q‖ − 1| corrected.
+            fn normalize(quats: &[Quat], out: &mut [Quat]) -> Real;
+            /// Converts quaternions to rotation matrices (glam's column-major `Mat3`).
+            fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> ();
+            /// Converts matrices to quaternions (projecting non-orthogonal ones); returns how many
+            /// were projected.
+            fn matrix_to_quat(matrices: &[Mat3], out: &mut [Quat]) -> usize;
+            /// Converts quaternions to rotation vectors (angle in [0, π]).
+            fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> ();
+            /// Converts rotation vectors to unit quaternions.
+            fn rotvec_to_quat(rotvecs: &[Vec3], unit: AngleUnit, out: &mut [Quat]) -> ();
+            /// Converts quaternions to axis–angle rows `(ux, uy, uz, angle)`.
+            fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> ();
+            /// Converts axis–angle rows `(ux, uy, uz, angle)` to unit quaternions.
+            fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]) -> ();
+            /// Converts Euler angles (sequence order) to unit quaternions.
+            fn euler_to_quat(angles: &[Vec3], seq: EulerSeq, unit: AngleUnit, out: &mut [Quat]) -> ();
+            /// Converts quaternions to Euler angles in scipy's ranges; returns the rows at gimbal
+            /// lock (flagged per row in `locked`, when given).
+            fn quat_to_euler(quats: &[Quat], seq: EulerSeq, unit: AngleUnit, out: &mut [Vec3], locked: Option<&mut [bool]>) -> usize;
+            /// Orientations from increments: `q_k = q_{k−1} ⊗ dq_k` (body) or `dq_k ⊗ q_{k−1}`
+            /// (world) from `q_{−1} = initial`, renormalized; row k is the orientation after sample k.
+            fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]) -> ();
+        }
+    };
+}
+
+/// Emits the f32 facade's methods: the GPU's when there is one, else the CPU engine's.
+macro_rules! emit_f32 {
+    ($($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+        impl F32<'_> {
+            $(
+                $(#[$doc])*
+                ///
+                /// # Errors
+                /// As [`crate::cpu::f32`]'s function of the same name, plus [`Error::Gpu`] on the GPU.
+                pub fn $name(&self, $($arg: $ty),*) -> Result<$ret> {
+                    match self.gpu {
+                        Some(gpu) => gpu.$name($($arg),*),
+                        None => crate::cpu::f32::$name($($arg),*),
+                    }
+                }
+            )*
+        }
+    };
+}
+
+/// Emits the f64 facade's methods: the CPU engine's.
+macro_rules! emit_f64 {
+    ($($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+        impl F64 {
+            $(
+                $(#[$doc])*
+                ///
+                /// # Errors
+                /// As [`crate::cpu::f64`]'s function of the same name.
+                pub fn $name(&self, $($arg: $ty),*) -> Result<$ret> {
+                    crate::cpu::f64::$name($($arg),*)
+                }
+            )*
+        }
+    };
+}
+
+mod f32_facade {
+    use super::*;
+    use glam::{Mat3, Quat, Vec3, Vec4};
+    type Real = f32;
+    facade_ops!(emit_f32);
+}
+
+mod f64_facade {
+    use super::*;
+    use glam::{DMat3 as Mat3, DQuat as Quat, DVec3 as Vec3, DVec4 as Vec4};
+    type Real = f64;
+    facade_ops!(emit_f64);
+}
+
+impl F32<'_> {
+    /// Whether the calls run on the GPU.
+    pub fn on_gpu(&self) -> bool {
+        self.gpu.is_some()
+    }
+
+    /// Integrates body- or world-frame angular rates (rad/s) into orientations from `initial`:
+    /// [`F32::gyro_to_delta`] then [`F32::prefix_product`], in one pass on the GPU and in place
+    /// in `out` on the CPU (no increments buffer).
+    ///
+    /// # Errors
+    /// A bad `dt`, mismatched lengths, a non-finite rate, a zero-norm `initial`; [`Error::Gpu`].
+    pub fn integrate_gyro(
+        &self,
+        omega: &[glam::Vec3],
+        dt: f32,
+        initial: glam::Quat,
+        frame: Frame,
+        out: &mut [glam::Quat],
+    ) -> Result<()> {
+        match self.gpu {
+            Some(gpu) => gpu.integrate_gyro(omega, dt, initial, frame, out),
+            None => {
+                crate::cpu::f32::gyro_to_delta(omega, dt, out)?;
+                crate::cpu::f32::prefix_product_in_place(out, initial, frame)
+            }
+        }
+    }
+
+    /// The IMU pipeline of one recording into `track` (its buffers reused on the CPU): see
+    /// [`crate::imu`] for the equations.
+    ///
+    /// # Errors
+    /// As [`crate::imu::process_into`], plus [`Error::Gpu`].
+    pub fn imu(
+        &self,
+        orientation: Orientation<'_, glam::Quat>,
+        gyro: &[glam::Vec3],
+        accel: &[glam::Vec3],
+        mag: Option<&[glam::Vec3]>,
+        cfg: &ImuConfig,
+        track: &mut ImuTrack<glam::Quat, glam::Vec3>,
+    ) -> Result<()> {
+        match self.gpu {
+            Some(gpu) => {
+                *track = gpu.imu(orientation, gyro, accel, mag, cfg)?;
+                Ok(())
+            }
+            None => crate::imu::process_into(orientation, gyro, accel, mag, cfg, track),
+        }
+    }
+
+    /// The IMU pipeline of many independent recordings at once.
+    ///
+    /// # Errors
+    /// The first failing recording's error, as [`Error::InRecording`]; [`Error::Gpu`].
+    pub fn imu_many(
+        &self,
+        recordings: &[Recording<'_>],
+    ) -> Result<Vec<ImuTrack<glam::Quat, glam::Vec3>>> {
+        match self.gpu {
+            Some(gpu) => gpu.imu_many(recordings),
+            None => crate::imu::process_many(recordings),
+        }
+    }
+
+    /// Runs an orientation filter (Madgwick, Mahony) over many recordings, continuing each from
+    /// its state: see [`crate::filter`].
+    ///
+    /// # Errors
+    /// As [`crate::filter::f32::run`], plus [`Error::Gpu`].
+    pub fn filter(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, glam::Vec3>,
+        states: &mut [FilterState<glam::Quat, glam::Vec3>],
+        out: &mut [glam::Quat],
+    ) -> Result<()> {
+        match self.gpu {
+            Some(gpu) => gpu.filter(cfg, batch, states, out),
+            None => crate::filter::f32::run(cfg, batch, states, out),
+        }
+    }
+}
+
+impl F64 {
+    /// Integrates body- or world-frame angular rates (rad/s) into orientations from `initial`,
+    /// in place in `out` (no increments buffer).
+    ///
+    /// # Errors
+    /// A bad `dt`, mismatched lengths, a non-finite rate, a zero-norm `initial`.
+    pub fn integrate_gyro(
+        &self,
+        omega: &[glam::DVec3],
+        dt: f64,
+        initial: glam::DQuat,
+        frame: Frame,
+        out: &mut [glam::DQuat],
+    ) -> Result<()> {
+        crate::cpu::f64::gyro_to_delta(omega, dt, out)?;
+        crate::cpu::f64::prefix_product_in_place(out, initial, frame)
+    }
+
+    /// The IMU pipeline of one recording into `track`: see [`crate::imu`] for the equations.
+    ///
+    /// # Errors
+    /// As [`crate::imu::process_f64`].
+    pub fn imu(
+        &self,
+        orientation: Orientation<'_, glam::DQuat>,
+        gyro: &[glam::DVec3],
+        accel: &[glam::DVec3],
+        mag: Option<&[glam::DVec3]>,
+        cfg: &ImuConfig,
+        track: &mut ImuTrack<glam::DQuat, glam::DVec3>,
+    ) -> Result<()> {
+        *track = crate::imu::process_f64(orientation, gyro, accel, mag, cfg)?;
+        Ok(())
+    }
+
+    /// Runs an orientation filter (Madgwick, Mahony) over many recordings, continuing each from
+    /// its state: see [`crate::filter`].
+    ///
+    /// # Errors
+    /// As [`crate::filter::f64::run`].
+    pub fn filter(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, glam::DVec3>,
+        states: &mut [FilterState<glam::DQuat, glam::DVec3>],
+        out: &mut [glam::DQuat],
+    ) -> Result<()> {
+        crate::filter::f64::run(cfg, batch, states, out)
     }
 }

@@ -90,26 +90,36 @@ impl Error {
 
     /// The same error about row `row + base` (for a row found in a slice starting at `base`).
     pub(crate) fn offset_row(self, base: usize) -> Error {
+        self.map_row(|row| row + base)
+    }
+
+    /// The field and row of a row error, to rewrite them.
+    fn place_mut(&mut self) -> Option<(&mut &'static str, &mut usize)> {
         match self {
-            Error::NonFinite { field, row } => Error::NonFinite {
-                field,
-                row: row + base,
-            },
-            Error::ZeroNorm { field, row } => Error::ZeroNorm {
-                field,
-                row: row + base,
-            },
-            Error::NormOverflow { field, row } => Error::NormOverflow {
-                field,
-                row: row + base,
-            },
-            Error::NotARotation { field, row, reason } => Error::NotARotation {
-                field,
-                row: row + base,
-                reason,
-            },
-            other => other,
+            Error::NonFinite { field, row }
+            | Error::ZeroNorm { field, row }
+            | Error::NormOverflow { field, row }
+            | Error::NotARotation { field, row, .. } => Some((field, row)),
+            _ => None,
         }
+    }
+
+    /// The same error with its row mapped by `f` (a row error), or unchanged (any other): the
+    /// one way to move an error from a callee's rows to the caller's.
+    pub fn map_row(mut self, f: impl FnOnce(usize) -> usize) -> Error {
+        if let Some((_, row)) = self.place_mut() {
+            *row = f(*row);
+        }
+        self
+    }
+
+    /// The same error about input `field` (a row error), or unchanged (any other): the one way
+    /// to rename the input a callee called by another name.
+    pub fn with_field(mut self, field: &'static str) -> Error {
+        if let Some((f, _)) = self.place_mut() {
+            *f = field;
+        }
+        self
     }
 
     /// The row this error is about, when it is about one row.
@@ -168,5 +178,73 @@ pub(crate) fn check_len(
             b_name,
             b,
         })
+    }
+}
+
+/// Fails with [`Error::InvalidParameter`] unless `value` is finite and above 0 (a time step, a
+/// gain that must be positive).
+pub(crate) fn check_positive<T: Into<f64> + std::fmt::Display + Copy>(
+    name: &'static str,
+    value: T,
+) -> Result<()> {
+    let x: f64 = value.into();
+    if x.is_finite() && x > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            reason: format!("{value} is not a finite number above 0"),
+        })
+    }
+}
+
+/// Fails with [`Error::InvalidParameter`] unless `value` is finite and at least 0 (a gain that
+/// may be zero).
+pub(crate) fn check_non_negative<T: Into<f64> + std::fmt::Display + Copy>(
+    name: &'static str,
+    value: T,
+) -> Result<()> {
+    let x: f64 = value.into();
+    if x.is_finite() && x >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            reason: format!("{value} is not a finite number at least 0"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn map_row_and_with_field_rewrite_row_errors_only() {
+        let e = Error::ZeroNorm {
+            field: "quats",
+            row: 3,
+        };
+        assert_eq!(
+            e.clone().map_row(|r| r * 4).with_field("chains"),
+            Error::ZeroNorm {
+                field: "chains",
+                row: 12
+            }
+        );
+        assert_eq!(e.offset_row(10).row(), Some(13));
+        let other = Error::Gpu("lost".into());
+        assert_eq!(other.clone().map_row(|r| r + 1).with_field("x"), other);
+    }
+
+    #[test]
+    fn parameter_checks_name_the_parameter() {
+        assert!(check_positive("dt", 0.01).is_ok());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = check_positive("dt", bad).unwrap_err();
+            assert!(matches!(e, Error::InvalidParameter { name: "dt", .. }), "{bad}: {e}");
+        }
+        assert!(check_non_negative("ki", 0.0).is_ok());
+        assert!(check_non_negative("ki", -1e-9).is_err());
     }
 }

@@ -29,5 +29,5 @@ pub mod imu;
 pub mod io;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
-pub use engine::{Backend, Engine};
+pub use engine::{Backend, Engine, F32, F64};
 pub use error::{Error, Result};

@@ -16,6 +16,73 @@ pub(crate) struct Params {
     pub m: [[f32; 4]; 3],
 }
 
+impl Params {
+    /// `rotate_each`: `flags` bit 0 = apply the inverse rotation.
+    pub fn rotate_each(inverse: bool) -> Params {
+        Params {
+            flags: inverse as u32,
+            ..Default::default()
+        }
+    }
+
+    /// `rotate_all`: `m` = the rotation matrix, its columns padded to four floats.
+    pub fn rotate_all(m: glam::Mat3) -> Params {
+        let col = |c: glam::Vec3| [c.x, c.y, c.z, 0.0];
+        Params {
+            m: [col(m.x_axis), col(m.y_axis), col(m.z_axis)],
+            ..Default::default()
+        }
+    }
+
+    /// `chain`: `k` = quaternions per row.
+    pub fn chain(k: usize) -> Params {
+        Params {
+            k: k as u32,
+            ..Default::default()
+        }
+    }
+
+    /// `gyro_to_delta`: `s0` = the time step, seconds.
+    pub fn gyro_to_delta(dt: f32) -> Params {
+        Params {
+            s0: dt,
+            ..Default::default()
+        }
+    }
+
+    /// `matrix_to_quat`: `s1` = the largest entry of `mᵀm − I` taken as orthogonal.
+    pub fn matrix_to_quat(orthogonal_tol: f32) -> Params {
+        Params {
+            s1: orthogonal_tol,
+            ..Default::default()
+        }
+    }
+
+    /// The rotation-vector and axis–angle conversions: `s0` = the factor from the input's angle
+    /// unit to the output's (1, π/180 or 180/π).
+    pub fn angle_factor(factor: f32) -> Params {
+        Params {
+            s0: factor,
+            ..Default::default()
+        }
+    }
+
+    /// The Euler conversions: `flags` = the sequence (bits 0–1, 2–3, 4–5 the axes, bit 6
+    /// intrinsic), `s0` = the angle-unit factor, `s1` = the gimbal-lock half-width (rad).
+    pub fn euler(seq: crate::EulerSeq, factor: f32, gimbal_eps: f32) -> Params {
+        let [a, b, c] = seq.axes();
+        Params {
+            flags: (a as u32)
+                | ((b as u32) << 2)
+                | ((c as u32) << 4)
+                | ((seq.is_intrinsic() as u32) << 6),
+            s0: factor,
+            s1: gimbal_eps,
+            ..Default::default()
+        }
+    }
+}
+
 /// What a dispatch reports back. Keep in sync with `Status` in shaders/common.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -44,9 +111,126 @@ pub(crate) const SCAN_COMMON: &str = include_str!("../../shaders/scan_common.wgs
 /// The bindings and workgroup sum the three trapezoid-sum passes share.
 pub(crate) const SUM_COMMON: &str = include_str!("../../shaders/sum_common.wgsl");
 
+/// What one row of a binding holds, and so how WGSL declares it and how many bytes it takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Row {
+    /// A quaternion x, y, z, w: `array<vec4<f32>>`, 16 bytes (glam's `Quat`).
+    Quat,
+    /// A packed vector x, y, z: `array<f32>`, 12 bytes (glam's `Vec3`).
+    Vec3,
+    /// Four floats (axis–angle; Euler angles and their lock flag): `array<vec4<f32>>`, 16 bytes.
+    Vec4,
+    /// A column-major 3×3 matrix: `array<f32>`, 36 bytes (glam's `Mat3`).
+    Mat3,
+    /// `k` quaternions (a chain; `k` from the call): `array<vec4<f32>>`, 16·k bytes.
+    Quats,
+    /// Not a per-row binding (a scan's samples, partials, carries; a batch's states): the WGSL
+    /// element type is given as it is declared.
+    Opaque(&'static str),
+}
+
+impl Row {
+    /// The WGSL element type of the binding's `array<…>`.
+    pub fn wgsl(self) -> &'static str {
+        match self {
+            Row::Quat | Row::Vec4 | Row::Quats => "vec4<f32>",
+            Row::Vec3 | Row::Mat3 => "f32",
+            Row::Opaque(t) => t,
+        }
+    }
+
+    /// Bytes per row (`k` quaternions per row for [`Row::Quats`]); `None` for [`Row::Opaque`].
+    pub fn bytes(self, k: usize) -> Option<usize> {
+        match self {
+            Row::Quat | Row::Vec4 => Some(16),
+            Row::Vec3 => Some(12),
+            Row::Mat3 => Some(36),
+            Row::Quats => Some(16 * k),
+            Row::Opaque(_) => None,
+        }
+    }
+}
+
+/// One storage binding a kernel declares (besides the shared 0 = params, 4 = status).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Binding {
+    /// Its `@binding(…)` index.
+    pub slot: u32,
+    /// The variable's name in the WGSL.
+    pub name: &'static str,
+    /// What a row holds.
+    pub row: Row,
+    /// Whether the kernel may write it (`read_write`).
+    pub writable: bool,
+}
+
+/// The bind-group layout a kernel is built against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Layout {
+    /// 0 params, 1 and 2 read-only inputs, 3 output, 4 status: one row in, one row out.
+    Elementwise,
+    /// 0 params, 1 read-only input, 2, 3 and 5 read-write, 4 status: the scan and sum passes and
+    /// the one-recording-per-thread kernels.
+    Scan,
+}
+
+/// The shared WGSL a kernel's module is built from, besides `common.wgsl`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Prelude {
+    /// `common.wgsl` only.
+    Common,
+    /// `common.wgsl` then `scan_common.wgsl` (the prefix-product passes).
+    Scan,
+    /// `common.wgsl` then `sum_common.wgsl` (the trapezoid-sum passes).
+    Sum,
+}
+
+const fn read(slot: u32, name: &'static str, row: Row) -> Binding {
+    Binding {
+        slot,
+        name,
+        row,
+        writable: false,
+    }
+}
+
+const fn write(slot: u32, name: &'static str, row: Row) -> Binding {
+    Binding {
+        slot,
+        name,
+        row,
+        writable: true,
+    }
+}
+
+/// The bindings of `scan_common.wgsl`, shared by the three prefix-product passes.
+const SCAN_BINDINGS: &[Binding] = &[
+    read(1, "input", Row::Opaque("f32")),
+    write(2, "partials", Row::Opaque("vec4<f32>")),
+    write(3, "out", Row::Opaque("vec4<f32>")),
+    write(5, "carry", Row::Opaque("vec4<f32>")),
+];
+
+/// The bindings of `sum_common.wgsl`, shared by the three trapezoid-sum passes.
+const SUM_BINDINGS: &[Binding] = &[
+    read(1, "input", Row::Opaque("f32")),
+    write(2, "partials", Row::Opaque("vec4<f32>")),
+    write(3, "out", Row::Opaque("f32")),
+    write(5, "carry", Row::Opaque("vec4<f32>")),
+];
+
+/// The bindings of the one-recording-per-thread kernels (filters, batched IMU).
+const RECORD_BINDINGS: &[Binding] = &[
+    read(1, "samples", Row::Opaque("f32")),
+    write(2, "offsets", Row::Opaque("u32")),
+    write(3, "out", Row::Opaque("vec4<f32>")),
+    write(5, "states", Row::Opaque("vec4<f32>")),
+];
+
 macro_rules! kernels {
-    ($($name:ident => $file:literal,)*) => {
-        /// One compute kernel per data-parallel operation of the CPU engine.
+    ($($name:ident => $file:literal, $layout:ident, $prelude:ident, $bindings:expr;)*) => {
+        /// Every WGSL kernel: one per data-parallel operation of the CPU engine, plus the passes
+        /// of the scans and the per-recording kernels.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
         pub enum Kernel {
             $(
@@ -72,67 +256,92 @@ macro_rules! kernels {
                     $(Kernel::$name => $file,)*
                 }
             }
+
+            /// The bind-group layout it is built against.
+            pub fn layout(self) -> Layout {
+                match self {
+                    $(Kernel::$name => Layout::$layout,)*
+                }
+            }
+
+            /// The shared WGSL its module starts with.
+            pub fn prelude(self) -> Prelude {
+                match self {
+                    $(Kernel::$name => Prelude::$prelude,)*
+                }
+            }
+
+            /// The storage bindings its module declares besides 0 (params) and 4 (status), in
+            /// slot order; a test checks them against the WGSL through naga.
+            pub fn bindings(self) -> &'static [Binding] {
+                match self {
+                    $(Kernel::$name => {
+                        const BINDINGS: &[Binding] = $bindings;
+                        BINDINGS
+                    })*
+                }
+            }
         }
     };
 }
 
+// The operation table of the GPU engine: kernel, file, layout, prelude, bindings (the row types
+// say how many bytes a row takes on each side; `Gpu::elementwise` checks the Rust slices
+// against them). The CPU twin of each elementwise kernel is the `cpu::f32` function of the same
+// name as the file.
 kernels! {
-    RotateEach => "rotate_each.wgsl",
-    RotateAll => "rotate_all.wgsl",
-    ComposeEach => "compose_each.wgsl",
-    Chain => "chain.wgsl",
-    GyroToDelta => "gyro_to_delta.wgsl",
-    Normalize => "normalize.wgsl",
-    QuatToMatrix => "quat_to_matrix.wgsl",
-    MatrixToQuat => "matrix_to_quat.wgsl",
-    QuatToRotvec => "quat_to_rotvec.wgsl",
-    RotvecToQuat => "rotvec_to_quat.wgsl",
-    QuatToAxisAngle => "quat_to_axis_angle.wgsl",
-    AxisAngleToQuat => "axis_angle_to_quat.wgsl",
-    EulerToQuat => "euler_to_quat.wgsl",
-    QuatToEuler => "quat_to_euler.wgsl",
-    ScanReduce => "scan_reduce.wgsl",
-    ScanPartials => "scan_partials.wgsl",
-    ScanDownsweep => "scan_downsweep.wgsl",
-    ImuEarth => "imu_earth.wgsl",
-    SumReduce => "sum_reduce.wgsl",
-    SumPartials => "sum_partials.wgsl",
-    SumDownsweep => "sum_downsweep.wgsl",
-    Filter => "filter.wgsl",
-    ImuBatch => "imu_batch.wgsl",
+    RotateEach => "rotate_each.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), read(2, "vectors", Row::Vec3), write(3, "out", Row::Vec3)];
+    RotateAll => "rotate_all.wgsl", Elementwise, Common,
+        &[read(1, "vectors", Row::Vec3), write(3, "out", Row::Vec3)];
+    ComposeEach => "compose_each.wgsl", Elementwise, Common,
+        &[read(1, "left", Row::Quat), read(2, "right", Row::Quat), write(3, "out", Row::Quat)];
+    Chain => "chain.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quats), write(3, "out", Row::Quat)];
+    GyroToDelta => "gyro_to_delta.wgsl", Elementwise, Common,
+        &[read(1, "rates", Row::Vec3), write(3, "out", Row::Quat)];
+    Normalize => "normalize.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Quat)];
+    QuatToMatrix => "quat_to_matrix.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Mat3)];
+    MatrixToQuat => "matrix_to_quat.wgsl", Elementwise, Common,
+        &[read(1, "matrices", Row::Mat3), write(3, "out", Row::Quat)];
+    QuatToRotvec => "quat_to_rotvec.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec3)];
+    RotvecToQuat => "rotvec_to_quat.wgsl", Elementwise, Common,
+        &[read(1, "rotvecs", Row::Vec3), write(3, "out", Row::Quat)];
+    QuatToAxisAngle => "quat_to_axis_angle.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
+    AxisAngleToQuat => "axis_angle_to_quat.wgsl", Elementwise, Common,
+        &[read(1, "axis_angle", Row::Vec4), write(3, "out", Row::Quat)];
+    EulerToQuat => "euler_to_quat.wgsl", Elementwise, Common,
+        &[read(1, "angles", Row::Vec3), write(3, "out", Row::Quat)];
+    QuatToEuler => "quat_to_euler.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
+    ScanReduce => "scan_reduce.wgsl", Scan, Scan, SCAN_BINDINGS;
+    ScanPartials => "scan_partials.wgsl", Scan, Scan, SCAN_BINDINGS;
+    ScanDownsweep => "scan_downsweep.wgsl", Scan, Scan, SCAN_BINDINGS;
+    ImuEarth => "imu_earth.wgsl", Elementwise, Common,
+        &[read(1, "vectors", Row::Vec3), read(2, "orientations", Row::Quat), write(3, "out", Row::Vec3)];
+    SumReduce => "sum_reduce.wgsl", Scan, Sum, SUM_BINDINGS;
+    SumPartials => "sum_partials.wgsl", Scan, Sum, SUM_BINDINGS;
+    SumDownsweep => "sum_downsweep.wgsl", Scan, Sum, SUM_BINDINGS;
+    Filter => "filter.wgsl", Scan, Common, RECORD_BINDINGS;
+    ImuBatch => "imu_batch.wgsl", Scan, Common, &[
+        read(1, "samples", Row::Opaque("f32")),
+        write(2, "offsets", Row::Opaque("u32")),
+        write(3, "out", Row::Opaque("f32")),
+        write(5, "states", Row::Opaque("vec4<f32>")),
+    ];
 }
 
 impl Kernel {
-    /// True for the kernels that use the scan bind-group layout (binding 5, and binding 2
-    /// read-write) instead of the elementwise one: the passes of the prefix product and of the
-    /// trapezoid sums, and the per-recording kernels (their states in binding 5).
-    pub fn is_scan(self) -> bool {
-        self.is_sum()
-            || matches!(
-                self,
-                Kernel::ScanReduce
-                    | Kernel::ScanPartials
-                    | Kernel::ScanDownsweep
-                    | Kernel::Filter
-                    | Kernel::ImuBatch
-            )
-    }
-
-    fn is_sum(self) -> bool {
-        matches!(
-            self,
-            Kernel::SumReduce | Kernel::SumPartials | Kernel::SumDownsweep
-        )
-    }
-
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
-        if self.is_sum() {
-            format!("{COMMON}\n{SUM_COMMON}\n{}", self.source())
-        } else if self.is_scan() && !matches!(self, Kernel::Filter | Kernel::ImuBatch) {
-            format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source())
-        } else {
-            format!("{COMMON}\n{}", self.source())
+        match self.prelude() {
+            Prelude::Common => format!("{COMMON}\n{}", self.source()),
+            Prelude::Scan => format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source()),
+            Prelude::Sum => format!("{COMMON}\n{SUM_COMMON}\n{}", self.source()),
         }
     }
 }

@@ -20,7 +20,7 @@ mod scan;
 use std::sync::{Arc, Mutex};
 
 pub use imu::BATCH_MAX;
-pub use kernels::Kernel;
+pub use kernels::{Binding, Kernel, Layout, Prelude, Row};
 use kernels::{Params, Status};
 #[cfg(feature = "measure")]
 pub use measure::Measured;
@@ -294,7 +294,7 @@ impl Gpu {
                 });
                 let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(kernel.file()),
-                    layout: Some(if kernel.is_scan() {
+                    layout: Some(if kernel.layout() == Layout::Scan {
                         &scan_pipeline_layout
                     } else {
                         &elementwise_layout

@@ -5,25 +5,14 @@
 //! fine (a GPU artefact, such as a denormal flushed to zero) makes the whole call run on the CPU,
 //! so a result is never wrong and an error never invented.
 
+use bytemuck::Pod;
 use glam::{Mat3, Quat, Vec3, Vec4};
 
 use super::kernels::{Kernel, Params};
-use super::{Gpu, Job};
+use super::{Gpu, Job, RunReport};
 use crate::convention::{AngleUnit, EulerSeq};
 use crate::cpu::f32 as cpu;
-use crate::error::{Result, check_len};
-
-fn bytes<T: bytemuck::Pod>(s: &[T]) -> &[u8] {
-    bytemuck::cast_slice(s)
-}
-
-/// A sink that copies each chunk's output bytes into `out` at the chunk's first row.
-fn into<T: bytemuck::Pod>(out: &mut [T]) -> impl FnMut(usize, &[u8]) + '_ {
-    move |first, chunk| {
-        let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut out[first..]);
-        dst[..chunk.len()].copy_from_slice(chunk);
-    }
-}
+use crate::error::{Result, check_len, check_positive};
 
 /// The CPU engine's verdict on the row a kernel flagged: its error, offset to the row; or, when
 /// the CPU finds the row fine, the whole call on the CPU.
@@ -55,28 +44,75 @@ fn from_radians_factor(unit: AngleUnit) -> f32 {
     }
 }
 
-fn euler_flags(seq: EulerSeq) -> u32 {
-    let [a, b, c] = seq.axes();
-    (a as u32) | ((b as u32) << 2) | ((c as u32) << 4) | ((seq.is_intrinsic() as u32) << 6)
+/// Bytes per row of `kernel`'s binding `slot`, from the operation table.
+fn row_bytes(kernel: Kernel, slot: u32, k: usize) -> usize {
+    kernel
+        .bindings()
+        .iter()
+        .find(|b| b.slot == slot)
+        .and_then(|b| b.row.bytes(k))
+        .unwrap_or_else(|| panic!("{}: binding {slot} has no rows in the table", kernel.file()))
 }
 
-/// A job over one input.
-fn job1<'a>(
-    kernel: Kernel,
-    params: Params,
-    n: usize,
-    a: (&'a [u8], usize),
-    out_row: usize,
-) -> Job<'a> {
-    Job {
-        kernel,
-        params,
-        n,
-        a,
-        b: None,
-        out_row,
+impl Gpu {
+    /// Runs the elementwise `kernel` over `n` rows of `a` (and `b`), handing each chunk's output
+    /// bytes to `sink` (first row, bytes). The slices' sizes must be what the operation table
+    /// says the kernel reads (`params.k` quaternions per row for a chain): a mismatch is a bug
+    /// in the caller and panics.
+    fn elementwise_rows<A: Pod, B: Pod>(
+        &self,
+        kernel: Kernel,
+        params: Params,
+        n: usize,
+        a: &[A],
+        b: Option<&[B]>,
+        sink: impl FnMut(usize, &[u8]),
+    ) -> Result<RunReport> {
+        let k = params.k.max(1) as usize;
+        let (a_row, out_row) = (row_bytes(kernel, 1, k), row_bytes(kernel, 3, k));
+        assert_eq!(std::mem::size_of_val(a), n * a_row, "{}: binding 1", kernel.file());
+        let b = b.map(|b| {
+            let row = row_bytes(kernel, 2, k);
+            assert_eq!(std::mem::size_of_val(b), n * row, "{}: binding 2", kernel.file());
+            (bytemuck::cast_slice(b), row)
+        });
+        let job = Job {
+            kernel,
+            params,
+            n,
+            a: (bytemuck::cast_slice(a), a_row),
+            b,
+            out_row,
+        };
+        self.run(&job, sink)
+    }
+
+    /// [`Gpu::elementwise_rows`] into `out`, one output row per element of `out`.
+    fn elementwise<A: Pod, B: Pod, O: Pod>(
+        &self,
+        kernel: Kernel,
+        params: Params,
+        a: &[A],
+        b: Option<&[B]>,
+        out: &mut [O],
+    ) -> Result<RunReport> {
+        let k = params.k.max(1) as usize;
+        assert_eq!(
+            std::mem::size_of::<O>(),
+            row_bytes(kernel, 3, k),
+            "{}: binding 3",
+            kernel.file()
+        );
+        let n = out.len();
+        self.elementwise_rows(kernel, params, n, a, b, |first, chunk| {
+            let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut out[first..]);
+            dst[..chunk.len()].copy_from_slice(chunk);
+        })
     }
 }
+
+/// No second input.
+const NONE: Option<&[u8]> = None;
 
 impl Gpu {
     fn rotate_each_impl(
@@ -88,18 +124,13 @@ impl Gpu {
     ) -> Result<()> {
         check_len("quats", quats.len(), "vectors", vectors.len())?;
         check_len("vectors", vectors.len(), "out", out.len())?;
-        let job = Job {
-            kernel: Kernel::RotateEach,
-            params: Params {
-                flags: inverse as u32,
-                ..Default::default()
-            },
-            n: quats.len(),
-            a: (bytes(quats), 16),
-            b: Some((bytes(vectors), 12)),
-            out_row: 12,
-        };
-        let report = self.run(&job, into(out))?;
+        let report = self.elementwise(
+            Kernel::RotateEach,
+            Params::rotate_each(inverse),
+            quats,
+            Some(vectors),
+            out,
+        )?;
         let cpu_fn = if inverse {
             cpu::rotate_each_inverse
         } else {
@@ -143,30 +174,10 @@ impl Gpu {
         check_len("vectors", vectors.len(), "out", out.len())?;
         // The matrix is computed once, by the CPU engine (which also validates the quaternion).
         let mut m = [Mat3::IDENTITY];
-        cpu::quat_to_matrix(&[quat], &mut m).map_err(|e| match e {
-            crate::Error::NonFinite { row, .. } => crate::Error::NonFinite { field: "quat", row },
-            crate::Error::ZeroNorm { row, .. } => crate::Error::ZeroNorm { field: "quat", row },
-            crate::Error::NormOverflow { row, .. } => {
-                crate::Error::NormOverflow { field: "quat", row }
-            }
-            e => e,
-        })?;
+        cpu::quat_to_matrix(&[quat], &mut m).map_err(|e| e.with_field("quat"))?;
         let m = if inverse { m[0].transpose() } else { m[0] };
-        let col = |c: Vec3| [c.x, c.y, c.z, 0.0];
-        let params = Params {
-            m: [col(m.x_axis), col(m.y_axis), col(m.z_axis)],
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::RotateAll,
-                params,
-                vectors.len(),
-                (bytes(vectors), 12),
-                12,
-            ),
-            into(out),
-        )?;
+        let report =
+            self.elementwise(Kernel::RotateAll, Params::rotate_all(m), vectors, NONE, out)?;
         let cpu_fn = if inverse {
             cpu::rotate_all_inverse
         } else {
@@ -228,15 +239,7 @@ impl Gpu {
     pub fn compose_each(&self, a: &[Quat], b: &[Quat], out: &mut [Quat]) -> Result<()> {
         check_len("left", a.len(), "right", b.len())?;
         check_len("right", b.len(), "out", out.len())?;
-        let job = Job {
-            kernel: Kernel::ComposeEach,
-            params: Params::default(),
-            n: a.len(),
-            a: (bytes(a), 16),
-            b: Some((bytes(b), 16)),
-            out_row: 16,
-        };
-        let report = self.run(&job, into(out))?;
+        let report = self.elementwise(Kernel::ComposeEach, Params::default(), a, Some(b), out)?;
         confirm(
             report.first_bad,
             |r| cpu::compose_each(&a[r..=r], &b[r..=r], &mut [Quat::IDENTITY]),
@@ -254,14 +257,7 @@ impl Gpu {
             return cpu::chain(quats, k, out);
         }
         check_len("chains", quats.len() / k, "out", out.len())?;
-        let params = Params {
-            k: k as u32,
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(Kernel::Chain, params, out.len(), (bytes(quats), 16 * k), 16),
-            into(out),
-        )?;
+        let report = self.elementwise(Kernel::Chain, Params::chain(k), quats, NONE, out)?;
         confirm(
             report.first_bad,
             |r| {
@@ -277,21 +273,14 @@ impl Gpu {
     /// # Errors
     /// As [`cpu::f32::gyro_to_delta`](crate::cpu::f32::gyro_to_delta), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn gyro_to_delta(&self, omega: &[Vec3], dt: f32, out: &mut [Quat]) -> Result<()> {
-        cpu::gyro_to_delta(&[], dt, &mut [])?; // the CPU engine's verdict on dt
+        check_positive("dt", dt)?;
         check_len("gyro", omega.len(), "out", out.len())?;
-        let params = Params {
-            s0: dt,
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::GyroToDelta,
-                params,
-                omega.len(),
-                (bytes(omega), 12),
-                16,
-            ),
-            into(out),
+        let report = self.elementwise(
+            Kernel::GyroToDelta,
+            Params::gyro_to_delta(dt),
+            omega,
+            NONE,
+            out,
         )?;
         confirm(
             report.first_bad,
@@ -306,16 +295,7 @@ impl Gpu {
     /// As [`cpu::f32::normalize`](crate::cpu::f32::normalize), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn normalize(&self, quats: &[Quat], out: &mut [Quat]) -> Result<f32> {
         check_len("quats", quats.len(), "out", out.len())?;
-        let report = self.run(
-            &job1(
-                Kernel::Normalize,
-                Params::default(),
-                quats.len(),
-                (bytes(quats), 16),
-                16,
-            ),
-            into(out),
-        )?;
+        let report = self.elementwise(Kernel::Normalize, Params::default(), quats, NONE, out)?;
         let mut worst = report.max_value;
         confirm(
             report.first_bad,
@@ -331,16 +311,7 @@ impl Gpu {
     /// As [`cpu::f32::quat_to_matrix`](crate::cpu::f32::quat_to_matrix), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn quat_to_matrix(&self, quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
         check_len("quats", quats.len(), "out", out.len())?;
-        let report = self.run(
-            &job1(
-                Kernel::QuatToMatrix,
-                Params::default(),
-                quats.len(),
-                (bytes(quats), 16),
-                36,
-            ),
-            into(out),
-        )?;
+        let report = self.elementwise(Kernel::QuatToMatrix, Params::default(), quats, NONE, out)?;
         confirm(
             report.first_bad,
             |r| cpu::quat_to_matrix(&quats[r..=r], &mut [Mat3::IDENTITY]),
@@ -356,20 +327,8 @@ impl Gpu {
     /// As [`cpu::f32::matrix_to_quat`](crate::cpu::f32::matrix_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn matrix_to_quat(&self, matrices: &[Mat3], out: &mut [Quat]) -> Result<usize> {
         check_len("matrices", matrices.len(), "out", out.len())?;
-        let params = Params {
-            s1: cpu::ORTHOGONAL_TOL,
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::MatrixToQuat,
-                params,
-                matrices.len(),
-                (bytes(matrices), 36),
-                16,
-            ),
-            into(out),
-        )?;
+        let params = Params::matrix_to_quat(cpu::ORTHOGONAL_TOL);
+        let report = self.elementwise(Kernel::MatrixToQuat, params, matrices, NONE, out)?;
         let mut projected = 0;
         if report.count > 0 {
             for i in 0..out.len() {
@@ -388,20 +347,8 @@ impl Gpu {
     /// As [`cpu::f32::quat_to_rotvec`](crate::cpu::f32::quat_to_rotvec), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn quat_to_rotvec(&self, quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> Result<()> {
         check_len("quats", quats.len(), "out", out.len())?;
-        let params = Params {
-            s0: from_radians_factor(unit),
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::QuatToRotvec,
-                params,
-                quats.len(),
-                (bytes(quats), 16),
-                12,
-            ),
-            into(out),
-        )?;
+        let params = Params::angle_factor(from_radians_factor(unit));
+        let report = self.elementwise(Kernel::QuatToRotvec, params, quats, NONE, out)?;
         confirm(
             report.first_bad,
             |r| cpu::quat_to_rotvec(&quats[r..=r], unit, &mut [Vec3::ZERO]),
@@ -420,20 +367,8 @@ impl Gpu {
         out: &mut [Quat],
     ) -> Result<()> {
         check_len("rotvecs", rotvecs.len(), "out", out.len())?;
-        let params = Params {
-            s0: to_radians_factor(unit),
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::RotvecToQuat,
-                params,
-                rotvecs.len(),
-                (bytes(rotvecs), 12),
-                16,
-            ),
-            into(out),
-        )?;
+        let params = Params::angle_factor(to_radians_factor(unit));
+        let report = self.elementwise(Kernel::RotvecToQuat, params, rotvecs, NONE, out)?;
         confirm(
             report.first_bad,
             |r| cpu::rotvec_to_quat(&rotvecs[r..=r], unit, &mut [Quat::IDENTITY]),
@@ -452,20 +387,8 @@ impl Gpu {
         out: &mut [Vec4],
     ) -> Result<()> {
         check_len("quats", quats.len(), "out", out.len())?;
-        let params = Params {
-            s0: from_radians_factor(unit),
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::QuatToAxisAngle,
-                params,
-                quats.len(),
-                (bytes(quats), 16),
-                16,
-            ),
-            into(out),
-        )?;
+        let params = Params::angle_factor(from_radians_factor(unit));
+        let report = self.elementwise(Kernel::QuatToAxisAngle, params, quats, NONE, out)?;
         confirm(
             report.first_bad,
             |r| cpu::quat_to_axis_angle(&quats[r..=r], unit, &mut [Vec4::ZERO]),
@@ -484,20 +407,8 @@ impl Gpu {
         out: &mut [Quat],
     ) -> Result<()> {
         check_len("axis_angle", axis_angle.len(), "out", out.len())?;
-        let params = Params {
-            s0: to_radians_factor(unit),
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::AxisAngleToQuat,
-                params,
-                axis_angle.len(),
-                (bytes(axis_angle), 16),
-                16,
-            ),
-            into(out),
-        )?;
+        let params = Params::angle_factor(to_radians_factor(unit));
+        let report = self.elementwise(Kernel::AxisAngleToQuat, params, axis_angle, NONE, out)?;
         confirm(
             report.first_bad,
             |r| cpu::axis_angle_to_quat(&axis_angle[r..=r], unit, &mut [Quat::IDENTITY]),
@@ -517,21 +428,8 @@ impl Gpu {
         out: &mut [Quat],
     ) -> Result<()> {
         check_len("angles", angles.len(), "out", out.len())?;
-        let params = Params {
-            flags: euler_flags(seq),
-            s0: to_radians_factor(unit),
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::EulerToQuat,
-                params,
-                angles.len(),
-                (bytes(angles), 12),
-                16,
-            ),
-            into(out),
-        )?;
+        let params = Params::euler(seq, to_radians_factor(unit), 0.0);
+        let report = self.elementwise(Kernel::EulerToQuat, params, angles, NONE, out)?;
         confirm(
             report.first_bad,
             |r| cpu::euler_to_quat(&angles[r..=r], seq, unit, &mut [Quat::IDENTITY]),
@@ -557,20 +455,13 @@ impl Gpu {
         if let Some(l) = &locked {
             check_len("quats", quats.len(), "locked", l.len())?;
         }
-        let params = Params {
-            flags: euler_flags(seq),
-            s0: from_radians_factor(unit),
-            s1: cpu::GIMBAL_EPS,
-            ..Default::default()
-        };
-        let report = self.run(
-            &job1(
-                Kernel::QuatToEuler,
-                params,
-                quats.len(),
-                (bytes(quats), 16),
-                16,
-            ),
+        let params = Params::euler(seq, from_radians_factor(unit), cpu::GIMBAL_EPS);
+        let report = self.elementwise_rows(
+            Kernel::QuatToEuler,
+            params,
+            quats.len(),
+            quats,
+            NONE,
             |first, chunk| {
                 let rows: &[[f32; 4]] = bytemuck::cast_slice(chunk);
                 for (i, r) in rows.iter().enumerate() {

@@ -10,7 +10,7 @@ use super::kernels::{Kernel, Params, Status};
 use super::{Gpu, WORKGROUP};
 use crate::convention::Frame;
 use crate::cpu::f32 as cpu;
-use crate::error::{Result, check_len};
+use crate::error::{Result, check_len, check_positive};
 
 /// Elements per thread (`ITEMS` in shaders/scan_common.wgsl).
 const SCAN_ITEMS: usize = 8;
@@ -158,7 +158,7 @@ impl Gpu {
         frame: Frame,
         out: &mut [Quat],
     ) -> Result<()> {
-        cpu::gyro_to_delta(&[], dt, &mut [])?; // the CPU engine's verdict on dt
+        check_positive("dt", dt)?;
         check_len("gyro", omega.len(), "out", out.len())?;
         self.scan(ScanInput::Rates(omega, dt), initial, frame, out)
     }
