@@ -166,38 +166,8 @@ pub(crate) fn bad_sample(offsets: &[usize], field: &'static str, i: usize) -> Er
     Error::in_recording(r, Error::NonFinite { field, row })
 }
 
-macro_rules! precision {
-    ($name:ident, $real:ty, $quat:ty, $vec:ty, $doc:literal) => {
-        #[doc = $doc]
-        pub mod $name {
-            use super::*;
-            /// The engine of this precision (its exponential map is the gyro step's).
-            use crate::cpu::$name as cpu;
-            #[allow(unused_imports)]
-            use glam::{DQuat, DVec3, Quat, Vec3};
-            /// The scalar type.
-            pub type Real = $real;
-            type Q = $quat;
-            type V = $vec;
-            include!("step.rs");
-        }
-    };
-}
-
-precision!(
-    f64,
-    f64,
-    DQuat,
-    DVec3,
-    "The filters in f64: the sequential reference."
-);
-precision!(
-    f32,
-    f32,
-    Quat,
-    Vec3,
-    "The filters in f32: the fast CPU path (recordings in parallel)."
-);
+pub mod f32;
+pub mod f64;
 
 /// The running state of one recording's filter, carried from call to call (so a recording can
 /// be streamed in chunks).

@@ -1,8 +1,13 @@
-// One filter step and the batch runner, written once for both precisions (included by
-// `precision!` in mod.rs with `Real`, `Q` (quaternion) and `V` (vector) set). The WGSL kernel
-// (shaders/filter.wgsl) is the same arithmetic, line for line.
+//! One filter step and the batch runner, written once for both precisions: loaded as
+//! `filter::f32::step` and `filter::f64::step`, each with its precision's `Real`, `Q`
+//! (quaternion), `V` (vector) and engine `cpu`. The WGSL kernel (shaders/filter.wgsl) is the same
+//! arithmetic, line for line.
 
 use rayon::prelude::*;
+
+use super::{Q, Real, V, cpu};
+use crate::error::{Error, Result};
+use crate::filter::{Batch, FilterConfig, FilterKind, FilterState};
 
 /// ∇ of ½|q* ⊗ d ⊗ q − s|² over the four components of q, given f = q* ⊗ d ⊗ q − s:
 /// `−2·(d ⊗ q ⊗ f)` (d and f as pure quaternions).

@@ -1,0 +1,162 @@
+//! The row checks and the parallel drivers under every batch operation: the kernels run over
+//! chunks in parallel and only flag a suspect chunk; the flagged chunk is then re-read row by row,
+//! so the check costs nearly nothing on good data and the first bad row is always the one named.
+
+use rayon::prelude::*;
+
+use super::{Quat, Real, Vec3};
+use crate::convention::AngleUnit;
+use crate::error::{Error, Result};
+
+/// Rows per parallel task: big enough to amortize scheduling, small enough to balance cores.
+pub(super) const CHUNK: usize = 1 << 14;
+
+/// Branch-free (`&`, not `&&`), so the row loops that use it stay straight-line code.
+#[inline(always)]
+#[allow(clippy::manual_range_contains)]
+pub(super) fn norm_ok(n2: Real) -> bool {
+    (n2 >= Real::MIN_POSITIVE) & (n2 <= Real::MAX)
+}
+
+#[inline(always)]
+#[allow(clippy::eq_op)]
+pub(super) fn finite3(v: Vec3) -> bool {
+    // `x - x` is 0 for finite x and NaN otherwise; one comparison checks all three.
+    (v.x - v.x) + (v.y - v.y) + (v.z - v.z) == 0.0
+}
+
+/// The exact diagnosis of one quaternion: finite, non-zero, norm representable.
+pub(super) fn check_quat(field: &'static str, row: usize, q: Quat) -> Result<()> {
+    if !q.is_finite() {
+        return Err(Error::NonFinite { field, row });
+    }
+    let n2 = q.length_squared();
+    if n2.is_infinite() {
+        return Err(Error::NormOverflow { field, row });
+    }
+    if n2 < Real::MIN_POSITIVE {
+        return Err(Error::ZeroNorm { field, row });
+    }
+    Ok(())
+}
+
+pub(super) fn check_vec3(field: &'static str, row: usize, v: Vec3) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::NonFinite { field, row })
+    }
+}
+
+pub(super) fn check_real(name: &'static str, x: Real, positive: bool) -> Result<()> {
+    if !x.is_finite() || (positive && x <= 0.0) {
+        let want = if positive {
+            "a finite number above 0"
+        } else {
+            "a finite number"
+        };
+        return Err(Error::InvalidParameter {
+            name,
+            reason: format!("{x} is not {want}"),
+        });
+    }
+    Ok(())
+}
+
+pub(super) fn first_error(errors: impl ParallelIterator<Item = Error>) -> Result<()> {
+    match errors.min_by_key(|e| e.row().unwrap_or(0)) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// A chunk kernel from a row function that returns the row's output and whether it looks fine.
+pub(super) fn rows<A: Copy, O>(
+    row: impl Fn(A) -> (O, bool) + Sync + Send,
+) -> impl Fn(&[A], &mut [O]) -> bool + Sync + Send {
+    move |a, out| {
+        let mut ok = true;
+        for (a, o) in a.iter().zip(out.iter_mut()) {
+            let (value, fine) = row(*a);
+            *o = value;
+            ok &= fine;
+        }
+        ok
+    }
+}
+
+/// [`rows`] with two inputs.
+pub(super) fn rows2<A: Copy, B: Copy, O>(
+    row: impl Fn(A, B) -> (O, bool) + Sync + Send,
+) -> impl Fn(&[A], &[B], &mut [O]) -> bool + Sync + Send {
+    move |a, b, out| {
+        let mut ok = true;
+        for ((a, b), o) in a.iter().zip(b).zip(out.iter_mut()) {
+            let (value, fine) = row(*a, *b);
+            *o = value;
+            ok &= fine;
+        }
+        ok
+    }
+}
+
+/// Runs `kernel` on matching chunks of `a` and `out`; a chunk the kernel flags is re-read row by
+/// row with `diagnose`, and the first failing row is the error.
+pub(super) fn par_map1<A: Sync, O: Send>(
+    a: &[A],
+    out: &mut [O],
+    kernel: impl Fn(&[A], &mut [O]) -> bool + Sync + Send,
+    diagnose: impl Fn(usize, &A) -> Result<()> + Sync + Send,
+) -> Result<()> {
+    let errors = out
+        .par_chunks_mut(CHUNK)
+        .zip(a.par_chunks(CHUNK))
+        .enumerate()
+        .filter_map(|(c, (o, a))| {
+            if kernel(a, o) {
+                return None;
+            }
+            a.iter()
+                .enumerate()
+                .find_map(|(i, x)| diagnose(c * CHUNK + i, x).err())
+        });
+    first_error(errors)
+}
+
+/// [`par_map1`] with two inputs.
+pub(super) fn par_map2<A: Sync, B: Sync, O: Send>(
+    a: &[A],
+    b: &[B],
+    out: &mut [O],
+    kernel: impl Fn(&[A], &[B], &mut [O]) -> bool + Sync + Send,
+    diagnose: impl Fn(usize, &A, &B) -> Result<()> + Sync + Send,
+) -> Result<()> {
+    let errors = out
+        .par_chunks_mut(CHUNK)
+        .zip(a.par_chunks(CHUNK).zip(b.par_chunks(CHUNK)))
+        .enumerate()
+        .filter_map(|(c, (o, (a, b)))| {
+            if kernel(a, b, o) {
+                return None;
+            }
+            a.iter()
+                .zip(b)
+                .enumerate()
+                .find_map(|(i, (x, y))| diagnose(c * CHUNK + i, x, y).err())
+        });
+    first_error(errors)
+}
+
+pub(super) fn to_radians(x: Real, unit: AngleUnit) -> Real {
+    match unit {
+        AngleUnit::Radians => x,
+        AngleUnit::Degrees => x.to_radians(),
+    }
+}
+
+pub(super) fn from_radians(x: Real, unit: AngleUnit) -> Real {
+    match unit {
+        AngleUnit::Radians => x,
+        AngleUnit::Degrees => x.to_degrees(),
+    }
+}

@@ -1,0 +1,36 @@
+//! Rotation in the plane (seed §2): by a matrix and by a complex number.
+
+use rayon::prelude::*;
+
+use super::check::check_real;
+use super::{Mat2, Real, Vec2};
+use crate::error::{Result, check_len};
+
+/// Rotates 2D vectors by `angle` (counter-clockwise) with the matrix `R(φ)` (seed eq. 1).
+///
+/// # Errors
+/// Mismatched lengths; a non-finite angle.
+pub fn rotate_2d_matrix(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Result<()> {
+    check_real("angle", angle, false)?;
+    check_len("vectors", vectors.len(), "out", out.len())?;
+    let m = Mat2::from_angle(angle);
+    out.par_iter_mut()
+        .zip(vectors.par_iter())
+        .for_each(|(o, v)| *o = m * *v);
+    Ok(())
+}
+
+/// Rotates 2D vectors, read as complex numbers x + j·y, by multiplying them with `e^{jφ}`
+/// (seed eq. 7).
+///
+/// # Errors
+/// Mismatched lengths; a non-finite angle.
+pub fn rotate_2d_complex(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Result<()> {
+    check_real("angle", angle, false)?;
+    check_len("vectors", vectors.len(), "out", out.len())?;
+    let rotor = Vec2::from_angle(angle);
+    out.par_iter_mut()
+        .zip(vectors.par_iter())
+        .for_each(|(o, v)| *o = rotor.rotate(*v));
+    Ok(())
+}

@@ -1,0 +1,144 @@
+//! Products: pairwise (`compose_each`), chained rows (`chain`), and normalization.
+
+use rayon::prelude::*;
+
+use super::check::{CHUNK, check_quat, first_error, norm_ok, par_map2, rows2};
+use super::{Quat, Real};
+use crate::error::{Error, Result, check_len};
+
+/// Hamilton product on components, the formula the GPU kernels use too.
+#[inline(always)]
+pub(super) fn hamilton(a: Quat, b: Quat) -> Quat {
+    Quat::from_xyzw(
+        a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+        a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+        a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+        a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+    )
+}
+
+#[inline(always)]
+pub(super) fn norm2(q: Quat) -> Real {
+    q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
+}
+
+/// `q / |q|` on components (no branch; a zero q gives NaN, which the caller's check catches).
+#[inline(always)]
+pub(super) fn renormalize(q: Quat) -> Quat {
+    let inv = 1.0 / norm2(q).sqrt();
+    Quat::from_xyzw(q.x * inv, q.y * inv, q.z * inv, q.w * inv)
+}
+
+/// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
+///
+/// Not renormalized: the product of the seed's `(1 − 2i + j + 2k) ⊗ (1 + i − 2j + k)` is
+/// exactly `3 + 4i + 3j + 6k`.
+///
+/// # Errors
+/// Mismatched lengths; an input that is not finite or has zero norm.
+pub fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> Result<()> {
+    check_len("left", a.len(), "right", b.len())?;
+    check_len("right", b.len(), "out", out.len())?;
+    par_map2(
+        a,
+        b,
+        out,
+        rows2(|a: Quat, b: Quat| {
+            let value = hamilton(a, b);
+            (value, norm_ok(norm2(value)))
+        }),
+        |row, a, b| {
+            check_quat("left", row, *a)?;
+            check_quat("right", row, *b)
+        },
+    )
+}
+
+/// Chains each row of `k` quaternions, the first applied first:
+/// `out[n] = q[n·k + k−1] ⊗ … ⊗ q[n·k + 1] ⊗ q[n·k]` (raw product, not renormalized).
+///
+/// # Errors
+/// `k` = 0; `quats.len()` not `out.len() · k`; an input that is not finite or has zero norm
+/// (the row named is the index into `quats`).
+pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
+    if k == 0 {
+        return Err(Error::InvalidParameter {
+            name: "chain length",
+            reason: "must be at least 1".into(),
+        });
+    }
+    if quats.len() % k != 0 {
+        return Err(Error::InvalidParameter {
+            name: "chain input",
+            reason: format!("{} quaternions do not split into rows of {k}", quats.len()),
+        });
+    }
+    check_len("chains", quats.len() / k, "out", out.len())?;
+    let errors = out
+        .par_chunks_mut(CHUNK)
+        .zip(quats.par_chunks(CHUNK * k))
+        .enumerate()
+        .filter_map(|(c, (o, q))| {
+            let mut ok = true;
+            for (row, o) in q.chunks_exact(k).zip(o.iter_mut()) {
+                let mut acc = row[0];
+                for next in &row[1..] {
+                    acc = hamilton(*next, acc);
+                }
+                *o = acc;
+                ok &= norm_ok(norm2(acc));
+            }
+            if ok {
+                return None;
+            }
+            q.iter()
+                .enumerate()
+                .find_map(|(i, x)| check_quat("quats", c * CHUNK * k + i, *x).err())
+        });
+    first_error(errors)
+}
+
+/// Normalizes each quaternion to unit norm, and returns the largest |‖q‖ − 1| it corrected.
+///
+/// # Errors
+/// Mismatched lengths; a quaternion that is not finite or has zero norm.
+pub fn normalize(quats: &[Quat], out: &mut [Quat]) -> Result<Real> {
+    check_len("quats", quats.len(), "out", out.len())?;
+    let (worst, bad) = out
+        .par_chunks_mut(CHUNK)
+        .zip(quats.par_chunks(CHUNK))
+        .enumerate()
+        .map(|(c, (o, q))| {
+            let mut ok = true;
+            let mut worst: Real = 0.0;
+            for (q, o) in q.iter().zip(o.iter_mut()) {
+                let n2 = norm2(*q);
+                let n = n2.sqrt();
+                *o = *q * (1.0 / n);
+                worst = worst.max((n - 1.0).abs());
+                ok &= norm_ok(n2) & o.is_finite();
+            }
+            let bad = if ok {
+                None
+            } else {
+                q.iter()
+                    .enumerate()
+                    .find_map(|(i, x)| check_quat("quats", c * CHUNK + i, *x).err())
+            };
+            (worst, bad)
+        })
+        .reduce(
+            || (0.0, None),
+            |(w1, e1), (w2, e2)| {
+                let e = match (e1, e2) {
+                    (Some(a), Some(b)) => Some(if b.row() < a.row() { b } else { a }),
+                    (a, b) => a.or(b),
+                };
+                (w1.max(w2), e)
+            },
+        );
+    match bad {
+        Some(e) => Err(e),
+        None => Ok(worst),
+    }
+}

@@ -1,0 +1,131 @@
+//! Rotation of vectors: each by its own quaternion, all by one, and the changes of basis.
+
+use super::check::{check_quat, check_vec3, finite3, norm_ok, par_map1, par_map2, rows};
+use super::matrix::quat_to_matrix_row;
+use super::{Mat3, Quat, Real, Vec3, rotate_each_fast};
+use crate::error::{Result, check_len};
+
+/// `q ⊗ v ⊗ q* / |q|²` (the rotation of q/|q|) and |q|², written on components so that the
+/// compiler vectorizes the loop across rows. The GPU kernels use the same formula:
+/// `t = u × v`, `v_r = v + (2/|q|²)·(w·t + u × t)`.
+#[inline(always)]
+fn rotate_row(q: Quat, v: Vec3) -> (Vec3, Real) {
+    let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+    let n2 = x * x + y * y + z * z + w * w;
+    let s = 2.0 / n2;
+    let tx = y * v.z - z * v.y;
+    let ty = z * v.x - x * v.z;
+    let tz = x * v.y - y * v.x;
+    let r = Vec3::new(
+        v.x + s * (w * tx + (y * tz - z * ty)),
+        v.y + s * (w * ty + (z * tx - x * tz)),
+        v.z + s * (w * tz + (x * ty - y * tx)),
+    );
+    (r, n2)
+}
+
+pub(super) fn rotate_each_kernel<const INVERSE: bool>(
+    q: &[Quat],
+    v: &[Vec3],
+    out: &mut [Vec3],
+) -> bool {
+    let mut ok = true;
+    for ((q, v), o) in q.iter().zip(v).zip(out.iter_mut()) {
+        let q = if INVERSE {
+            Quat::from_xyzw(-q.x, -q.y, -q.z, q.w)
+        } else {
+            *q
+        };
+        let (r, n2) = rotate_row(q, *v);
+        *o = r;
+        ok &= norm_ok(n2) & finite3(r);
+    }
+    ok
+}
+
+fn rotate_each_impl<const INVERSE: bool>(
+    quats: &[Quat],
+    vectors: &[Vec3],
+    out: &mut [Vec3],
+) -> Result<()> {
+    check_len("quats", quats.len(), "vectors", vectors.len())?;
+    check_len("vectors", vectors.len(), "out", out.len())?;
+    par_map2(
+        quats,
+        vectors,
+        out,
+        rotate_each_fast::<INVERSE>,
+        |row, q, v| {
+            check_quat("quats", row, *q)?;
+            check_vec3("vectors", row, *v)
+        },
+    )
+}
+
+/// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
+///
+/// # Errors
+/// Mismatched lengths; a quaternion that is not finite or has zero norm; a vector that is not
+/// finite (the first such row is named).
+pub fn rotate_each(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    rotate_each_impl::<false>(quats, vectors, out)
+}
+
+/// Rotates each vector by the inverse of its quaternion: `out[i] = q[i]* ⊗ v[i] ⊗ q[i]`.
+///
+/// # Errors
+/// As [`rotate_each`].
+pub fn rotate_each_inverse(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    rotate_each_impl::<true>(quats, vectors, out)
+}
+
+fn rotate_all_impl(matrix: Mat3, vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    check_len("vectors", vectors.len(), "out", out.len())?;
+    par_map1(
+        vectors,
+        out,
+        rows(|v: Vec3| {
+            let value = matrix * v;
+            (value, finite3(value))
+        }),
+        |row, v| check_vec3("vectors", row, *v),
+    )
+}
+
+/// Rotates every vector by one quaternion, turned once into a matrix: `out[i] = q ⊗ v[i] ⊗ q*`.
+///
+/// # Errors
+/// A quaternion that is not finite or has zero norm (row 0 of `quat`); a vector that is not
+/// finite; mismatched lengths.
+pub fn rotate_all(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    check_quat("quat", 0, quat)?;
+    rotate_all_impl(quat_to_matrix_row(quat), vectors, out)
+}
+
+/// Rotates every vector by the inverse of one quaternion: `out[i] = q* ⊗ v[i] ⊗ q`.
+///
+/// # Errors
+/// As [`rotate_all`].
+pub fn rotate_all_inverse(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    check_quat("quat", 0, quat)?;
+    rotate_all_impl(quat_to_matrix_row(quat).transpose(), vectors, out)
+}
+
+/// Change of basis B → B_R (seed eq. 16 and 32): coordinates in the rotated frame of vectors
+/// given in the fixed frame, where `orientation[i]` is r_BR→B (B_R's orientation in B).
+///
+/// # Errors
+/// As [`rotate_each`].
+pub fn to_rotated_basis(orientation: &[Quat], v_fixed: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    rotate_each_inverse(orientation, v_fixed, out)
+}
+
+/// Change of basis B_R → B (seed eq. 16 and 32): coordinates in the fixed frame of vectors given
+/// in the rotated frame, where `orientation[i]` is r_BR→B. This is what brings an IMU's sensor
+/// readings into the earth frame.
+///
+/// # Errors
+/// As [`rotate_each`].
+pub fn to_fixed_basis(orientation: &[Quat], v_rotated: &[Vec3], out: &mut [Vec3]) -> Result<()> {
+    rotate_each(orientation, v_rotated, out)
+}
