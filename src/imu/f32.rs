@@ -1,0 +1,32 @@
+//! The IMU pipeline in f32: the fast CPU path, its sums accumulated in f64 blocks.
+//!
+//! This file is the precision contract of the shared source (`pipeline.rs`): the types, the
+//! engine, and the conversions to and from f64.
+
+use glam::{DQuat, DVec3, Quat, Vec3};
+
+/// The engine of this precision.
+use crate::cpu::f32 as cpu;
+
+/// The scalar type.
+pub type Real = f32;
+
+fn widen(v: Vec3) -> DVec3 {
+    v.as_dvec3()
+}
+
+fn narrow(v: DVec3) -> Vec3 {
+    v.as_vec3()
+}
+
+fn narrow_quat(q: DQuat) -> Quat {
+    q.as_quat()
+}
+
+// The pipeline, loaded here and in `f64.rs` (clippy's `duplicate_mod` is about loading one file
+// twice by mistake; here it is the point).
+#[allow(clippy::duplicate_mod)]
+#[path = "pipeline.rs"]
+mod pipeline;
+
+pub use pipeline::{process, process_into, process_many};

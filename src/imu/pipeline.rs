@@ -1,0 +1,171 @@
+//! The IMU pipeline, written once for both precisions: loaded as `imu::f32::pipeline` and
+//! `imu::f64::pipeline`, each with its precision's `Quat`, `Vec3`, `Real`, engine `cpu` and the
+//! conversions to and from f64 (the sums are accumulated in f64 in both).
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::{Quat, Real, Vec3, cpu, narrow, narrow_quat, widen};
+use crate::convention::Frame;
+use crate::error::{Error, Result, check_len};
+use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording, check_config, rename};
+
+/// Rows per block of the fused trapezoid integration (fixed: results do not depend on threads).
+const SUM_BLOCK: usize = 1 << 14;
+
+/// Subtracts gravity from the earth-frame acceleration and integrates it twice by the trapezoid
+/// rule, in two parallel passes with f64 accumulation: pass 1 subtracts g and reduces each block
+/// to the sums the carries need; the carries are chained in order; pass 2 sweeps v and p.
+///
+/// With `v_k = V + L_k` inside a block (V the velocity before it, L the block's own running sum
+/// of terms), the block adds `m·V·dt + Σ (L_{k−1} + L_k)·dt/2` to the position (m terms): so
+/// both carries follow from per-block sums alone.
+fn remove_gravity_and_integrate(
+    a: &mut [Vec3],
+    g: Vec3,
+    cfg: &ImuConfig,
+    velocity: &mut [Vec3],
+    position: &mut [Vec3],
+) {
+    let n = a.len();
+    let half = 0.5 * cfg.dt;
+    a.par_chunks_mut(SUM_BLOCK)
+        .for_each(|block| block.iter_mut().for_each(|x| *x -= g));
+    let a = &*a;
+    // Pass 1: per block, Σ term (velocity increase), Σ (L_{k−1} + L_k)·dt/2, and the term count.
+    let sums: Vec<(DVec3, DVec3, f64)> = (0..n.div_ceil(SUM_BLOCK))
+        .into_par_iter()
+        .map(|b| {
+            let (mut l, mut sl, mut m) = (DVec3::ZERO, DVec3::ZERO, 0.0);
+            for k in (b * SUM_BLOCK).max(1)..((b + 1) * SUM_BLOCK).min(n) {
+                let next = l + (widen(a[k - 1]) + widen(a[k])) * half;
+                sl += (l + next) * half;
+                l = next;
+                m += 1.0;
+            }
+            (l, sl, m)
+        })
+        .collect();
+    // The carries: velocity and position before each block.
+    let (mut v, mut p) = (cfg.v0, cfg.p0);
+    let carries: Vec<(DVec3, DVec3)> = sums
+        .iter()
+        .map(|(sa, sl, m)| {
+            let c = (v, p);
+            p += v * (m * cfg.dt) + *sl;
+            v += *sa;
+            c
+        })
+        .collect();
+    // Pass 2: every v and p from its block's carry.
+    velocity
+        .par_chunks_mut(SUM_BLOCK)
+        .zip(position.par_chunks_mut(SUM_BLOCK))
+        .zip(carries)
+        .enumerate()
+        .for_each(|(b, ((vo, po), (mut v, mut p)))| {
+            for (i, (vo, po)) in vo.iter_mut().zip(po.iter_mut()).enumerate() {
+                let k = b * SUM_BLOCK + i;
+                if k > 0 {
+                    let next = v + (widen(a[k - 1]) + widen(a[k])) * half;
+                    p += (v + next) * half;
+                    v = next;
+                }
+                *vo = narrow(v);
+                *po = narrow(p);
+            }
+        });
+}
+
+/// The pipeline in this precision (the [module docs](crate::imu) give the equations): the
+/// parallel gyro scan, the parallel rotation, then gravity removal and both trapezoid sums fused
+/// into two parallel passes accumulated in f64.
+///
+/// # Errors
+/// Mismatched lengths (gyro or given orientation, accelerometer, magnetometer); a non-finite
+/// sample; a zero-norm given orientation; a bad `dt`, gravity, v0 or p0.
+pub fn process(
+    orientation: Orientation<'_, Quat>,
+    gyro: &[Vec3],
+    accel: &[Vec3],
+    mag: Option<&[Vec3]>,
+    cfg: &ImuConfig,
+) -> Result<ImuTrack<Quat, Vec3>> {
+    let mut track = ImuTrack::default();
+    process_into(orientation, gyro, accel, mag, cfg, &mut track)?;
+    Ok(track)
+}
+
+/// [`process`] into `track`, whose buffers are resized and reused (no new memory for calls of
+/// the same size: the chunks of a stream, recordings one after another). The orientation is
+/// integrated in place in `track.orientation`. After an error `track` holds no meaningful data.
+///
+/// # Errors
+/// As [`process`].
+pub fn process_into(
+    orientation: Orientation<'_, Quat>,
+    gyro: &[Vec3],
+    accel: &[Vec3],
+    mag: Option<&[Vec3]>,
+    cfg: &ImuConfig,
+    track: &mut ImuTrack<Quat, Vec3>,
+) -> Result<()> {
+    check_config(cfg)?;
+    let n = accel.len();
+    match orientation {
+        Orientation::Gyro => check_len("gyro", gyro.len(), "accel", n)?,
+        Orientation::Given(given) => check_len("orientation", given.len(), "accel", n)?,
+    }
+    if let Some(m) = mag {
+        check_len("mag", m.len(), "accel", n)?;
+    }
+    let q = &mut track.orientation;
+    q.resize(n, Quat::IDENTITY);
+    match orientation {
+        Orientation::Gyro => {
+            cpu::gyro_to_delta(gyro, cfg.dt as Real, q)?;
+            cpu::prefix_product_in_place(q, narrow_quat(cfg.initial), Frame::Body)?;
+        }
+        Orientation::Given(given) => {
+            cpu::normalize(given, q)?;
+        }
+    }
+    track.accel.resize(n, Vec3::ZERO);
+    cpu::to_fixed_basis(&track.orientation, accel, &mut track.accel)
+        .map_err(|e| rename(e, "vectors", "accel"))?;
+    let g = narrow(cfg.frame.gravity_reading(cfg.gravity));
+    track.velocity.resize(n, Vec3::ZERO);
+    track.position.resize(n, Vec3::ZERO);
+    remove_gravity_and_integrate(
+        &mut track.accel,
+        g,
+        cfg,
+        &mut track.velocity,
+        &mut track.position,
+    );
+    match mag {
+        Some(m) => {
+            let out = track.mag.get_or_insert_with(Vec::new);
+            out.resize(n, Vec3::ZERO);
+            cpu::to_fixed_basis(&track.orientation, m, out)
+                .map_err(|e| rename(e, "vectors", "mag"))?;
+        }
+        None => track.mag = None,
+    }
+    Ok(())
+}
+
+/// Runs [`process`] on many independent recordings (of any lengths), in parallel across them.
+///
+/// # Errors
+/// The first failing recording's error, as [`Error::InRecording`] naming its index.
+pub fn process_many(recordings: &[Recording<'_, Quat, Vec3>]) -> Result<Vec<ImuTrack<Quat, Vec3>>> {
+    recordings
+        .par_iter()
+        .enumerate()
+        .map(|(i, r)| {
+            process(r.orientation, r.gyro, r.accel, r.mag, &r.config)
+                .map_err(|e| Error::in_recording(i, e))
+        })
+        .collect()
+}
