@@ -3,7 +3,7 @@
 //!
 //! The compiler does not vectorize the row loop across rows by itself (stride-3 rows), and the
 //! scalar loop is compute-bound at about 10 ns a row; this kernel runs at memory speed. It performs
-//! the same operations in the same order as `rotate_row` in `batch.rs`, so its results are
+//! the same operations in the same order as `rotate_row` in `batch/rotate.rs`, so its results are
 //! bit-identical to the scalar path (tested).
 
 use glam::{Quat, Vec3};
