@@ -78,9 +78,10 @@ impl Engine {
                     (None, Some(note))
                 }
                 Ok(gpu) => (Some(gpu), None),
-                Err(Error::NoAdapter(why)) => {
-                    (None, Some(format!("no GPU adapter, using the CPU engine ({why})")))
-                }
+                Err(Error::NoAdapter(why)) => (
+                    None,
+                    Some(format!("no GPU adapter, using the CPU engine ({why})")),
+                ),
                 Err(e) => return Err(e),
             },
         };
@@ -344,7 +345,7 @@ impl F64 {
     /// The IMU pipeline of one recording into `track`: see [`crate::imu`] for the equations.
     ///
     /// # Errors
-    /// As [`crate::imu::process_f64`].
+    /// As [`crate::imu::f64::process_into`].
     pub fn imu(
         &self,
         orientation: Orientation<'_, glam::DQuat>,
@@ -354,8 +355,18 @@ impl F64 {
         cfg: &ImuConfig,
         track: &mut ImuTrack<glam::DQuat, glam::DVec3>,
     ) -> Result<()> {
-        *track = crate::imu::process_f64(orientation, gyro, accel, mag, cfg)?;
-        Ok(())
+        crate::imu::f64::process_into(orientation, gyro, accel, mag, cfg, track)
+    }
+
+    /// The IMU pipeline of many independent recordings at once.
+    ///
+    /// # Errors
+    /// The first failing recording's error, as [`Error::InRecording`].
+    pub fn imu_many(
+        &self,
+        recordings: &[Recording<'_, glam::DQuat, glam::DVec3>],
+    ) -> Result<Vec<ImuTrack<glam::DQuat, glam::DVec3>>> {
+        crate::imu::f64::process_many(recordings)
     }
 
     /// Runs an orientation filter (Madgwick, Mahony) over many recordings, continuing each from

@@ -93,6 +93,16 @@ impl Error {
         self.map_row(|row| row + base)
     }
 
+    /// The same error about input `to` when it is a row error about input `from`, else
+    /// unchanged (for a generic callee whose inputs the caller names).
+    pub fn rename_field(self, from: &'static str, to: &'static str) -> Error {
+        if self.field() == Some(from) {
+            self.with_field(to)
+        } else {
+            self
+        }
+    }
+
     /// The field and row of a row error, to rewrite them.
     fn place_mut(&mut self) -> Option<(&mut &'static str, &mut usize)> {
         match self {
@@ -198,7 +208,7 @@ pub(crate) fn check_positive<T: Into<f64> + std::fmt::Display + Copy>(
     }
 }
 
-/// Fails with [`Error::InvalidParameter`] unless `value` is finite and at least 0 (a gain that
+/// Fails with [`Error::InvalidParameter`] unless `value` is finite and at or above 0 (a gain that
 /// may be zero).
 pub(crate) fn check_non_negative<T: Into<f64> + std::fmt::Display + Copy>(
     name: &'static str,
@@ -210,7 +220,7 @@ pub(crate) fn check_non_negative<T: Into<f64> + std::fmt::Display + Copy>(
     } else {
         Err(Error::InvalidParameter {
             name,
-            reason: format!("{value} is not a finite number at least 0"),
+            reason: format!("{value} is not a finite number at or above 0"),
         })
     }
 }
@@ -242,7 +252,10 @@ mod tests {
         assert!(check_positive("dt", 0.01).is_ok());
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
             let e = check_positive("dt", bad).unwrap_err();
-            assert!(matches!(e, Error::InvalidParameter { name: "dt", .. }), "{bad}: {e}");
+            assert!(
+                matches!(e, Error::InvalidParameter { name: "dt", .. }),
+                "{bad}: {e}"
+            );
         }
         assert!(check_non_negative("ki", 0.0).is_ok());
         assert!(check_non_negative("ki", -1e-9).is_err());

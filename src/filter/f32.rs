@@ -19,4 +19,5 @@ type V = Vec3;
 #[path = "step.rs"]
 mod step;
 
+pub(crate) use step::check_states;
 pub use step::{gradient, run};

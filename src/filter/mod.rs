@@ -29,7 +29,7 @@
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check_non_negative, check_positive};
 use crate::imu::EarthFrame;
 
 /// Which filter, with its gains.
@@ -73,24 +73,14 @@ impl FilterConfig {
         FilterConfig { kind, dt, frame }
     }
 
-    fn check(&self) -> Result<()> {
-        let bad = |name: &'static str, x: f64| Error::InvalidParameter {
-            name,
-            reason: format!("{x} is not a finite number at or above 0"),
-        };
-        if !(self.dt.is_finite() && self.dt > 0.0) {
-            return Err(Error::InvalidParameter {
-                name: "dt",
-                reason: format!("{} is not a finite number above 0", self.dt),
-            });
-        }
+    pub(crate) fn check(&self) -> Result<()> {
+        check_positive("dt", self.dt)?;
         match self.kind {
-            FilterKind::Madgwick { beta } if !(beta.is_finite() && beta >= 0.0) => {
-                Err(bad("beta", beta))
+            FilterKind::Madgwick { beta } => check_non_negative("beta", beta),
+            FilterKind::Mahony { kp, ki } => {
+                check_non_negative("kp", kp)?;
+                check_non_negative("ki", ki)
             }
-            FilterKind::Mahony { kp, .. } if !(kp.is_finite() && kp >= 0.0) => Err(bad("kp", kp)),
-            FilterKind::Mahony { ki, .. } if !(ki.is_finite() && ki >= 0.0) => Err(bad("ki", ki)),
-            _ => Ok(()),
         }
     }
 

@@ -115,18 +115,7 @@ pub fn run(
 ) -> Result<()> {
     cfg.check()?;
     batch.check_layout(states.len(), out.len())?;
-    for (r, s) in states.iter().enumerate() {
-        if !(s.q.is_finite() && s.integral.is_finite()) || s.q.length_squared() < Real::MIN_POSITIVE
-        {
-            return Err(Error::in_recording(
-                r,
-                Error::InvalidParameter {
-                    name: "state",
-                    reason: "the orientation must be finite and non-zero".into(),
-                },
-            ));
-        }
-    }
+    check_states(states)?;
     let p = Gains::of(cfg);
     // Each recording's output slice, split off in order.
     let mut slices = Vec::with_capacity(batch.recordings());
@@ -167,4 +156,21 @@ pub fn run(
             *state = s;
             Ok(())
         })
+}
+
+/// Fails unless every state's orientation is finite and non-zero and its integral finite.
+pub(crate) fn check_states(states: &[FilterState<Q, V>]) -> Result<()> {
+    for (r, s) in states.iter().enumerate() {
+        if !(s.q.is_finite() && s.integral.is_finite()) || s.q.length_squared() < Real::MIN_POSITIVE
+        {
+            return Err(Error::in_recording(
+                r,
+                Error::InvalidParameter {
+                    name: "state",
+                    reason: "the orientation must be finite and non-zero".into(),
+                },
+            ));
+        }
+    }
+    Ok(())
 }

@@ -24,21 +24,10 @@ impl Gpu {
         states: &mut [FilterState<Quat, Vec3>],
         out: &mut [Quat],
     ) -> Result<()> {
-        // Parameters, layout and states: the CPU path's verdict on the same call without samples.
-        let empty = vec![0; batch.offsets.len()];
-        let mut probe = states.to_vec();
-        crate::filter::f32::run(
-            cfg,
-            &Batch {
-                offsets: &empty,
-                gyro: &[],
-                accel: &[],
-                mag: batch.mag.map(|_| &[][..]),
-            },
-            &mut probe,
-            &mut [],
-        )?;
+        // The checks the CPU path makes, in the same order.
+        cfg.check()?;
         batch.check_layout(states.len(), out.len())?;
+        crate::filter::f32::check_states(states)?;
         for (field, data) in [
             ("gyro", Some(batch.gyro)),
             ("accel", Some(batch.accel)),

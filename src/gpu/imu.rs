@@ -26,7 +26,7 @@ pub const BATCH_MAX: usize = 1 << 14;
 /// The checks of [`crate::imu::process`] without its work: settings, lengths, finite samples, a
 /// usable given orientation. A recording that fails gets the CPU path's own error.
 fn check_recording(r: &Recording<'_>) -> Result<()> {
-    crate::imu::process(Orientation::Gyro, &[], &[], None, &r.config)?;
+    crate::imu::check_config(&r.config)?;
     let n = r.accel.len();
     let bad = match r.orientation {
         Orientation::Gyro => {
@@ -197,8 +197,8 @@ impl Gpu {
         reps: Option<u32>,
     ) -> Result<(ImuTrack<Quat, Vec3>, Option<f64>)> {
         let mut timed = None;
-        // Parameters and lengths: the CPU path's verdict on an empty recording of the same shape.
-        crate::imu::process(Orientation::Gyro, &[], &[], None, cfg)?;
+        // The settings, checked as the CPU path checks them.
+        crate::imu::check_config(cfg)?;
         let n = accel.len();
         match orientation {
             Orientation::Gyro => check_len("gyro", gyro.len(), "accel", n)?,

@@ -495,12 +495,7 @@ impl Gpu {
     /// # Errors
     /// [`Error::Gpu`] when the device fails or the result is wrong.
     #[doc(hidden)]
-    pub fn measure_imu_resident(
-        &self,
-        n: usize,
-        with_mag: bool,
-        reps: u32,
-    ) -> Result<Measured> {
+    pub fn measure_imu_resident(&self, n: usize, with_mag: bool, reps: u32) -> Result<Measured> {
         let limit = (self.report.max_binding / 16) as usize;
         let n = n
             .min(imu::MAX_CHUNK)

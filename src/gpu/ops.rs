@@ -70,10 +70,20 @@ impl Gpu {
     ) -> Result<RunReport> {
         let k = params.k.max(1) as usize;
         let (a_row, out_row) = (row_bytes(kernel, 1, k), row_bytes(kernel, 3, k));
-        assert_eq!(std::mem::size_of_val(a), n * a_row, "{}: binding 1", kernel.file());
+        assert_eq!(
+            std::mem::size_of_val(a),
+            n * a_row,
+            "{}: binding 1",
+            kernel.file()
+        );
         let b = b.map(|b| {
             let row = row_bytes(kernel, 2, k);
-            assert_eq!(std::mem::size_of_val(b), n * row, "{}: binding 2", kernel.file());
+            assert_eq!(
+                std::mem::size_of_val(b),
+                n * row,
+                "{}: binding 2",
+                kernel.file()
+            );
             (bytemuck::cast_slice(b), row)
         });
         let job = Job {

@@ -56,7 +56,10 @@ impl ScanInput<'_> {
 }
 
 /// The three passes of one chunk's scan over `blocks` blocks.
-pub(super) fn scan_passes(group: &wgpu::BindGroup, blocks: usize) -> [(Kernel, &wgpu::BindGroup, u32); 3] {
+pub(super) fn scan_passes(
+    group: &wgpu::BindGroup,
+    blocks: usize,
+) -> [(Kernel, &wgpu::BindGroup, u32); 3] {
     [
         (Kernel::ScanReduce, group, blocks as u32),
         (Kernel::ScanPartials, group, 1),

@@ -23,6 +23,15 @@ fn narrow_quat(q: glam::DQuat) -> Quat {
     q
 }
 
+fn widen_quat(q: Quat) -> glam::DQuat {
+    q
+}
+
+/// The engine facade of this precision.
+fn facade(engine: &crate::Engine) -> crate::engine::F64 {
+    engine.f64()
+}
+
 // The pipeline, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one file
 // twice by mistake; here it is the point).
 #[allow(clippy::duplicate_mod)]
@@ -30,3 +39,10 @@ fn narrow_quat(q: glam::DQuat) -> Quat {
 mod pipeline;
 
 pub use pipeline::{process, process_into, process_many};
+
+// Streaming, loaded here and in the other precision's file.
+#[allow(clippy::duplicate_mod)]
+#[path = "stream.rs"]
+mod stream;
+
+pub use stream::{GyroStream, ImuStream};

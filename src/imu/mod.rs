@@ -16,7 +16,7 @@
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check_positive};
 
 pub mod f32;
 pub mod f64;
@@ -103,14 +103,59 @@ pub struct ImuTrack<Q, V> {
     pub mag: Option<Vec<V>>,
 }
 
-/// Checks the settings every pipeline shares: a finite, positive dt; finite gravity, v0, p0.
-fn check_config(cfg: &ImuConfig) -> Result<()> {
-    if !(cfg.dt.is_finite() && cfg.dt > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "dt",
-            reason: format!("{} is not a finite number above 0", cfg.dt),
-        });
+/// Where an [`f32::ImuStream`] or [`f64::ImuStream`] takes the orientation from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StreamOrientation {
+    /// Integrated from the gyroscope from the configuration's initial orientation.
+    Gyro,
+    /// Given per sample with each chunk.
+    Given,
+    /// An orientation filter over the gyroscope, accelerometer and (if given) magnetometer, its
+    /// state carried from chunk to chunk (the initial orientation is the filter's start).
+    Filter(crate::filter::FilterKind),
+}
+
+/// One chunk of a stream's results, one row per sample of the chunk (see [`ImuTrack`]).
+#[derive(Clone, Copy, Debug)]
+pub struct ImuRows<'a, Q, V> {
+    /// Orientation after each sample (sensor → earth).
+    pub orientation: &'a [Q],
+    /// Earth-frame linear acceleration, gravity removed.
+    pub accel: &'a [V],
+    /// Earth-frame velocity.
+    pub velocity: &'a [V],
+    /// Earth-frame position.
+    pub position: &'a [V],
+    /// Earth-frame magnetic field, when a magnetometer was given.
+    pub mag: Option<&'a [V]>,
+}
+
+impl<Q, V> ImuRows<'_, Q, V> {
+    /// No rows.
+    pub fn empty() -> Self {
+        ImuRows {
+            orientation: &[],
+            accel: &[],
+            velocity: &[],
+            position: &[],
+            mag: None,
+        }
     }
+
+    /// Samples in the chunk.
+    pub fn len(&self) -> usize {
+        self.orientation.len()
+    }
+
+    /// Whether the chunk has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.orientation.is_empty()
+    }
+}
+
+/// Checks the settings every pipeline shares: a finite, positive dt; finite gravity, v0, p0.
+pub(crate) fn check_config(cfg: &ImuConfig) -> Result<()> {
+    check_positive("dt", cfg.dt)?;
     if !cfg.gravity.is_finite() || !cfg.v0.is_finite() || !cfg.p0.is_finite() {
         return Err(Error::InvalidParameter {
             name: "gravity, v0 or p0",
@@ -118,14 +163,6 @@ fn check_config(cfg: &ImuConfig) -> Result<()> {
         });
     }
     Ok(())
-}
-
-/// Names the input a generic batch error is about.
-fn rename(e: Error, from: &'static str, to: &'static str) -> Error {
-    match e {
-        Error::NonFinite { field, row } if field == from => Error::NonFinite { field: to, row },
-        e => e,
-    }
 }
 
 /// One recording's inputs, for [`f32::process_many`] (the default types),

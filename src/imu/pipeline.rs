@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::{Quat, Real, Vec3, cpu, narrow, narrow_quat, widen};
 use crate::convention::Frame;
 use crate::error::{Error, Result, check_len};
-use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording, check_config, rename};
+use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording, check_config};
 
 /// Rows per block of the fused trapezoid integration (fixed: results do not depend on threads).
 const SUM_BLOCK: usize = 1 << 14;
@@ -132,7 +132,7 @@ pub fn process_into(
     }
     track.accel.resize(n, Vec3::ZERO);
     cpu::to_fixed_basis(&track.orientation, accel, &mut track.accel)
-        .map_err(|e| rename(e, "vectors", "accel"))?;
+        .map_err(|e| e.rename_field("vectors", "accel"))?;
     let g = narrow(cfg.frame.gravity_reading(cfg.gravity));
     track.velocity.resize(n, Vec3::ZERO);
     track.position.resize(n, Vec3::ZERO);
@@ -148,7 +148,7 @@ pub fn process_into(
             let out = track.mag.get_or_insert_with(Vec::new);
             out.resize(n, Vec3::ZERO);
             cpu::to_fixed_basis(&track.orientation, m, out)
-                .map_err(|e| rename(e, "vectors", "mag"))?;
+                .map_err(|e| e.rename_field("vectors", "mag"))?;
         }
         None => track.mag = None,
     }
