@@ -268,7 +268,7 @@ impl F32<'_> {
         }
     }
 
-    /// The IMU pipeline of one recording into `track` (its buffers reused on the CPU): see
+    /// The IMU pipeline of one recording into `track` (its buffers reused): see
     /// [`crate::imu`] for the equations.
     ///
     /// # Errors
@@ -283,10 +283,7 @@ impl F32<'_> {
         track: &mut ImuTrack<glam::Quat, glam::Vec3>,
     ) -> Result<()> {
         match self.gpu {
-            Some(gpu) => {
-                *track = gpu.imu(orientation, gyro, accel, mag, cfg)?;
-                Ok(())
-            }
+            Some(gpu) => gpu.imu_into(orientation, gyro, accel, mag, cfg, track),
             None => crate::imu::process_into(orientation, gyro, accel, mag, cfg, track),
         }
     }

@@ -182,11 +182,31 @@ impl Gpu {
         mag: Option<&[Vec3]>,
         cfg: &ImuConfig,
     ) -> Result<ImuTrack<Quat, Vec3>> {
-        Ok(self.imu_timed(orientation, gyro, accel, mag, cfg, None)?.0)
+        let mut track = ImuTrack::default();
+        self.imu_into(orientation, gyro, accel, mag, cfg, &mut track)?;
+        Ok(track)
+    }
+
+    /// [`Gpu::imu`] into `track`, whose buffers are reused (resized to the recording).
+    ///
+    /// # Errors
+    /// As [`Gpu::imu`].
+    pub fn imu_into(
+        &self,
+        orientation: Orientation<'_, Quat>,
+        gyro: &[Vec3],
+        accel: &[Vec3],
+        mag: Option<&[Vec3]>,
+        cfg: &ImuConfig,
+        track: &mut ImuTrack<Quat, Vec3>,
+    ) -> Result<()> {
+        self.imu_timed(orientation, gyro, accel, mag, cfg, track, None)?;
+        Ok(())
     }
 
     /// [`Gpu::imu`]; with `reps`, the first chunk's passes then run `reps` more times in one
     /// submission, timed (seconds per run).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn imu_timed(
         &self,
         orientation: Orientation<'_, Quat>,
@@ -194,8 +214,9 @@ impl Gpu {
         accel: &[Vec3],
         mag: Option<&[Vec3]>,
         cfg: &ImuConfig,
+        track: &mut ImuTrack<Quat, Vec3>,
         reps: Option<u32>,
-    ) -> Result<(ImuTrack<Quat, Vec3>, Option<f64>)> {
+    ) -> Result<Option<f64>> {
         let mut timed = None;
         // The settings, checked as the CPU path checks them.
         crate::imu::check_config(cfg)?;
@@ -207,15 +228,17 @@ impl Gpu {
         if let Some(m) = mag {
             check_len("mag", m.len(), "accel", n)?;
         }
-        let mut track = ImuTrack {
-            orientation: vec![Quat::IDENTITY; n],
-            accel: vec![Vec3::ZERO; n],
-            velocity: vec![Vec3::ZERO; n],
-            position: vec![Vec3::ZERO; n],
-            mag: mag.map(|_| vec![Vec3::ZERO; n]),
-        };
+        for column in [&mut track.accel, &mut track.velocity, &mut track.position] {
+            column.resize(n, Vec3::ZERO);
+        }
+        track.orientation.resize(n, Quat::IDENTITY);
+        match (mag, &mut track.mag) {
+            (Some(_), Some(m)) => m.resize(n, Vec3::ZERO),
+            (Some(_), slot) => *slot = Some(vec![Vec3::ZERO; n]),
+            (None, slot) => *slot = None,
+        }
         if n == 0 {
-            return Ok((track, None));
+            return Ok(None);
         }
         let given = match orientation {
             Orientation::Given(q) => {
@@ -232,6 +255,214 @@ impl Gpu {
             .max(1)
             .min(n);
 
+        let mut pooled = self.imu_pool.lock().unwrap_or_else(|p| p.into_inner());
+        if pooled.as_ref().is_none_or(|b| b.chunk < chunk) {
+            *pooled = Some(self.imu_buffers(chunk));
+        }
+        let bufs = pooled.as_ref().expect("made above");
+        let ImuBuffers {
+            gyro: gyro_buf,
+            accel: accel_buf,
+            mag: mag_buf,
+            q: q_buf,
+            a: a_buf,
+            v: v_buf,
+            p: p_buf,
+            m: m_buf,
+            carry_q,
+            carry_sum,
+            status,
+            params,
+            readback,
+            scan_group,
+            accel_group,
+            mag_group,
+            v_group,
+            p_group,
+            ..
+        } = bufs;
+
+        let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
+        let dt = cfg.dt as f32;
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        let belt = &mut pool.belt;
+        let mut start = 0;
+        let mut turn = 0u32;
+        let mut flagged = false;
+        while start < n {
+            let rows = chunk.min(n - start);
+            let blocks = rows.div_ceil(BLOCK) as u32;
+            let groups = (rows as u32)
+                .div_ceil(WORKGROUP)
+                .clamp(1, self.report.max_workgroups.clamp(1, 65_535));
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("imu") });
+            let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
+                let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
+                belt.write_buffer(&mut encoder, target, 0, size)
+                    .copy_from_slice(data);
+            };
+            let range = start..start + rows;
+            upload(&accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
+            if let Some(m) = mag {
+                upload(&mag_buf, bytemuck::cast_slice(&m[range.clone()]));
+            }
+            match &given {
+                Some(q) => upload(&q_buf, bytemuck::cast_slice(&q[range.clone()])),
+                None => upload(&gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
+            }
+            let first = (start == 0) as u32;
+            let bank = (turn % 2) << 2;
+            let scan = Params {
+                n: rows as u32,
+                flags: 1,
+                k: blocks,
+                s0: dt,
+                ..Default::default()
+            };
+            let col = |v: Vec3| [v.x, v.y, v.z, 0.0];
+            let earth_a = Params {
+                n: rows as u32,
+                m: [col(g), [0.0; 4], [0.0; 4]],
+                ..Default::default()
+            };
+            let earth_m = Params {
+                n: rows as u32,
+                ..Default::default()
+            };
+            let sum = |stage: u32| Params {
+                n: rows as u32,
+                flags: first | (stage << 1) | bank,
+                k: blocks,
+                s0: 0.5 * dt,
+                ..Default::default()
+            };
+            for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
+                upload(buffer, bytemuck::bytes_of(&p));
+            }
+            upload(&status, bytemuck::bytes_of(&Status::INITIAL));
+            if start == 0 {
+                upload(
+                    &carry_q,
+                    bytemuck::bytes_of(&cfg.initial.as_quat().normalize()),
+                );
+                let mut carries = [[0.0f32; 4]; 8];
+                carries[0] = col(cfg.v0.as_vec3());
+                carries[2] = col(cfg.p0.as_vec3());
+                upload(&carry_sum, bytemuck::cast_slice(&carries));
+            }
+            belt.finish();
+            let mut passes: Vec<(Kernel, &wgpu::BindGroup, u32)> = Vec::new();
+            if given.is_none() {
+                passes.extend([
+                    (Kernel::ScanReduce, scan_group, blocks),
+                    (Kernel::ScanPartials, scan_group, 1),
+                    (Kernel::ScanDownsweep, scan_group, blocks),
+                ]);
+            }
+            passes.push((Kernel::ImuEarth, accel_group, groups));
+            if mag.is_some() {
+                passes.push((Kernel::ImuEarth, mag_group, groups));
+            }
+            for g in [v_group, p_group] {
+                passes.extend([
+                    (Kernel::SumReduce, g, blocks),
+                    (Kernel::SumPartials, g, 1),
+                    (Kernel::SumDownsweep, g, blocks),
+                ]);
+            }
+            self.encode_passes(&mut encoder, &passes);
+            let r = rows as u64;
+            encoder.copy_buffer_to_buffer(&status, 0, &readback, 0, 16);
+            encoder.copy_buffer_to_buffer(&q_buf, 0, &readback, 16, 16 * r);
+            for (i, b) in [&a_buf, &v_buf, &p_buf, &m_buf].into_iter().enumerate() {
+                encoder.copy_buffer_to_buffer(
+                    b,
+                    0,
+                    &readback,
+                    16 + 16 * r + 12 * r * i as u64,
+                    12 * r,
+                );
+            }
+            let index = self.queue.submit([encoder.finish()]);
+            belt.recall();
+            let slice = readback.slice(..16 + 64 * r);
+            {
+                let view = self.map_read(slice, index)?;
+                let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
+                flagged |= st.first_bad != u32::MAX;
+                let (q_bytes, rest) = view[16..].split_at(16 * rows);
+                bytemuck::cast_slice_mut::<Quat, u8>(&mut track.orientation[range.clone()])
+                    .copy_from_slice(q_bytes);
+                let mut vectors = rest.chunks_exact(12 * rows);
+                for dst in [&mut track.accel, &mut track.velocity, &mut track.position] {
+                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut dst[range.clone()])
+                        .copy_from_slice(vectors.next().expect("four blocks"));
+                }
+                if let Some(m) = track.mag.as_mut() {
+                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut m[range.clone()])
+                        .copy_from_slice(vectors.next().expect("four blocks"));
+                }
+            }
+            readback.unmap();
+            self.device_error()?;
+            if flagged {
+                break;
+            }
+            if let (Some(reps), 0) = (reps, start) {
+                let mut encoder = self.device.create_command_encoder(&Default::default());
+                for _ in 0..reps {
+                    self.encode_passes(&mut encoder, &passes);
+                }
+                let clock = std::time::Instant::now();
+                let index = self.queue.submit([encoder.finish()]);
+                self.wait(index)?;
+                timed = Some(clock.elapsed().as_secs_f64() / reps as f64);
+            }
+            start += rows;
+            turn += 1;
+        }
+        if flagged {
+            // A kernel flagged a row: the CPU path names the error (or, for a GPU artefact, gives
+            // the result).
+            drop(pool);
+            crate::imu::process_into(orientation, gyro, accel, mag, cfg, track)?;
+            return Ok(None);
+        }
+        Ok(timed)
+    }
+}
+
+/// The IMU pipeline's device buffers and bind groups, kept and reused across calls (rebuilt
+/// only when a call needs larger chunks).
+pub(super) struct ImuBuffers {
+    chunk: usize,
+    gyro: wgpu::Buffer,
+    accel: wgpu::Buffer,
+    mag: wgpu::Buffer,
+    q: wgpu::Buffer,
+    a: wgpu::Buffer,
+    v: wgpu::Buffer,
+    p: wgpu::Buffer,
+    m: wgpu::Buffer,
+    /// Bound in the scan and sum groups only; kept here so the pool's ownership of it is plain.
+    _partials: wgpu::Buffer,
+    carry_q: wgpu::Buffer,
+    carry_sum: wgpu::Buffer,
+    status: wgpu::Buffer,
+    params: Vec<wgpu::Buffer>,
+    readback: wgpu::Buffer,
+    scan_group: wgpu::BindGroup,
+    accel_group: wgpu::BindGroup,
+    mag_group: wgpu::BindGroup,
+    v_group: wgpu::BindGroup,
+    p_group: wgpu::BindGroup,
+}
+
+impl Gpu {
+    /// Buffers and bind groups for chunks of up to `chunk` samples.
+    fn imu_buffers(&self, chunk: usize) -> ImuBuffers {
         let storage = |label, size: u64| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -344,156 +575,27 @@ impl Gpu {
             ],
         );
 
-        let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
-        let dt = cfg.dt as f32;
-        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-        let belt = &mut pool.belt;
-        let mut start = 0;
-        let mut turn = 0u32;
-        let mut flagged = false;
-        while start < n {
-            let rows = chunk.min(n - start);
-            let blocks = rows.div_ceil(BLOCK) as u32;
-            let groups = (rows as u32)
-                .div_ceil(WORKGROUP)
-                .clamp(1, self.report.max_workgroups.clamp(1, 65_535));
-            let mut encoder = self
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("imu") });
-            let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
-                let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
-                belt.write_buffer(&mut encoder, target, 0, size)
-                    .copy_from_slice(data);
-            };
-            let range = start..start + rows;
-            upload(&accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
-            if let Some(m) = mag {
-                upload(&mag_buf, bytemuck::cast_slice(&m[range.clone()]));
-            }
-            match &given {
-                Some(q) => upload(&q_buf, bytemuck::cast_slice(&q[range.clone()])),
-                None => upload(&gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
-            }
-            let first = (start == 0) as u32;
-            let bank = (turn % 2) << 2;
-            let scan = Params {
-                n: rows as u32,
-                flags: 1,
-                k: blocks,
-                s0: dt,
-                ..Default::default()
-            };
-            let col = |v: Vec3| [v.x, v.y, v.z, 0.0];
-            let earth_a = Params {
-                n: rows as u32,
-                m: [col(g), [0.0; 4], [0.0; 4]],
-                ..Default::default()
-            };
-            let earth_m = Params {
-                n: rows as u32,
-                ..Default::default()
-            };
-            let sum = |stage: u32| Params {
-                n: rows as u32,
-                flags: first | (stage << 1) | bank,
-                k: blocks,
-                s0: 0.5 * dt,
-                ..Default::default()
-            };
-            for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
-                upload(buffer, bytemuck::bytes_of(&p));
-            }
-            upload(&status, bytemuck::bytes_of(&Status::INITIAL));
-            if start == 0 {
-                upload(
-                    &carry_q,
-                    bytemuck::bytes_of(&cfg.initial.as_quat().normalize()),
-                );
-                let mut carries = [[0.0f32; 4]; 8];
-                carries[0] = col(cfg.v0.as_vec3());
-                carries[2] = col(cfg.p0.as_vec3());
-                upload(&carry_sum, bytemuck::cast_slice(&carries));
-            }
-            belt.finish();
-            let mut passes: Vec<(Kernel, &wgpu::BindGroup, u32)> = Vec::new();
-            if given.is_none() {
-                passes.extend([
-                    (Kernel::ScanReduce, &scan_group, blocks),
-                    (Kernel::ScanPartials, &scan_group, 1),
-                    (Kernel::ScanDownsweep, &scan_group, blocks),
-                ]);
-            }
-            passes.push((Kernel::ImuEarth, &accel_group, groups));
-            if mag.is_some() {
-                passes.push((Kernel::ImuEarth, &mag_group, groups));
-            }
-            for g in [&v_group, &p_group] {
-                passes.extend([
-                    (Kernel::SumReduce, g, blocks),
-                    (Kernel::SumPartials, g, 1),
-                    (Kernel::SumDownsweep, g, blocks),
-                ]);
-            }
-            self.encode_passes(&mut encoder, &passes);
-            let r = rows as u64;
-            encoder.copy_buffer_to_buffer(&status, 0, &readback, 0, 16);
-            encoder.copy_buffer_to_buffer(&q_buf, 0, &readback, 16, 16 * r);
-            for (i, b) in [&a_buf, &v_buf, &p_buf, &m_buf].into_iter().enumerate() {
-                encoder.copy_buffer_to_buffer(
-                    b,
-                    0,
-                    &readback,
-                    16 + 16 * r + 12 * r * i as u64,
-                    12 * r,
-                );
-            }
-            let index = self.queue.submit([encoder.finish()]);
-            belt.recall();
-            let slice = readback.slice(..16 + 64 * r);
-            {
-                let view = self.map_read(slice, index)?;
-                let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
-                flagged |= st.first_bad != u32::MAX;
-                let (q_bytes, rest) = view[16..].split_at(16 * rows);
-                bytemuck::cast_slice_mut::<Quat, u8>(&mut track.orientation[range.clone()])
-                    .copy_from_slice(q_bytes);
-                let mut vectors = rest.chunks_exact(12 * rows);
-                for dst in [&mut track.accel, &mut track.velocity, &mut track.position] {
-                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut dst[range.clone()])
-                        .copy_from_slice(vectors.next().expect("four blocks"));
-                }
-                if let Some(m) = track.mag.as_mut() {
-                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut m[range.clone()])
-                        .copy_from_slice(vectors.next().expect("four blocks"));
-                }
-            }
-            readback.unmap();
-            self.device_error()?;
-            if flagged {
-                break;
-            }
-            if let (Some(reps), 0) = (reps, start) {
-                let mut encoder = self.device.create_command_encoder(&Default::default());
-                for _ in 0..reps {
-                    self.encode_passes(&mut encoder, &passes);
-                }
-                let clock = std::time::Instant::now();
-                let index = self.queue.submit([encoder.finish()]);
-                self.wait(index)?;
-                timed = Some(clock.elapsed().as_secs_f64() / reps as f64);
-            }
-            start += rows;
-            turn += 1;
+        ImuBuffers {
+            chunk,
+            gyro: gyro_buf,
+            accel: accel_buf,
+            mag: mag_buf,
+            q: q_buf,
+            a: a_buf,
+            v: v_buf,
+            p: p_buf,
+            m: m_buf,
+            _partials: partials,
+            carry_q,
+            carry_sum,
+            status,
+            params,
+            readback,
+            scan_group,
+            accel_group,
+            mag_group,
+            v_group,
+            p_group,
         }
-        if flagged {
-            // A kernel flagged a row: the CPU path names the error (or, for a GPU artefact, gives
-            // the result).
-            drop(pool);
-            return Ok((
-                crate::imu::process(orientation, gyro, accel, mag, cfg)?,
-                None,
-            ));
-        }
-        Ok((track, timed))
     }
 }

@@ -514,12 +514,14 @@ impl Gpu {
             dt: 0.005,
             ..Default::default()
         };
-        let (track, seconds) = self.imu_timed(
+        let mut track = crate::imu::ImuTrack::default();
+        let seconds = self.imu_timed(
             Orientation::Gyro,
             &gyro,
             &accel,
             mag,
             &cfg,
+            &mut track,
             Some(reps.max(1)),
         )?;
         let want = crate::imu::process(Orientation::Gyro, &gyro, &accel, mag, &cfg)?;
