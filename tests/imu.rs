@@ -260,8 +260,135 @@ fn many_recordings_of_different_lengths_in_one_call() {
     );
 }
 
+/// The f32 bounds of `an_analytic_motion_is_recovered_by_both_paths` (10 s at 1 kHz, see there
+/// for where they come from): orientation (rad), acceleration (m/s²), velocity (m/s), position (m).
+/// The magnetometer's field (|m| ≈ 0.6 µT) turns with the orientation error: 2e-4 µT.
+const F32_BOUNDS: [f64; 5] = [2e-4, 2e-3, 1e-2, 3e-2, 2e-4];
+
+/// `track` holds exactly `want`'s rows (lengths equal, magnetometer present exactly when it is in
+/// `want`) within [`F32_BOUNDS`].
+fn assert_track_near_f64(
+    track: &quatflux::imu::ImuTrack<Quat, Vec3>,
+    want: &quatflux::imu::ImuTrack<DQuat, DVec3>,
+    what: &str,
+) {
+    let n = want.position.len();
+    let lengths = [
+        track.orientation.len(),
+        track.accel.len(),
+        track.velocity.len(),
+        track.position.len(),
+    ];
+    assert_eq!(lengths, [n; 4], "{what}: the track's lengths");
+    assert_eq!(
+        track.mag.as_ref().map(Vec::len),
+        want.mag.as_ref().map(Vec::len),
+        "{what}: the magnetometer's rows"
+    );
+    let q_err = (0..n)
+        .map(|k| angle_between(track.orientation[k].as_dquat(), want.orientation[k]))
+        .fold(0.0, |m, e| if e.is_nan() || e > m { e } else { m });
+    let up = |v: &[Vec3]| v.iter().map(|x| x.as_dvec3()).collect::<Vec<DVec3>>();
+    // A NaN (an element never written) fails the bound: NaN < x is false.
+    let diff = |got: &[Vec3], want: &[DVec3]| {
+        up(got)
+            .iter()
+            .zip(want)
+            .map(|(g, w)| (*g - *w).length())
+            .fold(0.0, |m, e| if e.is_nan() || e > m { e } else { m })
+    };
+    let errors = [
+        ("orientation", q_err),
+        ("accel", diff(&track.accel, &want.accel)),
+        ("velocity", diff(&track.velocity, &want.velocity)),
+        ("position", diff(&track.position, &want.position)),
+        (
+            "mag",
+            match (&track.mag, &want.mag) {
+                (Some(g), Some(w)) => diff(g, w),
+                _ => 0.0,
+            },
+        ),
+    ];
+    for ((name, err), bound) in errors.into_iter().zip(F32_BOUNDS) {
+        assert!(
+            err < bound,
+            "{what}: {name} off by {err:e} (bound {bound:e})"
+        );
+    }
+}
+
 #[test]
-fn process_into_reuses_its_buffers_and_matches_process() {
+fn process_into_overwrites_a_track_left_by_a_longer_recording() {
+    use quatflux::imu::{ImuTrack, process_into};
+    let to32 = |v: &[DVec3]| v.iter().map(|x| x.as_vec3()).collect::<Vec<Vec3>>();
+    // Three recordings of 10 s (the bounds' span), each a different motion, frame and start,
+    // longest first, so that every buffer holds another recording's values (and a magnetometer
+    // field) when the next one comes.
+    let recordings = [
+        (
+            Motion {
+                q0: DQuat::from_euler(glam::EulerRot::XYZ, -1.2, 0.4, 2.0),
+                omega: DVec3::new(-0.9, 0.6, 0.1),
+            },
+            40_000,
+            0.000_25,
+            EarthFrame::Ned,
+            true,
+        ),
+        (
+            Motion {
+                q0: DQuat::from_euler(glam::EulerRot::ZYX, 0.7, -0.2, 0.4),
+                omega: DVec3::new(0.3, -0.2, 0.5),
+            },
+            10_001,
+            0.001,
+            EarthFrame::Enu,
+            true,
+        ),
+        (
+            Motion {
+                q0: DQuat::from_rotation_y(0.3),
+                omega: DVec3::new(0.1, 0.4, -0.2),
+            },
+            2_000,
+            0.005,
+            EarthFrame::Nwu,
+            false,
+        ),
+    ];
+    let mut track: ImuTrack<Quat, Vec3> = ImuTrack::default();
+    for (i, (m, n, dt, frame, with_mag)) in recordings.iter().enumerate() {
+        let (gyro, accel, mag) = sensors(m, *n, *dt, *frame, 9.80665);
+        let cfg = ImuConfig {
+            dt: *dt,
+            initial: m.q(-dt),
+            v0: m.v(0.0),
+            p0: m.p(0.0) + DVec3::splat(i as f64),
+            frame: *frame,
+            ..Default::default()
+        };
+        let mag = with_mag.then_some(&mag[..]);
+        let want = process_f64(Orientation::Gyro, &gyro, &accel, mag, &cfg).unwrap();
+        let (g32, a32, m32) = (to32(&gyro), to32(&accel), mag.map(to32));
+        process_into(
+            Orientation::Gyro,
+            &g32,
+            &a32,
+            m32.as_deref(),
+            &cfg,
+            &mut track,
+        )
+        .unwrap();
+        assert_track_near_f64(&track, &want, &format!("recording {i} ({n} rows)"));
+    }
+}
+
+#[test]
+fn process_into_reuses_its_buffers_for_calls_of_the_same_size() {
+    // `process` is `process_into` on a fresh track, so the equalities below say that a reused
+    // track gives what a fresh one gives; the values themselves are checked against the f64
+    // reference in `process_into_overwrites_a_track_left_by_a_longer_recording`.
     use glam::{Quat, Vec3};
     use quatflux::imu::{ImuConfig, ImuTrack, Orientation, process, process_into};
     let n = 40_000;
