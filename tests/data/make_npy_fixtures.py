@@ -1,4 +1,4 @@
-"""Makes the NPY fixtures of tests/cli_files.rs with NumPy (and the expected rotations with scipy),
+"""Makes the NPY fixtures of tests/cli/formats.rs with NumPy (and the expected rotations with scipy),
 so that the reader is checked against files NumPy itself wrote. Run from the repository root:
     python3 tests/data/make_npy_fixtures.py
 """
