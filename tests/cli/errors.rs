@@ -4,105 +4,84 @@
 use std::path::Path;
 
 use crate::{
-    csv, dir, err, f64_bytes, fixture, max_diff, ok, only, p, run, run_cpu, write, write_npy,
+    Refused, check_refused, csv, dir, err, f64_bytes, fixture, max_diff, ok, only, p, run, run_cpu,
+    write, write_npy,
 };
+
+const GOOD_QUATS: &str = "qx,qy,qz,qw\n0,0,0,1\n0,0,0,1\n";
+const ROTATE: &[&str] = &[
+    "rotate",
+    "--quats",
+    "{d}/q.csv",
+    "--vectors",
+    "{d}/v.csv",
+    "--out",
+    "{d}/out.csv",
+];
+
+const BAD_INPUT: &[Refused] = &[
+    Refused {
+        name: "a cell that is not a number",
+        files: &[("q.csv", GOOD_QUATS), ("v.csv", "x,y,z\n1,2,3\n1,abc,3\n")],
+        args: ROTATE,
+        want: &["v.csv: line 3 (data row 2), column y: \"abc\" is not a number"],
+    },
+    Refused {
+        name: "a zero quaternion",
+        files: &[
+            ("q.csv", "qx,qy,qz,qw\n0,0,0,1\n0,0,0,0\n"),
+            ("v.csv", "x,y,z\n1,2,3\n4,5,6\n"),
+        ],
+        args: ROTATE,
+        want: &["q.csv: line 3 (data row 2): quats has zero norm"],
+    },
+    Refused {
+        name: "the wrong column count",
+        files: &[("q.csv", GOOD_QUATS), ("v.csv", "a,b\n1,2\n")],
+        args: ROTATE,
+        want: &["v.csv: the header has 2 columns (a,b), but vectors need 3"],
+    },
+    Refused {
+        name: "a ragged row",
+        files: &[("q.csv", GOOD_QUATS), ("v.csv", "x,y,z\n1,2,3\n1,2\n")],
+        args: ROTATE,
+        want: &["v.csv", "line 3"],
+    },
+    Refused {
+        name: "an unknown Euler sequence",
+        files: &[("v.csv", "x,y,z\n1,2,3\n")],
+        args: &[
+            "convert",
+            "--from",
+            "euler:ZZY",
+            "--to",
+            "quat",
+            "--input",
+            "{d}/v.csv",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["invalid Euler sequence \"ZZY\""],
+    },
+    Refused {
+        name: "dt = 0",
+        files: &[("v.csv", "x,y,z\n1,2,3\n")],
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/v.csv",
+            "--dt",
+            "0",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["invalid dt"],
+    },
+];
 
 #[test]
 fn bad_input_names_file_line_and_column_and_writes_nothing() {
-    let d = dir("bad");
-    let q = write(&d.join("q.csv"), "qx,qy,qz,qw\n0,0,0,1\n0,0,0,1\n");
-    let v = write(&d.join("v.csv"), "x,y,z\n1,2,3\n1,abc,3\n");
-    let out = d.join("out.csv");
-    let o = run(&[
-        "rotate",
-        "--quats",
-        p(&q),
-        "--vectors",
-        p(&v),
-        "--out",
-        p(&out),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("v.csv: line 3 (data row 2), column y: \"abc\" is not a number"),
-        "{err}"
-    );
-    assert!(!out.exists(), "nothing is written on error");
-    // A zero quaternion: the file and line are named, and an existing output is left untouched.
-    let zq = write(&d.join("zq.csv"), "qx,qy,qz,qw\n0,0,0,1\n0,0,0,0\n");
-    let v = write(&d.join("v.csv"), "x,y,z\n1,2,3\n4,5,6\n");
-    std::fs::write(&out, "previous content\n").unwrap();
-    let o = run(&[
-        "rotate",
-        "--quats",
-        p(&zq),
-        "--vectors",
-        p(&v),
-        "--out",
-        p(&out),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("zq.csv: line 3 (data row 2): quats has zero norm"),
-        "{err}"
-    );
-    assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous content\n");
-    // Wrong column count, ragged rows, unknown forms, bad dt.
-    let two = write(&d.join("two.csv"), "a,b\n1,2\n");
-    let err = String::from_utf8_lossy(
-        &run(&[
-            "rotate",
-            "--quats",
-            p(&q),
-            "--vectors",
-            p(&two),
-            "--out",
-            p(&out),
-        ])
-        .stderr,
-    )
-    .to_string();
-    assert!(
-        err.contains("two.csv: the header has 2 columns (a,b), but vectors need 3"),
-        "{err}"
-    );
-    let ragged = write(&d.join("ragged.csv"), "x,y,z\n1,2,3\n1,2\n");
-    let err = String::from_utf8_lossy(
-        &run(&[
-            "rotate",
-            "--quats",
-            p(&q),
-            "--vectors",
-            p(&ragged),
-            "--out",
-            p(&out),
-        ])
-        .stderr,
-    )
-    .to_string();
-    assert!(
-        err.contains("ragged.csv") && err.contains("line 3"),
-        "{err}"
-    );
-    let o = run(&[
-        "convert",
-        "--from",
-        "euler:ZZY",
-        "--to",
-        "quat",
-        "--input",
-        p(&v),
-        "--out",
-        p(&out),
-    ]);
-    assert!(
-        !o.status.success()
-            && String::from_utf8_lossy(&o.stderr).contains("invalid Euler sequence \"ZZY\"")
-    );
-    let o = run(&["integrate", "--gyro", p(&v), "--dt", "0", "--out", p(&out)]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("invalid dt"));
+    check_refused("bad", BAD_INPUT, &[]);
 }
 
 #[test]
@@ -176,101 +155,176 @@ fn inputs_of_different_lengths_are_named_with_both_counts() {
     only(&d, &["l.csv", "r.csv", "v2.npy"]);
 }
 
-#[test]
-fn options_and_destinations_are_checked() {
-    let d = dir("options");
-    let g = d.join("g.csv");
-    std::fs::write(&g, "gx,gy,gz\n0,0,1\n0,0,1\n").unwrap();
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt",
-        "0",
-        "--out",
-        p(&d.join("o.csv")),
-    ]));
-    assert!(e.contains("invalid dt: 0"), "{e}");
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt=-0.1",
-        "--out",
-        p(&d.join("o.csv")),
-    ]));
-    assert!(e.contains("invalid dt: -0.1"), "{e}");
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt",
-        "NaN",
-        "--out",
-        p(&d.join("o.csv")),
-    ]));
-    assert!(e.contains("invalid dt"), "{e}");
-    for bad in ["1,2,3", "a,b,c,d", "0,0,0,0", "1,0,0,inf"] {
-        let e = err(&run_cpu(&[
+const GYRO: &[(&str, &str)] = &[("g.csv", "gx,gy,gz\n0,0,1\n0,0,1\n")];
+
+/// `integrate` with one bad option or destination each (run on the CPU engine).
+const BAD_OPTIONS: &[Refused] = &[
+    Refused {
+        name: "dt = 0",
+        files: GYRO,
+        args: &[
             "integrate",
             "--gyro",
-            p(&g),
+            "{d}/g.csv",
+            "--dt",
+            "0",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["invalid dt: 0"],
+    },
+    Refused {
+        name: "a negative dt",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt=-0.1",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["invalid dt: -0.1"],
+    },
+    Refused {
+        name: "dt = NaN",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "NaN",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["invalid dt"],
+    },
+    Refused {
+        name: "--initial with three numbers",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
             "--dt",
             "0.1",
-            &format!("--initial={bad}"),
+            "--initial=1,2,3",
             "--out",
-            p(&d.join("o.csv")),
-        ]));
-        assert!(e.contains("--initial"), "{bad}: {e}");
-    }
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt",
-        "0.1",
-        "--out",
-        p(&d.join("nowhere/o.csv")),
-    ]));
-    assert!(
-        e.contains("the output folder") && e.contains("does not exist"),
-        "{e}"
-    );
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt",
-        "0.1",
-        "--out",
-        p(&d.join("o.txt")),
-    ]));
-    assert!(e.contains("o.txt: unknown format"), "{e}");
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt",
-        "0.1",
-        "--out",
-        p(&d.join("o.csv")),
-        "--on-invalid",
-        "skip",
-    ]));
-    assert!(e.contains("does not apply to integrate"), "{e}");
-    let e = err(&run_cpu(&[
-        "integrate",
-        "--gyro",
-        p(&g),
-        "--dt",
-        "0.1",
-        "--out",
-        p(&d.join("o.csv")),
-        "--shape",
-        "x",
-    ]));
-    assert!(e.contains("--shape"), "{e}");
-    only(&d, &["g.csv"]);
+            "{d}/out.csv",
+        ],
+        want: &["--initial"],
+    },
+    Refused {
+        name: "--initial not numbers",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--initial=a,b,c,d",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["--initial"],
+    },
+    Refused {
+        name: "--initial of zero norm",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--initial=0,0,0,0",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["--initial"],
+    },
+    Refused {
+        name: "--initial not finite",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--initial=1,0,0,inf",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["--initial"],
+    },
+    Refused {
+        name: "an output folder that does not exist",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--out",
+            "{d}/nowhere/o.csv",
+        ],
+        want: &["the output folder", "does not exist"],
+    },
+    Refused {
+        name: "an output of unknown format",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--out",
+            "{d}/o.txt",
+        ],
+        want: &["o.txt: unknown format"],
+    },
+    Refused {
+        name: "--on-invalid, which integrate does not take",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--out",
+            "{d}/out.csv",
+            "--on-invalid",
+            "skip",
+        ],
+        want: &["does not apply to integrate"],
+    },
+    Refused {
+        name: "a --shape that is not numbers",
+        files: GYRO,
+        args: &[
+            "integrate",
+            "--gyro",
+            "{d}/g.csv",
+            "--dt",
+            "0.1",
+            "--out",
+            "{d}/out.csv",
+            "--shape",
+            "x",
+        ],
+        want: &["--shape"],
+    },
+];
+
+#[test]
+fn options_and_destinations_are_checked() {
+    check_refused("options", BAD_OPTIONS, &["--backend", "cpu"]);
 }
 
 #[test]

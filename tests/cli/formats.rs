@@ -222,16 +222,121 @@ fn raw_float_files_take_their_shape_from_the_command_or_from_shape() {
     );
 }
 
+/// How a bad vectors file comes about.
+enum Made {
+    /// No file at all.
+    Missing,
+    /// These bytes.
+    Bytes(&'static [u8]),
+    /// The good fixture's first bytes.
+    Head(usize),
+    /// The good fixture less its last bytes.
+    CutTail(usize),
+    /// The good fixture and this many zero bytes after it.
+    Append(usize),
+    /// The good fixture with these bytes written at this offset.
+    Patch(usize, &'static [u8]),
+    /// A well-formed `<f8` file of shape (2, 3) holding these values.
+    Rows(&'static [f64]),
+    /// A NumPy-written fixture of that name (tests/data/npy).
+    Fixture,
+}
+
+/// The file a good vectors fixture is changed from.
+const GOOD_VECTORS: &str = "vectors_f64.npy";
+
+/// Bad vectors files: (name, how it is made, the output asked for, what the message says).
+const BAD_NPY: &[(&str, Made, &str, &str)] = &[
+    ("missing.npy", Made::Missing, "out.csv", "cannot open"),
+    ("empty.npy", Made::Bytes(b""), "out.csv", "empty"),
+    (
+        "text.npy",
+        Made::Bytes(b"x,y,z\n1,2,3\n"),
+        "out.csv",
+        "not an NPY file",
+    ),
+    ("truncated.npy", Made::CutTail(8), "out.csv", "truncated"),
+    ("short_header.npy", Made::Head(40), "out.csv", "truncated"),
+    ("long.npy", Made::Append(8), "out.csv", "past the end"),
+    (
+        "bad_length.npy",
+        Made::Patch(8, &[0xff, 0xff]),
+        "out.csv",
+        "truncated",
+    ),
+    (
+        "garbled.npy",
+        Made::Patch(20, b"@@@@@@@@@@"),
+        "out.csv",
+        "corrupt NPY header",
+    ),
+    (
+        "vectors_int32.npy",
+        Made::Fixture,
+        "out.csv",
+        "unsupported dtype '<i4'",
+    ),
+    (
+        "object.npy",
+        Made::Fixture,
+        "out.csv",
+        "pickled object array",
+    ),
+    (
+        "vectors_fortran.npy",
+        Made::Fixture,
+        "out.csv",
+        "Fortran order",
+    ),
+    // A shape that does not fit: quaternions given where vectors are read.
+    (
+        "quats_f64.npy",
+        Made::Fixture,
+        "out.csv",
+        "shape (5, 4) does not fit vectors: expected (N, 3)",
+    ),
+    // NaN in an NPY file: named by row.
+    (
+        "nan.npy",
+        Made::Rows(&[1.0, 2.0, 3.0, 4.0, f64::NAN, 6.0]),
+        "o.npy",
+        "nan.npy: row 1: vectors is not finite",
+    ),
+];
+
 #[test]
 fn bad_npy_files_are_named_and_refused() {
     let d = dir("badnpy");
     let q = fixture("quat_single_f64.npy");
-    let case = |name: &str, bytes: Option<Vec<u8>>, want: &str| {
-        let path = d.join(name);
+    let good = std::fs::read(fixture(GOOD_VECTORS)).unwrap();
+    let mut made = Vec::new();
+    for (name, how, out, want) in BAD_NPY {
+        let path = match how {
+            Made::Fixture => fixture(name),
+            _ => d.join(name),
+        };
+        let bytes = match how {
+            Made::Missing | Made::Fixture => None,
+            Made::Bytes(b) => Some(b.to_vec()),
+            Made::Head(k) => Some(good[..*k].to_vec()),
+            Made::CutTail(k) => Some(good[..good.len() - k].to_vec()),
+            Made::Append(k) => Some([&good[..], &vec![0u8; *k]].concat()),
+            Made::Patch(at, b) => {
+                let mut g = good.clone();
+                g[*at..at + b.len()].copy_from_slice(b);
+                Some(g)
+            }
+            Made::Rows(values) => {
+                write_npy(&path, "<f8", "(2, 3)", &f64_bytes(values));
+                made.push(*name);
+                None
+            }
+        };
         if let Some(b) = bytes {
             std::fs::write(&path, b).unwrap();
+            made.push(*name);
         }
-        let out = d.join("out.csv");
+        let out = d.join(out);
         let e = err(&run_cpu(&[
             "rotate",
             "--quats",
@@ -242,93 +347,7 @@ fn bad_npy_files_are_named_and_refused() {
             p(&out),
         ]));
         assert!(e.contains(name) && e.contains(want), "{name}: {e}");
-        assert!(!out.exists());
-    };
-    case("missing.npy", None, "cannot open");
-    case("empty.npy", Some(Vec::new()), "empty");
-    case(
-        "text.npy",
-        Some(b"x,y,z\n1,2,3\n".to_vec()),
-        "not an NPY file",
-    );
-    let good = std::fs::read(fixture("vectors_f64.npy")).unwrap();
-    case(
-        "truncated.npy",
-        Some(good[..good.len() - 8].to_vec()),
-        "truncated",
-    );
-    case("short_header.npy", Some(good[..40].to_vec()), "truncated");
-    case(
-        "long.npy",
-        Some([&good[..], &[0u8; 8]].concat()),
-        "past the end",
-    );
-    let mut bad_len = good.clone();
-    bad_len[8] = 0xff;
-    bad_len[9] = 0xff;
-    case("bad_length.npy", Some(bad_len), "truncated");
-    let mut garbled = good.clone();
-    garbled[20..30].copy_from_slice(b"@@@@@@@@@@");
-    case("garbled.npy", Some(garbled), "corrupt NPY header");
-    for (name, want) in [
-        ("vectors_int32.npy", "unsupported dtype '<i4'"),
-        ("object.npy", "pickled object array"),
-        ("vectors_fortran.npy", "Fortran order"),
-    ] {
-        let e = err(&run_cpu(&[
-            "rotate",
-            "--quats",
-            p(&q),
-            "--vectors",
-            p(&fixture(name)),
-            "--out",
-            p(&d.join("out.csv")),
-        ]));
-        assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+        assert!(!out.exists(), "{name}: an output was written");
     }
-    // A shape that does not fit: quaternions given where vectors are read.
-    let e = err(&run_cpu(&[
-        "rotate",
-        "--quats",
-        p(&q),
-        "--vectors",
-        p(&fixture("quats_f64.npy")),
-        "--out",
-        p(&d.join("out.csv")),
-    ]));
-    assert!(
-        e.contains("shape (5, 4) does not fit vectors: expected (N, 3)"),
-        "{e}"
-    );
-    // NaN in an NPY file: named by row.
-    let path = d.join("nan.npy");
-    write_npy(
-        &path,
-        "<f8",
-        "(2, 3)",
-        &f64_bytes(&[1.0, 2.0, 3.0, 4.0, f64::NAN, 6.0]),
-    );
-    let e = err(&run_cpu(&[
-        "rotate",
-        "--quats",
-        p(&q),
-        "--vectors",
-        p(&path),
-        "--out",
-        p(&d.join("o.npy")),
-    ]));
-    assert!(e.contains("nan.npy: row 1: vectors is not finite"), "{e}");
-    only(
-        &d,
-        &[
-            "empty.npy",
-            "text.npy",
-            "truncated.npy",
-            "short_header.npy",
-            "long.npy",
-            "bad_length.npy",
-            "garbled.npy",
-            "nan.npy",
-        ],
-    );
+    only(&d, &made);
 }

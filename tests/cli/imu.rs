@@ -3,7 +3,45 @@
 
 use std::path::Path;
 
-use crate::{bin, close, csv, dir, err, max_diff, ok, p, run, run_cpu, table, write};
+use crate::{
+    Refused, bin, check_refused, close, csv, dir, err, max_diff, ok, p, run, run_cpu, table, write,
+};
+
+/// Logs `imu` must refuse, each named in the message with what is wrong.
+const BAD_LOGS: &[Refused] = &[
+    Refused {
+        name: "a missing column",
+        files: &[("bad.csv", "t,gx,gy,ax,ay,az\n0,0,0,0,0,9.8\n")],
+        args: &[
+            "imu",
+            "--input",
+            "{d}/bad.csv",
+            "--dt",
+            "0.01",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["no column \"gz\"", "--columns"],
+    },
+    Refused {
+        name: "uneven time stamps",
+        files: &[(
+            "uneven.csv",
+            "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n0.03,0,0,0,0,0,9.8\n",
+        )],
+        args: &["imu", "--input", "{d}/uneven.csv", "--out", "{d}/out.csv"],
+        want: &["uneven.csv: line 3", "constant rate"],
+    },
+    Refused {
+        name: "a sample that is not finite",
+        files: &[(
+            "nan.csv",
+            "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,nan,9.8\n",
+        )],
+        args: &["imu", "--input", "{d}/nan.csv", "--out", "{d}/out.csv"],
+        want: &["nan.csv: line 3 (data row 2): accel is not finite"],
+    },
+];
 
 #[test]
 fn imu_reprocesses_a_log_into_the_earth_frame() {
@@ -86,49 +124,7 @@ fn imu_reprocesses_a_log_into_the_earth_frame() {
     assert_eq!(header, "t,qx,qy,qz,qw,ax,ay,az,vx,vy,vz,px,py,pz");
     assert!(rows.iter().all(|r| r[5..14].iter().all(|x| x.abs() < 1e-5)));
     // Errors: a missing column, uneven time stamps, a bad sample named by line and column.
-    let bad = write(&d.join("bad.csv"), "t,gx,gy,ax,ay,az\n0,0,0,0,0,9.8\n");
-    let err = String::from_utf8_lossy(
-        &run(&[
-            "imu",
-            "--input",
-            p(&bad),
-            "--dt",
-            "0.01",
-            "--out",
-            p(&d.join("x.csv")),
-        ])
-        .stderr,
-    )
-    .to_string();
-    assert!(
-        err.contains("no column \"gz\"") && err.contains("--columns"),
-        "{err}"
-    );
-    let uneven = write(
-        &d.join("uneven.csv"),
-        "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n0.03,0,0,0,0,0,9.8\n",
-    );
-    let err = String::from_utf8_lossy(
-        &run(&["imu", "--input", p(&uneven), "--out", p(&d.join("x.csv"))]).stderr,
-    )
-    .to_string();
-    assert!(
-        err.contains("uneven.csv: line 3") && err.contains("constant rate"),
-        "{err}"
-    );
-    let nan = write(
-        &d.join("nan.csv"),
-        "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,nan,9.8\n",
-    );
-    let err = String::from_utf8_lossy(
-        &run(&["imu", "--input", p(&nan), "--out", p(&d.join("x.csv"))]).stderr,
-    )
-    .to_string();
-    assert!(
-        err.contains("nan.csv: line 3 (data row 2): accel is not finite"),
-        "{err}"
-    );
-    assert!(!d.join("x.csv").exists());
+    check_refused("imu-bad", BAD_LOGS, &[]);
     // Renamed columns through --columns.
     let renamed = write(
         &d.join("renamed.csv"),

@@ -122,6 +122,55 @@ fn only(d: &Path, keep: &[&str]) {
     assert_eq!(names, want, "nothing else may be left in {}", d.display());
 }
 
+/// A run the command must refuse: the files it reads (name, contents), written to a folder of
+/// its own; its arguments, where `{d}` stands for that folder; what its message must contain.
+struct Refused {
+    name: &'static str,
+    files: &'static [(&'static str, &'static str)],
+    args: &'static [&'static str],
+    want: &'static [&'static str],
+}
+
+/// Runs every case in a folder of its own (named `{tag}-{index}`): exit status 1, every `want` in
+/// the message, nothing written (no output, no temporary file), then, with an output already
+/// there, that output left untouched. `extra` goes after each case's arguments.
+fn check_refused(tag: &str, cases: &[Refused], extra: &[&str]) {
+    for (i, case) in cases.iter().enumerate() {
+        let d = dir(&format!("{tag}-{i}"));
+        for (name, text) in case.files {
+            write(&d.join(name), text);
+        }
+        let folder = p(&d).to_string();
+        let args: Vec<String> = case
+            .args
+            .iter()
+            .chain(extra)
+            .map(|a| a.replace("{d}", &folder))
+            .collect();
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let names: Vec<&str> = case.files.iter().map(|(name, _)| *name).collect();
+        let o = run(&args);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{}: {e}", case.name);
+        for want in case.want {
+            assert!(e.contains(want), "{}: no {want:?} in {e}", case.name);
+        }
+        only(&d, &names);
+        // An output from before stays as it was.
+        let out = d.join("out.csv");
+        std::fs::write(&out, "previous content\n").unwrap();
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(1), "{}: again", case.name);
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            "previous content\n",
+            "{}: the output from before",
+            case.name
+        );
+        only(&d, &[&names[..], &["out.csv"]].concat());
+    }
+}
+
 /// An NPY file read by this test's own parser: (descr, shape, values as f64).
 fn npy(path: &Path) -> (String, Vec<usize>, Vec<f64>) {
     let bytes = std::fs::read(path).unwrap();
