@@ -255,8 +255,11 @@ const READS_VECTORS: &[(&str, RowsOp, Error)] = &[
     ),
 ];
 
+/// A call with a parameter out of range.
+type BadCall = fn() -> Result<(), Error>;
+
 /// Calls with a parameter out of range, and the parameter's name (`None`: any name).
-const BAD_PARAMETERS: &[(&str, fn() -> Result<(), Error>, Option<&str>)] = &[
+const BAD_PARAMETERS: &[(&str, BadCall, Option<&str>)] = &[
     (
         "gyro_to_delta, dt = 0",
         || c64::gyro_to_delta(&[DVec3::X; 3], 0.0, &mut [DQuat::IDENTITY; 3]),

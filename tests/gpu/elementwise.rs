@@ -6,6 +6,7 @@ use crate::{check_quats, check_vectors, devices, each_gpu, f32q, f32v, poison_qu
 use glam::{DQuat, DVec3, Quat, Vec3};
 use quatflux::Error;
 use quatflux::cpu::f64 as c64;
+use quatflux::gpu::Gpu;
 
 #[test]
 fn rotate_each_and_inverse_match_the_f64_reference() {
@@ -103,6 +104,51 @@ fn products_and_increments_match_the_f64_reference() {
     });
 }
 
+/// A kernel call on 2,500 quaternions whose row 1,700 is NaN (and row 2,100 zero), and the error
+/// it returns: the first bad row, as the CPU engine names it.
+type QuatsOp = fn(&Gpu, &[Quat]) -> Error;
+
+const READS_QUATS: &[(&str, QuatsOp, Error)] = &[
+    (
+        "rotate_each",
+        |gpu, q| {
+            gpu.rotate_each(q, &vec![Vec3::X; q.len()], &mut poison_vec3(q.len()))
+                .unwrap_err()
+        },
+        Error::NonFinite {
+            field: "quats",
+            row: 1700,
+        },
+    ),
+    (
+        "compose_each",
+        |gpu, q| {
+            gpu.compose_each(q, q, &mut poison_quat(q.len()))
+                .unwrap_err()
+        },
+        Error::NonFinite {
+            field: "left",
+            row: 1700,
+        },
+    ),
+    (
+        "normalize",
+        |gpu, q| gpu.normalize(q, &mut poison_quat(q.len())).unwrap_err(),
+        Error::NonFinite {
+            field: "quats",
+            row: 1700,
+        },
+    ),
+    (
+        "chain of 5",
+        |gpu, q| gpu.chain(q, 5, &mut poison_quat(q.len() / 5)).unwrap_err(),
+        Error::NonFinite {
+            field: "quats",
+            row: 1700,
+        },
+    ),
+];
+
 #[test]
 fn bad_rows_are_the_cpu_engines_errors() {
     for d in devices() {
@@ -113,35 +159,10 @@ fn bad_rows_are_the_cpu_engines_errors() {
             q[2100] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
             q[1700] = Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0);
             let mut out = poison_vec3(n);
-            assert_eq!(
-                gpu.rotate_each(&q, &v, &mut out).unwrap_err(),
-                Error::NonFinite {
-                    field: "quats",
-                    row: 1700
-                }
-            );
             let mut qo = poison_quat(n);
-            assert_eq!(
-                gpu.compose_each(&q, &q, &mut qo).unwrap_err(),
-                Error::NonFinite {
-                    field: "left",
-                    row: 1700
-                }
-            );
-            assert_eq!(
-                gpu.normalize(&q, &mut qo).unwrap_err(),
-                Error::NonFinite {
-                    field: "quats",
-                    row: 1700
-                }
-            );
-            assert_eq!(
-                gpu.chain(&q[..2500], 5, &mut qo[..500]).unwrap_err(),
-                Error::NonFinite {
-                    field: "quats",
-                    row: 1700
-                }
-            );
+            for (name, op, want) in READS_QUATS {
+                assert_eq!(op(gpu, &q), *want, "{} {name}", gpu.adapter());
+            }
             let mut w = vec![Vec3::ZERO; n];
             w[5] = Vec3::new(0.0, f32::INFINITY, 0.0);
             assert_eq!(
