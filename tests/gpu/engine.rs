@@ -24,11 +24,28 @@ fn one_api_over_both_engines_and_a_clear_error_without_an_adapter() {
     // Auto falls back to the CPU engine.
     let auto = Engine::with_options(Backend::Auto, none).unwrap();
     assert!(auto.gpu().is_none() && auto.describe().starts_with("CPU"));
+    // The library never prints: the reason and the choice are notes for the front-end.
+    assert_eq!(auto.notes().len(), 2, "{:?}", auto.notes());
+    assert!(
+        auto.notes()[0].starts_with("no GPU adapter"),
+        "{:?}",
+        auto.notes()
+    );
+    assert_eq!(auto.notes()[1], auto.describe());
+    assert!(!auto.f32().on_gpu());
     let cpu = Engine::new(Backend::Cpu).unwrap();
+    assert_eq!(cpu.notes(), [cpu.describe()]);
     let q = f32q(&uniform_dquats(1, 300));
     let v = f32v(&gaussian_dvec3s(2, 300));
     let mut a = poison_vec3(300);
-    cpu.rotate_each(&q, &v, &mut a).unwrap();
+    cpu.f32().rotate_each(&q, &v, &mut a).unwrap();
+    // The f64 facade is the f64 CPU engine.
+    let (q64, v64) = (uniform_dquats(1, 300), gaussian_dvec3s(2, 300));
+    let mut want = vec![glam::DVec3::ZERO; 300];
+    let mut got = vec![glam::DVec3::NAN; 300];
+    quatflux::cpu::f64::rotate_each(&q64, &v64, &mut want).unwrap();
+    cpu.f64().rotate_each(&q64, &v64, &mut got).unwrap();
+    assert_eq!(got, want);
     for d in devices() {
         // The same call on the GPU, through the same API.
         let mut b = poison_vec3(300);
@@ -56,12 +73,79 @@ fn one_api_over_both_engines_and_a_clear_error_without_an_adapter() {
             forced.describe()
         );
         let mut b = poison_vec3(300);
-        forced.rotate_each(&q, &v, &mut b).unwrap();
+        assert!(forced.f32().on_gpu());
+        forced.f32().rotate_each(&q, &v, &mut b).unwrap();
         for i in 0..300 {
             assert!(
                 (a[i] - b[i]).length() <= 4e-6 * v[i].length().max(1.0),
                 "Engine on the GPU, row {i}"
             );
+        }
+    }
+}
+
+#[test]
+fn the_f32_facade_runs_integration_and_the_pooled_imu_pipeline_on_each_adapter() {
+    use quatflux::imu::{ImuConfig, ImuTrack, Orientation};
+    use quatflux::{Backend, Engine, Frame};
+    let cpu = Engine::new(Backend::Cpu).unwrap();
+    // Sizes that shrink then grow, so the pooled IMU buffers are reused and then rebuilt.
+    for &n in &[5000usize, 300, 20_000] {
+        let gyro = f32v(&gaussian_dvec3s(3, n));
+        let gyro: Vec<glam::Vec3> = gyro.iter().map(|g| *g * 0.3).collect();
+        let accel: Vec<glam::Vec3> = f32v(&gaussian_dvec3s(4, n))
+            .iter()
+            .map(|a| *a * 0.1 + glam::Vec3::new(0.0, 0.0, 9.8))
+            .collect();
+        let cfg = ImuConfig {
+            dt: 0.005,
+            ..Default::default()
+        };
+        let mut want_q = vec![glam::Quat::NAN; n];
+        cpu.f32()
+            .integrate_gyro(&gyro, 0.005, glam::Quat::IDENTITY, Frame::Body, &mut want_q)
+            .unwrap();
+        let mut want = ImuTrack::default();
+        cpu.f32()
+            .imu(Orientation::Gyro, &gyro, &accel, None, &cfg, &mut want)
+            .unwrap();
+        for d in devices() {
+            let engine = &d.full;
+            let mut got_q = vec![glam::Quat::NAN; n];
+            engine
+                .integrate_gyro(&gyro, 0.005, glam::Quat::IDENTITY, Frame::Body, &mut got_q)
+                .unwrap();
+            // Scans of n ≤ 20,000 steps of ≤ 1 rad/s·5 ms in f32: products agree within 1e-4.
+            for i in 0..n {
+                let e = (got_q[i] - want_q[i])
+                    .length()
+                    .min((got_q[i] + want_q[i]).length());
+                assert!(e < 1e-4, "{} n {n} row {i}: {e}", engine.adapter());
+            }
+            // A track left by the previous size: the pool and the resize must not leak rows.
+            let mut got = ImuTrack {
+                orientation: vec![glam::Quat::NAN; 7],
+                ..Default::default()
+            };
+            engine
+                .imu_into(Orientation::Gyro, &gyro, &accel, None, &cfg, &mut got)
+                .unwrap();
+            assert_eq!(got.position.len(), n, "{}", engine.adapter());
+            assert_eq!(got.orientation.len(), n, "{}", engine.adapter());
+            let scale = want
+                .position
+                .iter()
+                .map(|p| p.length())
+                .fold(1.0f32, f32::max);
+            for i in 0..n {
+                let e = (got.position[i] - want.position[i]).length();
+                // The GPU sums in f32 trees: within 2e-4 of the largest position.
+                assert!(
+                    e <= 2e-4 * scale,
+                    "{} n {n} row {i}: {e} of {scale}",
+                    engine.adapter()
+                );
+            }
         }
     }
 }
