@@ -3,8 +3,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use quatflux::io::{Format, exercise};
+use quatflux::io::{Format, read_all_for_fuzzing};
 
 fuzz_target!(|data: &[u8]| {
-    let _ = exercise(Format::Raw(quatflux::io::Dtype::F32), data);
+    let _ = read_all_for_fuzzing(Format::Raw(quatflux::io::Dtype::F32), data);
 });

@@ -1,0 +1,124 @@
+//! Files of rows of numbers, read in chunks and written atomically, so that an input far larger
+//! than memory streams through in bounded memory and an output is never half written.
+//!
+//! Formats, chosen by extension:
+//! - `.csv`: a header row, then one row of numbers per record (fields may be quoted);
+//! - `.npy`: NumPy's format, float32 or float64, C order (the header is parsed by `npyz`, checked,
+//!   and pickled object arrays are refused);
+//! - `.f32` / `.f64`: raw little-endian floats, no header: the shape comes from what the command
+//!   reads (3 values per vector, …) or from an explicit shape (`-1,K,4`).
+//!
+//! Rows are read as `f32` or `f64` ([`Element`]): straight into the caller's buffer when the file
+//! stores that type, else converted once.
+//!
+//! Every error is a [`FileError`] naming the file and, where it applies, the row and the column.
+//!
+//! Layout: `shape` (what a command expects, and how a file's shape fits it), `csv`, `npy`, `raw`
+//! (one file per format), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
+//! `fuzz` (the readers on arbitrary bytes).
+
+use std::path::{Path, PathBuf};
+
+mod csv;
+mod element;
+mod fuzz;
+mod npy;
+mod raw;
+mod shape;
+mod sink;
+mod source;
+
+pub use element::Element;
+#[doc(hidden)]
+pub use fuzz::read_all_for_fuzzing;
+/// The fuzz entry point's former name, kept for the fuzz targets' stable twin in the tests.
+#[doc(hidden)]
+pub use fuzz::read_all_for_fuzzing as exercise;
+pub use shape::Expect;
+pub use sink::{Sink, check_output};
+pub use source::Source;
+
+/// A file's storage precision.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dtype {
+    /// IEEE binary32.
+    F32,
+    /// IEEE binary64.
+    F64,
+}
+
+impl Dtype {
+    /// Bytes per value.
+    pub fn size(self) -> usize {
+        match self {
+            Dtype::F32 => 4,
+            Dtype::F64 => 8,
+        }
+    }
+}
+
+/// A file format, chosen by the file's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Comma-separated values with a header row.
+    Csv,
+    /// NumPy `.npy`.
+    Npy,
+    /// Raw little-endian floats (`.f32`, `.f64`).
+    Raw(Dtype),
+}
+
+impl Format {
+    /// The format of `path`, by its extension.
+    ///
+    /// # Errors
+    /// An extension that is none of `.csv`, `.npy`, `.f32`, `.f64`.
+    pub fn of(path: &Path) -> Result<Format, FileError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("csv") => Ok(Format::Csv),
+            Some("npy") => Ok(Format::Npy),
+            Some("f32") => Ok(Format::Raw(Dtype::F32)),
+            Some("f64") => Ok(Format::Raw(Dtype::F64)),
+            _ => Err(FileError::new(
+                path,
+                "unknown format: the file name must end in .csv, .npy, .f32 (raw little-endian \
+                 float32) or .f64",
+            )),
+        }
+    }
+}
+
+/// A file that cannot be read or written, with the place in it.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}: {}{msg}", path.display(), at.as_deref().map(|a| format!("{a}: ")).unwrap_or_default())]
+pub struct FileError {
+    /// The file.
+    pub path: PathBuf,
+    /// Where in it (`line 5 (data row 4), column gx`, `row 12`), when it applies.
+    pub at: Option<String>,
+    /// The 0-based data row, when it applies.
+    pub row: Option<u64>,
+    /// What is wrong.
+    pub msg: String,
+}
+
+impl FileError {
+    /// An error about the whole file.
+    pub fn new(path: &Path, msg: impl Into<String>) -> FileError {
+        FileError {
+            path: path.to_path_buf(),
+            at: None,
+            row: None,
+            msg: msg.into(),
+        }
+    }
+
+    /// An I/O failure on the whole file, `what` saying what was being done.
+    fn io(path: &Path, what: &str, e: std::io::Error) -> FileError {
+        FileError::new(path, format!("{what}: {e}"))
+    }
+}

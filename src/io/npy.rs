@@ -1,0 +1,199 @@
+//! NumPy `.npy` files: the header (parsed by `npyz`, checked, pickled arrays refused) and the
+//! header written before the rows of a new file.
+
+use std::io::Read;
+use std::path::Path;
+
+use super::raw::BinaryRows;
+use super::shape::{Expect, npy_rows, shape_tuple};
+use super::{Dtype, FileError};
+
+/// The largest NPY header read (NumPy writes about a hundred bytes; a corrupt length field must
+/// not make the reader allocate gigabytes).
+const MAX_NPY_HEADER: usize = 1 << 20;
+
+/// Reads the header of an NPY file of `len` bytes holding rows as `expect` says, and checks that
+/// the data fills the file exactly: the rows, their dims and their count.
+///
+/// # Errors
+/// A header that is corrupt, unsupported or does not fit `expect`; a file too short or too long
+/// for the shape it states.
+pub(super) fn open(
+    path: &Path,
+    mut reader: Box<dyn Read>,
+    len: u64,
+    expect: &Expect,
+) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
+    let err = |msg: String| FileError::new(path, msg);
+    let (dtype, big_endian, shape, start) = read_header(path, &mut reader, len)?;
+    let (rows, dims) = npy_rows(&shape, expect).ok_or_else(|| {
+        err(format!(
+            "shape {} does not fit {}: expected {}",
+            shape_tuple(&shape),
+            expect.what,
+            expect.shape_text()
+        ))
+    })?;
+    let width: usize = dims.iter().product();
+    let need = rows
+        .checked_mul(width as u64 * dtype.size() as u64)
+        .and_then(|b| b.checked_add(start))
+        .ok_or_else(|| err(format!("corrupt: shape {} overflows", shape_tuple(&shape))))?;
+    if len < need {
+        return Err(err(format!(
+            "truncated: the header says {rows} rows of {width} values ({need} bytes in all), but \
+             the file has {len} bytes"
+        )));
+    }
+    if len > need {
+        return Err(err(format!(
+            "corrupt: {} bytes past the end of the {rows} rows the header describes",
+            len - need
+        )));
+    }
+    let body = BinaryRows::new(reader, dtype, big_endian, start);
+    Ok((body, dims, rows))
+}
+
+/// Reads and checks an NPY header: the dtype, its byte order, the shape and where data begins.
+fn read_header(
+    path: &Path,
+    reader: &mut Box<dyn Read>,
+    len: u64,
+) -> Result<(Dtype, bool, Vec<u64>, u64), FileError> {
+    let err = |msg: String| FileError::new(path, msg);
+    if len == 0 {
+        return Err(err("empty: not an NPY file (0 bytes)".into()));
+    }
+    // The fixed prologue, checked here so that a corrupt length is refused before any allocation.
+    let mut head = [0u8; 12];
+    let got = read_up_to(reader, &mut head).map_err(|e| FileError::io(path, "cannot read", e))?;
+    if got < 6 || &head[..6] != b"\x93NUMPY" {
+        return Err(err("corrupt: not an NPY file (no \\x93NUMPY magic)".into()));
+    }
+    if got < 10 {
+        return Err(err("truncated: the NPY header ends early".into()));
+    }
+    let (major, minor) = (head[6], head[7]);
+    let (text_len, prologue) = match major {
+        1 => (u16::from_le_bytes([head[8], head[9]]) as usize, 10),
+        2 | 3 if got == 12 => (
+            u32::from_le_bytes([head[8], head[9], head[10], head[11]]) as usize,
+            12,
+        ),
+        2 | 3 => return Err(err("truncated: the NPY header ends early".into())),
+        _ => {
+            return Err(err(format!(
+                "unsupported NPY format version {major}.{minor} (1.0, 2.0 and 3.0 are read)"
+            )));
+        }
+    };
+    // The shortest valid dict is far longer than 16 bytes; a shorter one would also end before
+    // the 12 bytes read above.
+    if text_len < 16 {
+        return Err(err(format!("corrupt: an NPY header of {text_len} bytes")));
+    }
+    if text_len > MAX_NPY_HEADER {
+        return Err(err(format!(
+            "corrupt: an NPY header of {text_len} bytes (more than {MAX_NPY_HEADER})"
+        )));
+    }
+    let start = (prologue + text_len) as u64;
+    if start > len {
+        return Err(err(format!(
+            "truncated: the NPY header needs {start} bytes, the file has {len}"
+        )));
+    }
+    let mut all = head[..got].to_vec();
+    all.resize(prologue + text_len, 0);
+    reader
+        .read_exact(&mut all[got..])
+        .map_err(|e| err(format!("truncated: the NPY header ends early ({e})")))?;
+    let header = npyz::NpyHeader::from_reader(&all[..])
+        .map_err(|e| err(format!("corrupt NPY header: {e}")))?;
+    if header.uses_pickled_array() {
+        return Err(err(
+            "refused: a pickled object array (dtype object); save numbers as float32 or float64"
+                .into(),
+        ));
+    }
+    if header.order() == npyz::Order::Fortran {
+        return Err(err(
+            "unsupported: Fortran order; save in C order (numpy.ascontiguousarray)".into(),
+        ));
+    }
+    let descr = header.dtype().descr();
+    let (dtype, big_endian) = match descr.as_str() {
+        "'<f4'" | "<f4" => (Dtype::F32, false),
+        "'>f4'" | ">f4" => (Dtype::F32, true),
+        "'<f8'" | "<f8" => (Dtype::F64, false),
+        "'>f8'" | ">f8" => (Dtype::F64, true),
+        other => {
+            return Err(err(format!(
+                "unsupported dtype {other}: quatflux reads float32 and float64 arrays"
+            )));
+        }
+    };
+    Ok((dtype, big_endian, header.shape().to_vec(), start))
+}
+
+/// Fills `buf` from `reader` as far as the data goes; returns the bytes read (short only at the
+/// end of the data).
+fn read_up_to(reader: &mut dyn Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut got = 0;
+    while got < buf.len() {
+        match reader.read(&mut buf[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(got)
+}
+
+/// The NPY header of little-endian `dtype` rows of `dims`: the dict, padded with spaces and a
+/// newline to `total` bytes in all (a multiple of 64 when `None`). An unknown row count leaves
+/// room for the largest, so that the final header can be written over it at the same length.
+pub(super) fn header_text(
+    dtype: Dtype,
+    rows: Option<u64>,
+    dims: &[usize],
+    total: Option<usize>,
+) -> Vec<u8> {
+    let descr = match dtype {
+        Dtype::F32 => "<f4",
+        Dtype::F64 => "<f8",
+    };
+    // Unknown row count: room for the largest (20 digits), rewritten by finish.
+    let n = rows.map_or_else(|| "0".repeat(20), |n| n.to_string());
+    let mut shape = vec![n];
+    shape.extend(dims.iter().map(usize::to_string));
+    let mut dict = format!(
+        "{{'descr': '{descr}', 'fortran_order': False, 'shape': ({}), }}",
+        shape.join(", ")
+    );
+    let total = total.unwrap_or_else(|| (10 + dict.len() + 1).div_ceil(64) * 64);
+    while 10 + dict.len() + 1 < total {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((dict.len() as u16).to_le_bytes());
+    out.extend(dict.as_bytes());
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_is_padded_to_64_and_keeps_its_length() {
+        let open = header_text(Dtype::F32, None, &[3, 3], None);
+        assert_eq!(open.len() % 64, 0);
+        let done = header_text(Dtype::F32, Some(12), &[3, 3], Some(open.len()));
+        assert_eq!(done.len(), open.len());
+        assert!(String::from_utf8_lossy(&done).contains("'shape': (12, 3, 3)"));
+    }
+}

@@ -1,0 +1,192 @@
+//! Raw float files (`.f32`, `.f64`: little-endian, no header), and the reader of binary rows
+//! that NPY files share after their header.
+
+use std::fs::File;
+use std::io::{BufWriter, Read, Write};
+use std::path::Path;
+
+use super::shape::{Expect, join, raw_dims};
+use super::{Dtype, Element, FileError};
+
+/// Binary rows of one dtype and byte order from `start` on, read straight into the caller's
+/// buffer when it is of that dtype.
+pub(super) struct BinaryRows {
+    reader: Box<dyn Read>,
+    dtype: Dtype,
+    big_endian: bool,
+    start: u64,
+    /// The stored bytes of a chunk converted to another element type, reused across chunks.
+    bytes: Vec<u8>,
+}
+
+/// Checks a raw file of `len` bytes of `dtype` against `expect` and the explicit `shape`
+/// (rows first, -1 for as many as the file holds), which may be left out when `expect` fixes
+/// every dimension: the rows, their dims and their count.
+///
+/// # Errors
+/// A shape that does not fit `expect`, a missing shape that `expect` needs, a size that is not
+/// whole rows or not the stated row count.
+pub(super) fn open(
+    path: &Path,
+    reader: Box<dyn Read>,
+    len: u64,
+    dtype: Dtype,
+    expect: &Expect,
+    shape: Option<&[i64]>,
+) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
+    let err = |msg: String| FileError::new(path, msg);
+    let dims = match shape {
+        Some(shape) => raw_dims(shape, expect).ok_or_else(|| {
+            err(format!(
+                "the given shape {} does not fit {}: expected {}",
+                join(shape),
+                expect.what,
+                expect.shape_text()
+            ))
+        })?,
+        None => match expect.dims.iter().copied().collect::<Option<Vec<usize>>>() {
+            Some(d) => d,
+            // The command's flag is named because tests/cli_files.rs asserts it until the
+            // command adds its own context to this error.
+            None => {
+                let example: Vec<String> = expect
+                    .dims
+                    .iter()
+                    .map(|d| d.map_or("K".into(), |d| d.to_string()))
+                    .collect();
+                return Err(err(format!(
+                    "a raw file has no header: its shape must be given, rows first, e.g. -1,{} \
+                     for {} {} (--shape)",
+                    example.join(","),
+                    expect.what,
+                    expect.shape_text()
+                )));
+            }
+        },
+    };
+    let width: usize = dims.iter().product();
+    let row_bytes = (width * dtype.size()) as u64;
+    if width == 0 || len % row_bytes != 0 {
+        return Err(err(format!(
+            "truncated or not {} rows: {len} bytes is not a whole number of {row_bytes}-byte rows \
+             ({width} values of {} bytes)",
+            expect.what,
+            dtype.size()
+        )));
+    }
+    let rows = len / row_bytes;
+    if let Some(&n) = shape.and_then(|s| s.first())
+        && n >= 0
+        && n as u64 != rows
+    {
+        // As above: tests/cli_files.rs asserts the flag's name in this text.
+        return Err(err(format!(
+            "truncated or too long: --shape says {n} rows, the file holds {rows}"
+        )));
+    }
+    Ok((BinaryRows::new(reader, dtype, false, 0), dims, rows))
+}
+
+impl BinaryRows {
+    /// Rows of `dtype` from `start` on, big-endian or little-endian.
+    pub(super) fn new(reader: Box<dyn Read>, dtype: Dtype, big_endian: bool, start: u64) -> Self {
+        BinaryRows {
+            reader,
+            dtype,
+            big_endian,
+            start,
+            bytes: Vec::new(),
+        }
+    }
+
+    /// The stored precision.
+    pub(super) fn dtype(&self) -> Dtype {
+        self.dtype
+    }
+
+    /// The byte offset of data row `row` of `width` values.
+    pub(super) fn position(&self, row: u64, width: usize) -> u64 {
+        self.start + row * (width * self.dtype.size()) as u64
+    }
+
+    /// Reads the next `values` values into `out` (cleared first): straight into its memory when
+    /// `T` is the stored dtype (byte-swapped in place when the file's byte order is not the
+    /// host's), else converted once from the stored values; `row` names the first in errors.
+    ///
+    /// # Errors
+    /// A file that ends early or cannot be read.
+    pub(super) fn read_as<T: Element>(
+        &mut self,
+        path: &Path,
+        row: u64,
+        values: usize,
+        out: &mut Vec<T>,
+    ) -> Result<(), FileError> {
+        out.clear();
+        let fail = |e: std::io::Error| FileError {
+            path: path.to_path_buf(),
+            at: Some(format!("row {row}")),
+            row: Some(row),
+            msg: format!("truncated or unreadable: {e}"),
+        };
+        if self.dtype == T::DTYPE {
+            out.resize(values, T::zeroed());
+            if let Err(e) = self.reader.read_exact(bytemuck::cast_slice_mut(out)) {
+                out.clear();
+                return Err(fail(e));
+            }
+            if self.big_endian != cfg!(target_endian = "big") {
+                out.iter_mut().for_each(|x| *x = x.swap_bytes());
+            }
+            return Ok(());
+        }
+        self.bytes.resize(values * self.dtype.size(), 0);
+        self.reader.read_exact(&mut self.bytes).map_err(fail)?;
+        let bytes = &self.bytes;
+        match (self.dtype, self.big_endian) {
+            (Dtype::F32, false) => out.extend(
+                bytes
+                    .chunks_exact(4)
+                    .map(|b| T::from_f32(f32::from_le_bytes(b.try_into().unwrap()))),
+            ),
+            (Dtype::F32, true) => out.extend(
+                bytes
+                    .chunks_exact(4)
+                    .map(|b| T::from_f32(f32::from_be_bytes(b.try_into().unwrap()))),
+            ),
+            (Dtype::F64, false) => out.extend(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| T::from_f64(f64::from_le_bytes(b.try_into().unwrap()))),
+            ),
+            (Dtype::F64, true) => out.extend(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| T::from_f64(f64::from_be_bytes(b.try_into().unwrap()))),
+            ),
+        }
+        Ok(())
+    }
+}
+
+/// Writes `values` as little-endian `dtype`: straight from the slice when `T` is `dtype` on a
+/// little-endian host, else through `bytes` (the reused conversion buffer).
+///
+/// # Errors
+/// A write failure.
+pub(super) fn write_values<T: Element>(
+    out: &mut BufWriter<File>,
+    values: &[T],
+    dtype: Dtype,
+    bytes: &mut Vec<u8>,
+) -> std::io::Result<()> {
+    if dtype == T::DTYPE && cfg!(target_endian = "little") {
+        return out.write_all(bytemuck::cast_slice(values));
+    }
+    bytes.clear();
+    match dtype {
+        Dtype::F32 => bytes.extend(values.iter().flat_map(|x| x.to_f32().to_le_bytes())),
+        Dtype::F64 => bytes.extend(values.iter().flat_map(|x| x.to_f64().to_le_bytes())),
+    }
+    out.write_all(bytes)
+}

@@ -1,0 +1,217 @@
+//! [`Source`]: a table of rows read in chunks from a CSV, NPY or raw file.
+
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::{Path, PathBuf};
+
+use super::csv::CsvRows;
+use super::raw::BinaryRows;
+use super::shape::Expect;
+use super::{Dtype, Element, FileError, Format, csv, npy, raw};
+
+/// A table read in chunks of rows.
+pub struct Source {
+    path: PathBuf,
+    format: Format,
+    dims: Vec<usize>,
+    width: usize,
+    rows: Option<u64>,
+    header: Vec<String>,
+    next_row: u64,
+    len: u64,
+    rows_in: RowsIn,
+}
+
+/// Where the rows come from: CSV records, or binary values after an NPY header or from the
+/// start of a raw file.
+enum RowsIn {
+    Csv(CsvRows),
+    Binary(BinaryRows),
+}
+
+impl Source {
+    /// Opens `path` (format by extension) for rows as `expect` says; `shape` is the explicit
+    /// shape of a raw file (`[-1, 3]`, `[1000, 3]`; -1 for as many rows as the file holds).
+    ///
+    /// # Errors
+    /// A missing or unreadable file, an unknown extension, a header or shape that does not fit.
+    pub fn open(path: &Path, expect: &Expect, shape: Option<&[i64]>) -> Result<Source, FileError> {
+        let format = Format::of(path)?;
+        let file = File::open(path).map_err(|e| FileError::io(path, "cannot open", e))?;
+        let len = file
+            .metadata()
+            .map_err(|e| FileError::io(path, "cannot read", e))?
+            .len();
+        let reader: Box<dyn Read> = Box::new(BufReader::with_capacity(1 << 20, file));
+        Source::from_reader(path, reader, len, format, expect, shape)
+    }
+
+    /// Reads a table of `format` from any reader of `len` bytes (`path` names it in messages).
+    ///
+    /// # Errors
+    /// As [`Source::open`].
+    pub fn from_reader(
+        path: &Path,
+        reader: Box<dyn Read>,
+        len: u64,
+        format: Format,
+        expect: &Expect,
+        shape: Option<&[i64]>,
+    ) -> Result<Source, FileError> {
+        let (rows_in, header, dims, rows) = match format {
+            Format::Csv => {
+                let (body, header, dims) = csv::open(path, reader, expect, shape)?;
+                (RowsIn::Csv(body), Some(header), dims, None)
+            }
+            Format::Npy => {
+                let (body, dims, rows) = npy::open(path, reader, len, expect)?;
+                (RowsIn::Binary(body), None, dims, Some(rows))
+            }
+            Format::Raw(dtype) => {
+                let (body, dims, rows) = raw::open(path, reader, len, dtype, expect, shape)?;
+                (RowsIn::Binary(body), None, dims, Some(rows))
+            }
+        };
+        let width = dims.iter().product();
+        let header = header.unwrap_or_else(|| (0..width).map(|i| format!("column {i}")).collect());
+        Ok(Source {
+            path: path.to_path_buf(),
+            format,
+            dims,
+            width,
+            rows,
+            header,
+            next_row: 0,
+            len,
+            rows_in,
+        })
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its format.
+    pub fn format(&self) -> Format {
+        self.format
+    }
+
+    /// The storage precision of an NPY or raw file; `None` for CSV.
+    pub fn dtype(&self) -> Option<Dtype> {
+        match &self.rows_in {
+            RowsIn::Csv(_) => None,
+            RowsIn::Binary(b) => Some(b.dtype()),
+        }
+    }
+
+    /// The shape of one row (the free dimension resolved).
+    pub fn dims(&self) -> &[usize] {
+        &self.dims
+    }
+
+    /// Values per row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// The number of rows, when the file says it up front (NPY, raw).
+    pub fn rows(&self) -> Option<u64> {
+        self.rows
+    }
+
+    /// The column names (a CSV header, or `column i`).
+    pub fn header(&self) -> &[String] {
+        &self.header
+    }
+
+    /// Rows read so far.
+    pub fn rows_read(&self) -> u64 {
+        self.next_row
+    }
+
+    /// The file's size in bytes.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether the file is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Bytes consumed so far (for progress).
+    pub fn position(&self) -> u64 {
+        match &self.rows_in {
+            RowsIn::Csv(c) => c.position(),
+            RowsIn::Binary(b) => b.position(self.next_row, self.width),
+        }
+    }
+
+    /// Where data row `row` (0-based) and column `column` are, in words.
+    pub fn at(&self, row: u64, column: Option<usize>) -> String {
+        let col = column
+            .and_then(|c| self.header.get(c))
+            .map(|c| format!(", column {c}"))
+            .unwrap_or_default();
+        match self.format {
+            Format::Csv => format!("line {} (data row {}){col}", row + 2, row + 1),
+            _ => format!("row {row}{col}"),
+        }
+    }
+
+    /// An error at data row `row`.
+    pub fn error_at(&self, row: u64, column: Option<usize>, msg: impl Into<String>) -> FileError {
+        FileError {
+            path: self.path.clone(),
+            at: Some(self.at(row, column)),
+            row: Some(row),
+            msg: msg.into(),
+        }
+    }
+
+    /// Reads up to `max_rows` rows into `out` as `f64` (see [`Source::read_as`]).
+    ///
+    /// # Errors
+    /// As [`Source::read_as`].
+    pub fn read(&mut self, max_rows: usize, out: &mut Vec<f64>) -> Result<usize, FileError> {
+        self.read_as(max_rows, out)
+    }
+
+    /// Reads up to `max_rows` rows into `out` (cleared first, its capacity kept; `width` values
+    /// per row) as `T`; returns the number of rows read, 0 at the end. Binary values of `T`'s
+    /// dtype are read straight into `out`, others converted once; CSV fields are parsed
+    /// straight into `T`.
+    ///
+    /// # Errors
+    /// A non-numeric CSV field, a ragged row, malformed CSV, a read failure.
+    pub fn read_as<T: Element>(
+        &mut self,
+        max_rows: usize,
+        out: &mut Vec<T>,
+    ) -> Result<usize, FileError> {
+        out.clear();
+        let first = self.next_row;
+        let rows = match &mut self.rows_in {
+            RowsIn::Csv(c) => c.read_as(&self.path, &self.header, first, max_rows, out)?,
+            RowsIn::Binary(b) => {
+                let left = self.rows.unwrap_or(0) - first;
+                let rows = (max_rows as u64).min(left) as usize;
+                b.read_as(&self.path, first, rows * self.width, out)?;
+                rows
+            }
+        };
+        self.next_row += rows as u64;
+        Ok(rows)
+    }
+
+    /// Counts the rows left without keeping them (to name both lengths when two inputs differ).
+    ///
+    /// # Errors
+    /// As [`Source::read`].
+    pub fn count_rest(&mut self) -> Result<u64, FileError> {
+        let mut buf = Vec::new();
+        while self.read(1 << 16, &mut buf)? > 0 {}
+        Ok(self.next_row)
+    }
+}
