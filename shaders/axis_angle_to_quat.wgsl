@@ -1,4 +1,4 @@
-// axis_angle_to_quat: unit quaternions of rows (ux, uy, uz, angle) (seed eq. 21); the axis need
+// axis_angle_to_quat: unit quaternions of rows (ux, uy, uz, angle), (sin(θ/2)·u/|u|, cos(θ/2)); the axis need
 // not be unit; a zero axis is allowed only with a zero angle. params.s0 = 1 or π/180.
 // Dispatch: one thread per row, workgroups of 256, grid-stride loop. Bindings (0, 4 in common.wgsl):
 //   1  axis_angle  read        array<vec4<f32>>

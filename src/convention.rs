@@ -18,7 +18,7 @@ pub enum QuatOrder {
     /// Vector part first, scalar last: x, y, z, w (glam, scipy). The default.
     #[default]
     Xyzw,
-    /// Scalar first: w, x, y, z (the seed's q0 + q1·i + q2·j + q3·k).
+    /// Scalar first: w, x, y, z (`q0 + q1·i + q2·j + q3·k`).
     Wxyz,
 }
 
@@ -66,7 +66,7 @@ pub type Axis = usize;
 /// One of the 24 Euler/Tait–Bryan sequences, named as scipy names them.
 ///
 /// Uppercase letters are intrinsic (each rotation about an axis moved by the previous ones):
-/// `"ZYX"` is the seed's yaw–pitch–roll z-y'-x''. Lowercase letters are extrinsic (fixed axes):
+/// `"ZYX"` is yaw–pitch–roll z-y'-x''. Lowercase letters are extrinsic (fixed axes):
 /// `"xyz"` rotates about x, then the fixed y, then the fixed z. Intrinsic `"ZYX"`(a, b, c) is the
 /// same rotation as extrinsic `"xyz"`(c, b, a).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -216,7 +216,7 @@ impl Gpu {
         self.rotate_all_impl(quat, vectors, out, true)
     }
 
-    /// Change of basis B → B_R (seed eq. 16, 32): `orientation[i]` is r_BR→B.
+    /// Change of basis B → B_R, `v_BR = r* ⊗ v_B ⊗ r`: `orientation[i]` is r_BR→B.
     ///
     /// # Errors
     /// As [`Gpu::rotate_each`].
@@ -229,7 +229,7 @@ impl Gpu {
         self.rotate_each_inverse(orientation, v_fixed, out)
     }
 
-    /// Change of basis B_R → B (seed eq. 16, 32): `orientation[i]` is r_BR→B.
+    /// Change of basis B_R → B, `v_B = r ⊗ v_BR ⊗ r*`: `orientation[i]` is r_BR→B.
     ///
     /// # Errors
     /// As [`Gpu::rotate_each`].

@@ -1,5 +1,5 @@
-//! IMU reprocessing (seed §4): every sample brought from the sensor frame B_R into the earth
-//! frame B (seed eq. 32 with eq. 23) before the acceleration is integrated twice — integrating in
+//! IMU reprocessing: every sample brought from the sensor frame B_R into the earth frame B
+//! (`v_B = r ⊗ v_BR ⊗ r*`, r the sensor's orientation) before the acceleration is integrated twice — integrating in
 //! the sensor frame is "a small catastrophe".
 //!
 //! For sample k: the orientation q_k (given, or integrated from the gyro: `q_k = q_{k−1} ⊗ dq_k`),

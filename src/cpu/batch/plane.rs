@@ -1,4 +1,4 @@
-//! Rotation in the plane (seed §2): by a matrix and by a complex number.
+//! Rotation in the plane: by a matrix and by a complex number.
 
 use rayon::prelude::*;
 
@@ -6,7 +6,7 @@ use super::check::check_real;
 use super::{Mat2, Real, Vec2};
 use crate::error::{Result, check_len};
 
-/// Rotates 2D vectors by `angle` (counter-clockwise) with the matrix `R(φ)` (seed eq. 1).
+/// Rotates 2D vectors by `angle` (counter-clockwise) with the matrix `R(φ) = [[cos φ, −sin φ], [sin φ, cos φ]]`.
 ///
 /// # Errors
 /// Mismatched lengths; a non-finite angle.
@@ -21,7 +21,7 @@ pub fn rotate_2d_matrix(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Resu
 }
 
 /// Rotates 2D vectors, read as complex numbers x + j·y, by multiplying them with `e^{jφ}`
-/// (seed eq. 7).
+/// (`x′ + j·y′ = e^{jφ}·(x + j·y)`).
 ///
 /// # Errors
 /// Mismatched lengths; a non-finite angle.

@@ -31,7 +31,7 @@ pub(super) fn renormalize(q: Quat) -> Quat {
 
 /// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
 ///
-/// Not renormalized: the product of the seed's `(1 − 2i + j + 2k) ⊗ (1 + i − 2j + k)` is
+/// Not renormalized: `(1 − 2i + j + 2k) ⊗ (1 + i − 2j + k)` is
 /// exactly `3 + 4i + 3j + 6k`.
 ///
 /// # Errors

@@ -111,7 +111,7 @@ pub fn rotate_all_inverse(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> Res
     rotate_all_impl(quat_to_matrix_row(quat).transpose(), vectors, out)
 }
 
-/// Change of basis B → B_R (seed eq. 16 and 32): coordinates in the rotated frame of vectors
+/// Change of basis B → B_R, `v_BR = r* ⊗ v_B ⊗ r`: coordinates in the rotated frame of vectors
 /// given in the fixed frame, where `orientation[i]` is r_BR→B (B_R's orientation in B).
 ///
 /// # Errors
@@ -120,7 +120,7 @@ pub fn to_rotated_basis(orientation: &[Quat], v_fixed: &[Vec3], out: &mut [Vec3]
     rotate_each_inverse(orientation, v_fixed, out)
 }
 
-/// Change of basis B_R → B (seed eq. 16 and 32): coordinates in the fixed frame of vectors given
+/// Change of basis B_R → B, `v_B = r ⊗ v_BR ⊗ r*`: coordinates in the fixed frame of vectors given
 /// in the rotated frame, where `orientation[i]` is r_BR→B. This is what brings an IMU's sensor
 /// readings into the earth frame.
 ///

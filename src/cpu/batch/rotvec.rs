@@ -88,7 +88,7 @@ pub fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> 
     )
 }
 
-/// Converts axis–angle rows `(ux, uy, uz, angle)` to unit quaternions (seed eq. 21); the axis
+/// Converts axis–angle rows `(ux, uy, uz, angle)` to unit quaternions `(sin(θ/2)·u/|u|, cos(θ/2))`; the axis
 /// need not be unit. A zero axis is allowed only with a zero angle (the identity).
 ///
 /// # Errors
