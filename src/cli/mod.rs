@@ -1,13 +1,37 @@
 //! The `quatflux` command: options parsed once by clap, then one handler per subcommand.
 
 mod bench;
-mod commands;
+mod chain;
+mod compose;
+mod context;
+mod convert;
+mod engine_shim;
+mod imu;
+mod info;
+mod integrate;
+mod rotate;
+mod stream;
+mod values;
 
-use std::path::PathBuf;
+use std::cell::OnceCell;
+use std::process::ExitCode;
+use std::sync::atomic::Ordering;
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use anyhow::{Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
 
-pub use commands::{Interrupted, run};
+use bench::BenchArgs;
+use chain::ChainArgs;
+use compose::ComposeArgs;
+use context::{Ctx, INTERRUPTED};
+use convert::ConvertArgs;
+use imu::ImuArgs;
+use integrate::IntegrateArgs;
+use quatflux::QuatOrder;
+use rotate::RotateArgs;
+use values::parse_shape;
+
+pub use context::Interrupted;
 
 /// Batch quaternion rotations, chaining, orientation integration, IMU reprocessing and conversions
 /// on CSV, NPY and raw float files, streamed in chunks.
@@ -70,15 +94,6 @@ pub enum Precision {
     F64,
 }
 
-/// Frame of integration increments.
-#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FrameArg {
-    /// q_k = q_{k−1} ⊗ dq_k (rates measured by the moving sensor).
-    Body,
-    /// q_k = dq_k ⊗ q_{k−1} (rates expressed in the fixed frame).
-    World,
-}
-
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Rotate vectors: out[i] = q[i] ⊗ v[i] ⊗ q[i]* (or one quaternion for all vectors).
@@ -132,180 +147,50 @@ pub enum Command {
     Info,
 }
 
-#[derive(Args, Debug)]
-pub struct RotateArgs {
-    /// Quaternions: N rows, or one row applied to every vector.
-    #[arg(long)]
-    pub quats: PathBuf,
-    /// Vectors, x,y,z rows.
-    #[arg(long)]
-    pub vectors: PathBuf,
-    /// Output CSV (written atomically; never one of the inputs).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Apply the inverse rotations (q* ⊗ v ⊗ q).
-    #[arg(long)]
-    pub inverse: bool,
-}
-
-#[derive(Args, Debug)]
-pub struct ComposeArgs {
-    /// Left factors (applied second).
-    #[arg(long)]
-    pub left: PathBuf,
-    /// Right factors (applied first).
-    #[arg(long)]
-    pub right: PathBuf,
-    /// Output CSV.
-    #[arg(long)]
-    pub out: PathBuf,
-}
-
-#[derive(Args, Debug)]
-pub struct ChainArgs {
-    /// Rows of K quaternions, 4·K columns.
-    #[arg(long)]
-    pub quats: PathBuf,
-    /// Output CSV.
-    #[arg(long)]
-    pub out: PathBuf,
-}
-
-#[derive(Args, Debug)]
-pub struct IntegrateArgs {
-    /// Angular rates, gx,gy,gz rows in rad/s.
-    #[arg(long)]
-    pub gyro: PathBuf,
-    /// Sample period in seconds.
-    #[arg(long)]
-    pub dt: f64,
-    /// Output CSV of orientations.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Frame of the rates.
-    #[arg(long, value_enum, default_value_t = FrameArg::Body)]
-    pub frame: FrameArg,
-    /// Initial orientation q_{−1} as x,y,z,w (w,x,y,z with --scalar-first).
-    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
-    pub initial: String,
-}
-
-/// Where the IMU orientation comes from.
-#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum OrientationArg {
-    /// Integrate the gyroscope from --initial.
-    Gyro,
-    /// Read qx,qy,qz,qw columns of the log, or --quats.
-    Given,
-    /// Madgwick's filter: gyro + accelerometer (+ magnetometer for heading), gain --beta.
-    Madgwick,
-    /// Mahony's complementary filter: gains --kp, --ki.
-    Mahony,
-}
-
-/// The earth frame of the results.
-#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EarthFrameArg {
-    /// East, north, up.
-    Enu,
-    /// North, west, up.
-    Nwu,
-    /// North, east, down.
-    Ned,
-}
-
-#[derive(Args, Debug)]
-pub struct ImuArgs {
-    /// One CSV log holding all the sensor columns (see below).
-    #[arg(long, conflicts_with_all = ["gyro", "accel", "mag"])]
-    pub input: Option<PathBuf>,
-    /// Gyroscope CSV, gx,gy,gz rows (rad/s).
-    #[arg(long)]
-    pub gyro: Option<PathBuf>,
-    /// Accelerometer CSV, ax,ay,az rows (m/s², specific force).
-    #[arg(long)]
-    pub accel: Option<PathBuf>,
-    /// Magnetometer CSV, mx,my,mz rows.
-    #[arg(long)]
-    pub mag: Option<PathBuf>,
-    /// Orientations CSV (qx,qy,qz,qw rows) for --orientation given without --input.
-    #[arg(long)]
-    pub quats: Option<PathBuf>,
-    /// Sample period, seconds (default: from the log's t column).
-    #[arg(long)]
-    pub dt: Option<f64>,
-    /// Output CSV.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Where the orientation comes from.
-    #[arg(long, value_enum, default_value_t = OrientationArg::Gyro)]
-    pub orientation: OrientationArg,
-    /// Orientation before sample 0, x,y,z,w (w,x,y,z with --scalar-first).
-    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
-    pub initial: String,
-    /// Velocity at sample 0, x,y,z (m/s, earth frame).
-    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
-    pub v0: String,
-    /// Position at sample 0, x,y,z (m, earth frame).
-    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
-    pub p0: String,
-    /// Gravity, m/s².
-    #[arg(long, default_value_t = 9.80665)]
-    pub gravity: f64,
-    /// Earth frame of the results.
-    #[arg(long, value_enum, default_value_t = EarthFrameArg::Enu)]
-    pub frame: EarthFrameArg,
-    /// Madgwick's gain β, rad/s (--orientation madgwick).
-    #[arg(long, default_value_t = 0.1)]
-    pub beta: f64,
-    /// Mahony's proportional gain (--orientation mahony).
-    #[arg(long, default_value_t = 0.5)]
-    pub kp: f64,
-    /// Mahony's integral gain, which estimates the gyro bias (--orientation mahony).
-    #[arg(long, default_value_t = 0.0)]
-    pub ki: f64,
-    /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
-    #[arg(long, default_value = "")]
-    pub columns: String,
-}
-
-#[derive(Args, Debug)]
-pub struct BenchArgs {
-    /// Operations, comma-separated, or `all`.
-    #[arg(long, default_value = "all")]
-    pub ops: String,
-    /// Backends, comma-separated: cpu, gpu (GPU rows are skipped, with a message, without an adapter).
-    #[arg(long, default_value = "cpu,gpu")]
-    pub backends: String,
-    /// Row counts, comma-separated.
-    #[arg(long, default_value = "1024,65536,1048576,4194304")]
-    pub sizes: String,
-    /// Timed runs per measurement (the median is reported).
-    #[arg(long, default_value_t = 5)]
-    pub reps: usize,
-    /// Write the records as JSON to this file.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Draw throughput against size (SVG) to this file.
-    #[arg(long)]
-    pub plot: Option<PathBuf>,
-}
-
-#[derive(Args, Debug)]
-pub struct ConvertArgs {
-    /// Input form: quat | matrix | rotvec | axis-angle | euler:SEQ.
-    #[arg(long)]
-    pub from: String,
-    /// Output form: quat | matrix | rotvec | axis-angle | euler:SEQ.
-    #[arg(long)]
-    pub to: String,
-    /// Input CSV.
-    #[arg(long)]
-    pub input: PathBuf,
-    /// Output CSV.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Angles (Euler, rotation vector length, axis–angle angle) in degrees instead of radians.
-    #[arg(long)]
-    pub degrees: bool,
+/// Parses the command line, runs it, and turns an error into a message and exit status 1
+/// (130 when interrupted).
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    let backend = match cli.backend {
+        BackendArg::Auto => quatflux::Backend::Auto,
+        BackendArg::Gpu => quatflux::Backend::Gpu,
+        BackendArg::Cpu => quatflux::Backend::Cpu,
+    };
+    if cli.chunk_rows == 0 {
+        bail!("--chunk-rows must be at least 1");
+    }
+    let shape = cli.shape.as_deref().map(parse_shape).transpose()?;
+    let ctx = Ctx {
+        order: if cli.scalar_first {
+            QuatOrder::Wxyz
+        } else {
+            QuatOrder::Xyzw
+        },
+        precision: cli.precision,
+        backend,
+        quiet: cli.quiet,
+        chunk: cli.chunk_rows,
+        on_invalid: cli.on_invalid,
+        shape,
+        engine: OnceCell::new(),
+    };
+    if !matches!(cli.command, Command::Info | Command::Bench(_)) {
+        // The first Ctrl-C stops at the next chunk (the temporary output is removed); a second
+        // one ends the process at once.
+        let _ = ctrlc::set_handler(|| {
+            if INTERRUPTED.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    match cli.command {
+        Command::Rotate(a) => rotate::rotate(&ctx, a)?,
+        Command::Compose(a) => compose::compose(&ctx, a)?,
+        Command::Chain(a) => chain::chain(&ctx, a)?,
+        Command::Integrate(a) => integrate::integrate(&ctx, a)?,
+        Command::Imu(a) => imu::imu(&ctx, a)?,
+        Command::Bench(a) => bench::bench(&a)?,
+        Command::Convert(a) => convert::convert(&ctx, a)?,
+        Command::Info => info::info(),
+    }
+    Ok(ExitCode::SUCCESS)
 }

@@ -1,0 +1,286 @@
+//! `quatflux bench`: the CPU and GPU engines side by side in one process, with the ceilings they
+//! are measured against (host copy bandwidth; on a GPU, device copy bandwidth and the host↔device
+//! transfer rate) measured by the same run. Inputs from a fixed-seed RNG, a warm-up before
+//! timing, the median of several runs, and every timed result checked against an f64 reference.
+
+mod ops;
+mod plot;
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use ops::{OPS, inputs, max_diff, op};
+use plot::plot;
+use quatflux::gpu::Gpu;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Operations, comma-separated, or `all`.
+    #[arg(long, default_value = "all")]
+    pub ops: String,
+    /// Backends, comma-separated: cpu, gpu (GPU rows are skipped, with a message, without an adapter).
+    #[arg(long, default_value = "cpu,gpu")]
+    pub backends: String,
+    /// Row counts, comma-separated.
+    #[arg(long, default_value = "1024,65536,1048576,4194304")]
+    pub sizes: String,
+    /// Timed runs per measurement (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+    /// Write the records as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Draw throughput against size (SVG) to this file.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+}
+
+/// One operation × backend × size.
+#[derive(Serialize, Debug)]
+pub struct Record {
+    pub op: String,
+    pub backend: String,
+    pub adapter: String,
+    pub n: usize,
+    pub median_s: f64,
+    pub elements_per_s: f64,
+    pub bytes_per_element: usize,
+    pub gb_per_s: f64,
+    pub copy_gb_per_s: f64,
+    /// What `fraction_of_ceiling` divides by: host copy bandwidth (CPU rows) or the host↔device
+    /// transfer rate (GPU rows, which move every byte across).
+    pub ceiling: &'static str,
+    pub fraction_of_ceiling: f64,
+    pub upload_s: Option<f64>,
+    pub kernel_s: Option<f64>,
+    pub readback_s: Option<f64>,
+    pub device_copy_gb_per_s: Option<f64>,
+    pub transfer_gb_per_s: Option<f64>,
+}
+
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|m| m.trim().to_string())
+        })
+        .unwrap_or_else(|| std::env::consts::ARCH.to_string())
+}
+
+/// Host copy bandwidth: a parallel memcpy of 256 MiB on all cores, bytes read + written.
+fn host_copy_gb_per_s() -> f64 {
+    let bytes = 256 << 20;
+    let src = vec![0x5au8; bytes];
+    let mut dst = vec![0u8; bytes];
+    let chunk = bytes.div_ceil(rayon::current_num_threads() * 4);
+    let mut best = f64::MAX;
+    for _ in 0..5 {
+        let t = Instant::now();
+        dst.par_chunks_mut(chunk)
+            .zip(src.par_chunks(chunk))
+            .for_each(|(d, s)| d.copy_from_slice(s));
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    std::hint::black_box(&dst);
+    2.0 * bytes as f64 / best / 1e9
+}
+
+fn median(mut xs: Vec<f64>) -> f64 {
+    xs.sort_by(|a, b| a.total_cmp(b));
+    xs[xs.len() / 2]
+}
+
+pub fn bench(args: &BenchArgs) -> Result<()> {
+    let ops: Vec<&str> = if args.ops == "all" {
+        OPS.to_vec()
+    } else {
+        args.ops.split(',').map(str::trim).collect()
+    };
+    let sizes: Vec<usize> = args
+        .sizes
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<usize>()
+                .with_context(|| format!("--sizes: {s:?} is not a row count"))
+        })
+        .collect::<Result<_>>()?;
+    if sizes.iter().any(|&n| n < 4) {
+        bail!("--sizes: every size must be at least 4");
+    }
+    let backends: Vec<&str> = args.backends.split(',').map(str::trim).collect();
+    if let Some(b) = backends.iter().find(|b| !matches!(**b, "cpu" | "gpu")) {
+        bail!("--backends: {b:?} is not cpu or gpu");
+    }
+    let cpu_name = format!("{} ({} threads)", cpu_model(), rayon::current_num_threads());
+    let copy = host_copy_gb_per_s();
+    println!("host: {cpu_name}; copy bandwidth {copy:.2} GB/s (read + written)");
+    let gpu = if backends.contains(&"gpu") {
+        match Gpu::new(Default::default()) {
+            Ok(g) => Some(g),
+            Err(e) => {
+                eprintln!("quatflux: bench: GPU rows SKIPPED: {e}");
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let ceilings = match &gpu {
+        Some(g) => {
+            let device_copy = g.measure_device_copy(128 << 20, 10)?;
+            let transfer = g.measure_transfer(64 << 20, 5)?;
+            println!(
+                "GPU: {}; device copy {:.2} GB/s, host<->device transfer {:.2} GB/s",
+                g.adapter(),
+                device_copy.gb_per_s(),
+                transfer.gb_per_s()
+            );
+            Some((device_copy.gb_per_s(), transfer.gb_per_s()))
+        }
+        None => None,
+    };
+    println!(
+        "\n{:<15} {:>9} {:<4} {:>11} {:>12} {:>9} {:>9}  check",
+        "op", "n", "on", "median", "elements/s", "GB/s", "ceiling"
+    );
+    let mut records = Vec::new();
+    for &n in &sizes {
+        let x = inputs(n);
+        for &name in &ops {
+            let op = op(name, &x)?;
+            for &backend in &backends {
+                let device = match backend {
+                    "gpu" => match &gpu {
+                        Some(g) => Some(g),
+                        None => continue,
+                    },
+                    _ => None,
+                };
+                let check = |out: &[f32]| -> Result<f64> {
+                    let err = max_diff(out, &op.reference, op.quats);
+                    if err.is_nan() || err > op.tolerance {
+                        bail!(
+                            "{name} on {backend} at n = {n}: the result is off by {err:e} (bound {:e}): a wrong fast answer is not a result",
+                            op.tolerance
+                        );
+                    }
+                    Ok(err)
+                };
+                (op.run)(device)?; // warm-up, checked too
+                check(&(op.output)())?;
+                let mut times = Vec::with_capacity(args.reps);
+                let mut worst = 0.0f64;
+                for _ in 0..args.reps.max(1) {
+                    let t = Instant::now();
+                    (op.run)(device)?;
+                    times.push(t.elapsed().as_secs_f64());
+                    worst = worst.max(check(&(op.output)())?);
+                }
+                let median_s = median(times);
+                let bytes = op.bytes.0 + op.bytes.1;
+                let gb = (n * bytes) as f64 / median_s / 1e9;
+                let (ceiling, ceiling_gb) = match (backend, ceilings) {
+                    ("gpu", Some((_, transfer))) => ("host<->device transfer", transfer),
+                    _ => ("host copy", copy),
+                };
+                // The GPU time split, each part measured alone in this run: the upload of the
+                // inputs, the kernel with its data resident (elementwise kernels), the readback.
+                let (upload_s, kernel_s, readback_s) = match device {
+                    Some(g) => {
+                        // The multi-pass ones resident too (at most one chunk, scaled to n rows).
+                        let scaled = |m: quatflux::gpu::Measured, row_bytes: u64| {
+                            m.seconds * n as f64 / (m.bytes / row_bytes).max(1) as f64
+                        };
+                        let kernel = match (op.kernel, name) {
+                            (Some((kernel, k)), _) => {
+                                Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds)
+                            }
+                            (None, "integrate") => {
+                                Some(scaled(g.measure_scan_resident(n, 10)?, 40))
+                            }
+                            (None, "imu") => {
+                                Some(scaled(g.measure_imu_resident(n, false, 10)?, 76))
+                            }
+                            (None, _) => None,
+                        };
+                        let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
+                        let down = g.measure_readback((n * op.bytes.1) as u64, 3)?.seconds;
+                        (Some(up), kernel, Some(down))
+                    }
+                    None => (None, None, None),
+                };
+                let record = Record {
+                    op: name.to_string(),
+                    backend: backend.to_string(),
+                    adapter: device.map_or(cpu_name.clone(), |g| g.adapter().to_string()),
+                    n,
+                    median_s,
+                    elements_per_s: n as f64 / median_s,
+                    bytes_per_element: bytes,
+                    gb_per_s: gb,
+                    copy_gb_per_s: copy,
+                    ceiling,
+                    fraction_of_ceiling: gb / ceiling_gb,
+                    upload_s,
+                    kernel_s,
+                    readback_s,
+                    device_copy_gb_per_s: device.and(ceilings.map(|c| c.0)),
+                    transfer_gb_per_s: device.and(ceilings.map(|c| c.1)),
+                };
+                println!(
+                    "{:<15} {:>9} {:<4} {:>9.3}ms {:>12.3e} {:>9.2} {:>8.0}%  max err {worst:.1e}{}",
+                    name,
+                    n,
+                    backend,
+                    median_s * 1e3,
+                    record.elements_per_s,
+                    gb,
+                    100.0 * record.fraction_of_ceiling,
+                    match (upload_s, readback_s) {
+                        (Some(u), Some(r)) => format!(
+                            "; upload {:.3} ms, kernel {}, readback {:.3} ms",
+                            u * 1e3,
+                            kernel_s.map_or("n/a".to_string(), |k| format!("{:.3} ms", k * 1e3)),
+                            r * 1e3
+                        ),
+                        _ => String::new(),
+                    }
+                );
+                records.push(record);
+            }
+        }
+    }
+    if let Some(path) = &args.plot {
+        let hardware = match &gpu {
+            Some(g) => format!(
+                "{cpu_name}; {} ({:?})",
+                g.adapter().name,
+                g.adapter().backend
+            ),
+            None => cpu_name.clone(),
+        };
+        plot(
+            path,
+            &records,
+            &format!("quatflux bench — {hardware}"),
+            copy,
+            ceilings,
+        )?;
+        println!("plotted to {}", path.display());
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_string_pretty(&records)?;
+        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+        println!("\nwrote {} records to {}", records.len(), path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,355 @@
+//! The operations `quatflux bench` times: their inputs, f64 references and timed runs.
+
+use anyhow::{Result, bail};
+use glam::{DMat3, DQuat, DVec3, Mat3, Quat, Vec3};
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{RngExt, SeedableRng};
+use rand_distr::StandardNormal;
+
+use quatflux::cpu::{f32 as c32, f64 as c64};
+use quatflux::gpu::{Gpu, Kernel};
+use quatflux::imu::{ImuConfig, Orientation};
+use quatflux::{AngleUnit, EulerSeq, Frame};
+
+pub const OPS: &[&str] = &[
+    "rotate_each",
+    "rotate_all",
+    "compose_each",
+    "chain",
+    "euler_to_quat",
+    "quat_to_matrix",
+    "integrate",
+    "imu",
+];
+
+/// The inputs of every operation at one size, drawn once from a fixed seed.
+pub struct Inputs {
+    q: Vec<Quat>,
+    q64: Vec<DQuat>,
+    b: Vec<Quat>,
+    b64: Vec<DQuat>,
+    v: Vec<Vec3>,
+    v64: Vec<DVec3>,
+    /// Small rates for integration (rad/s).
+    w: Vec<Vec3>,
+    w64: Vec<DVec3>,
+}
+
+pub fn inputs(n: usize) -> Inputs {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(n as u64 ^ 0x9e37_79b9);
+    let mut g = || rng.sample::<f64, _>(StandardNormal);
+    let q64: Vec<DQuat> = (0..n)
+        .map(|_| DQuat::from_xyzw(g(), g(), g(), g()).normalize())
+        .collect();
+    let b64: Vec<DQuat> = (0..n)
+        .map(|_| DQuat::from_xyzw(g(), g(), g(), g()).normalize())
+        .collect();
+    let v64: Vec<DVec3> = (0..n).map(|_| DVec3::new(g(), g(), g())).collect();
+    let w64: Vec<DVec3> = (0..n).map(|_| DVec3::new(g(), g(), g()) * 0.5).collect();
+    Inputs {
+        q: q64.iter().map(|x| x.as_quat()).collect(),
+        b: b64.iter().map(|x| x.as_quat()).collect(),
+        v: v64.iter().map(|x| x.as_vec3()).collect(),
+        w: w64.iter().map(|x| x.as_vec3()).collect(),
+        q64,
+        b64,
+        v64,
+        w64,
+    }
+}
+
+/// Largest difference between two flat outputs (quaternions compared up to sign).
+pub fn max_diff(got: &[f32], want: &[f64], quats: bool) -> f64 {
+    if quats {
+        got.chunks(4)
+            .zip(want.chunks(4))
+            .map(|(g, w)| {
+                let plus = g
+                    .iter()
+                    .zip(w)
+                    .map(|(a, b)| (*a as f64 - b).abs())
+                    .fold(0.0, f64::max);
+                let minus = g
+                    .iter()
+                    .zip(w)
+                    .map(|(a, b)| (*a as f64 + b).abs())
+                    .fold(0.0, f64::max);
+                plus.min(minus)
+            })
+            .fold(0.0, f64::max)
+    } else {
+        got.iter()
+            .zip(want)
+            .map(|(a, b)| (*a as f64 - b).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// One operation: its bytes per element, the f64 reference (flat), a run on a backend into an
+/// output allocated once (so the timing holds no allocation or first-touch page faults), and the
+/// last output, flat, for the check (outside the timing).
+pub struct Op<'a> {
+    /// Bytes read and written per element.
+    pub bytes: (usize, usize),
+    /// The GPU kernel that does the work, for the kernel-only time (elementwise ones).
+    pub kernel: Option<(quatflux::gpu::Kernel, usize)>,
+    pub quats: bool,
+    pub tolerance: f64,
+    pub reference: Vec<f64>,
+    pub run: Run<'a>,
+    pub output: Box<dyn Fn() -> Vec<f32> + 'a>,
+}
+
+/// One timed call of an operation on a backend (`None`: the CPU engine).
+pub type Run<'a> = Box<dyn Fn(Option<&Gpu>) -> quatflux::Result<()> + 'a>;
+
+/// An output buffer shared by an operation's `run` and `output`.
+pub type Out<T> = std::rc::Rc<std::cell::RefCell<Vec<T>>>;
+
+fn out<T: Clone>(n: usize, fill: T) -> Out<T> {
+    std::rc::Rc::new(std::cell::RefCell::new(vec![fill; n]))
+}
+
+fn output_of<'a, T: bytemuck::Pod + 'a>(o: &Out<T>) -> Box<dyn Fn() -> Vec<f32> + 'a> {
+    let o = o.clone();
+    Box::new(move || flat(&o.borrow()))
+}
+
+fn flat<T: bytemuck::Pod>(x: &[T]) -> Vec<f32> {
+    bytemuck::cast_slice(x).to_vec()
+}
+
+fn flat64<T: bytemuck::Pod>(x: &[T]) -> Vec<f64> {
+    bytemuck::cast_slice(x).to_vec()
+}
+
+pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
+    let n = x.q.len();
+    let imu_cfg = ImuConfig {
+        dt: 0.005,
+        ..Default::default()
+    };
+    Ok(match name {
+        "rotate_each" => {
+            let mut r = vec![DVec3::ZERO; n];
+            c64::rotate_each(&x.q64, &x.v64, &mut r)?;
+            let o_run = out(n, Vec3::ZERO);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (28, 12),
+                kernel: Some((Kernel::RotateEach, 1)),
+                quats: false,
+                tolerance: 1e-5,
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    match gpu {
+                        Some(g) => g.rotate_each(&x.q, &x.v, &mut o[..])?,
+                        None => c32::rotate_each(&x.q, &x.v, &mut o[..])?,
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "rotate_all" => {
+            let mut r = vec![DVec3::ZERO; n];
+            c64::rotate_all(DQuat::from_rotation_y(0.7), &x.v64, &mut r)?;
+            let o_run = out(n, Vec3::ZERO);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (12, 12),
+                kernel: Some((Kernel::RotateAll, 1)),
+                quats: false,
+                tolerance: 1e-5,
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    let q = Quat::from_rotation_y(0.7);
+                    match gpu {
+                        Some(g) => g.rotate_all(q, &x.v, &mut o[..])?,
+                        None => c32::rotate_all(q, &x.v, &mut o[..])?,
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "compose_each" => {
+            let mut r = vec![DQuat::IDENTITY; n];
+            c64::compose_each(&x.q64, &x.b64, &mut r)?;
+            let o_run = out(n, Quat::IDENTITY);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (32, 16),
+                kernel: Some((Kernel::ComposeEach, 1)),
+                quats: true,
+                tolerance: 1e-5,
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    match gpu {
+                        Some(g) => g.compose_each(&x.q, &x.b, &mut o[..])?,
+                        None => c32::compose_each(&x.q, &x.b, &mut o[..])?,
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "chain" => {
+            // Rows of 4: n/4 chains of the first n quaternions.
+            let rows = n / 4;
+            let mut r = vec![DQuat::IDENTITY; rows];
+            c64::chain(&x.q64[..rows * 4], 4, &mut r)?;
+            let o_run = out(rows, Quat::IDENTITY);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (16, 4),
+                kernel: Some((Kernel::Chain, 4)),
+                quats: true,
+                tolerance: 1e-5,
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    match gpu {
+                        Some(g) => g.chain(&x.q[..rows * 4], 4, &mut o[..])?,
+                        None => c32::chain(&x.q[..rows * 4], 4, &mut o[..])?,
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "euler_to_quat" => {
+            let seq: EulerSeq = "ZYX".parse()?;
+            let mut r = vec![DQuat::IDENTITY; n];
+            c64::euler_to_quat(&x.v64, seq, AngleUnit::Radians, &mut r)?;
+            let o_run = out(n, Quat::IDENTITY);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (12, 16),
+                kernel: Some((Kernel::EulerToQuat, 1)),
+                quats: true,
+                tolerance: 2e-5,
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    match gpu {
+                        Some(g) => g.euler_to_quat(&x.v, seq, AngleUnit::Radians, &mut o[..])?,
+                        None => c32::euler_to_quat(&x.v, seq, AngleUnit::Radians, &mut o[..])?,
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "quat_to_matrix" => {
+            let mut r = vec![DMat3::IDENTITY; n];
+            c64::quat_to_matrix(&x.q64, &mut r)?;
+            let o_run = out(n, Mat3::IDENTITY);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (16, 36),
+                kernel: Some((Kernel::QuatToMatrix, 1)),
+                quats: false,
+                tolerance: 1e-5,
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    match gpu {
+                        Some(g) => g.quat_to_matrix(&x.q, &mut o[..])?,
+                        None => c32::quat_to_matrix(&x.q, &mut o[..])?,
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "integrate" => {
+            let mut dq = vec![DQuat::IDENTITY; n];
+            c64::gyro_to_delta(&x.w64, 0.005, &mut dq)?;
+            let mut r = vec![DQuat::IDENTITY; n];
+            c64::prefix_product_sequential(&dq, DQuat::IDENTITY, Frame::Body, &mut r)?;
+            let o_run = out(n, Quat::IDENTITY);
+            let output = output_of(&o_run);
+            Op {
+                bytes: (12, 16),
+                kernel: None,
+                quats: true,
+                tolerance: 2e-2, // f32 drift over up to millions of steps of random rates
+                reference: flat64(&r),
+                output,
+                run: Box::new(move |gpu| {
+                    let mut o = o_run.borrow_mut();
+                    match gpu {
+                        Some(g) => {
+                            g.integrate_gyro(&x.w, 0.005, Quat::IDENTITY, Frame::Body, &mut o[..])?
+                        }
+                        None => {
+                            // Increments into the output, then the scan in place.
+                            c32::gyro_to_delta(&x.w, 0.005, &mut o[..])?;
+                            c32::prefix_product_in_place(&mut o[..], Quat::IDENTITY, Frame::Body)?;
+                        }
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        "imu" => {
+            // Orientation from the gyro, accelerometer = the vectors (m/s²); checked on the
+            // orientation column (the double integral of random input is not a useful check).
+            let r = quatflux::imu::process_f64(Orientation::Gyro, &x.w64, &x.v64, None, &imu_cfg)?;
+            // The CPU path writes into a track allocated outside the timing (`process_into`), as
+            // every other op writes into its preallocated output; the GPU path returns its track.
+            let last = out(0, Quat::IDENTITY);
+            let track =
+                std::rc::Rc::new(std::cell::RefCell::new(quatflux::imu::ImuTrack::default()));
+            // The latest run's orientations: the GPU's copied into `last`, the CPU's read in place.
+            let output: Box<dyn Fn() -> Vec<f32>> = {
+                let (last, track) = (last.clone(), track.clone());
+                Box::new(move || {
+                    let l = last.borrow();
+                    if l.is_empty() {
+                        flat(&track.borrow().orientation)
+                    } else {
+                        flat(&l)
+                    }
+                })
+            };
+            Op {
+                bytes: (24, 40),
+                kernel: None,
+                quats: true,
+                tolerance: 2e-2,
+                reference: flat64(&r.orientation),
+                output,
+                run: Box::new(move |gpu| {
+                    match gpu {
+                        Some(g) => {
+                            let t = g.imu(Orientation::Gyro, &x.w, &x.v, None, &imu_cfg)?;
+                            *last.borrow_mut() = t.orientation;
+                        }
+                        None => {
+                            let mut t = track.borrow_mut();
+                            quatflux::imu::process_into(
+                                Orientation::Gyro,
+                                &x.w,
+                                &x.v,
+                                None,
+                                &imu_cfg,
+                                &mut t,
+                            )?;
+                            last.borrow_mut().clear();
+                        }
+                    }
+                    Ok(())
+                }),
+            }
+        }
+        other => bail!(
+            "unknown operation {other:?}: expected some of {}",
+            OPS.join(",")
+        ),
+    })
+}

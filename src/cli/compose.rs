@@ -1,0 +1,66 @@
+//! `quatflux compose`: quaternions multiplied row by row.
+
+// `by_precision!` expands each body for f32 and f64; its `as f64` casts are no-ops in the f64 copy.
+#![allow(clippy::unnecessary_cast)]
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::context::{Ctx, by_precision, dtype, quats_expect};
+use super::stream::{Input, Role, stream_rows};
+use quatflux::io::{self, Sink};
+
+#[derive(Args, Debug)]
+pub struct ComposeArgs {
+    /// Left factors (applied second).
+    #[arg(long)]
+    pub left: PathBuf,
+    /// Right factors (applied first).
+    #[arg(long)]
+    pub right: PathBuf,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+pub fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
+    io::check_output(&a.out, &[&a.left, &a.right])?;
+    let l = ctx.open(&a.left, &quats_expect())?;
+    let r = ctx.open(&a.right, &quats_expect())?;
+    let p = ctx.precision(&[&l, &r])?;
+    let mut sink = Sink::create(&a.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut inputs = [
+        Input {
+            source: l,
+            role: Role::Quat,
+            field: "left",
+        },
+        Input {
+            source: r,
+            role: Role::Quat,
+            field: "right",
+        },
+    ];
+    let done = by_precision!(ctx, p, m, e => {
+        let (mut lq, mut rq) = (Vec::new(), Vec::new());
+        stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
+            for (q, buf) in [(&mut lq, &bufs[0]), (&mut rq, &bufs[1])] {
+                q.clear();
+                q.extend(buf.chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real))));
+            }
+            let mut res = vec![m::Quat::IDENTITY; n];
+            e.compose_each(&lq, &rq, &mut res)?;
+            out.extend(res.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
+            Ok(())
+        })?
+    });
+    sink.finish()?;
+    ctx.note(format!(
+        "composed {} pairs into {}",
+        done.rows,
+        a.out.display()
+    ));
+    Ok(())
+}

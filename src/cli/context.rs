@@ -1,0 +1,190 @@
+//! What every handler shares: the run's settings and engine (`Ctx`), `by_precision!`, the Ctrl-C
+//! flag, output headers and the progress bar.
+
+use std::cell::OnceCell;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Result, bail};
+
+use super::{OnInvalid, Precision};
+use quatflux::QuatOrder;
+use quatflux::io::{self, Dtype, Expect, Source};
+
+/// Runs the body once with `$m` naming the module of the precision's types and CPU functions
+/// (`cpu::f32` or `cpu::f64`) and `$e` the engine that runs the operations: in f32 the `Engine`
+/// chosen by `--backend`, in f64 the CPU engine; so each handler is written once for both.
+macro_rules! by_precision {
+    ($ctx:expr, $p:expr, $m:ident, $e:ident => $body:block) => {
+        match $p {
+            $crate::cli::Precision::F32 => {
+                #[allow(unused_imports)]
+                use quatflux::cpu::f32 as $m;
+                let $e = $ctx.engine()?;
+                $body
+            }
+            $crate::cli::Precision::F64 => {
+                #[allow(unused_imports)]
+                use quatflux::cpu::f64 as $m;
+                let $e = &$crate::cli::engine_shim::Cpu64;
+                $body
+            }
+        }
+    };
+}
+
+pub(crate) use by_precision;
+
+/// Set by Ctrl-C; the streams stop at the next chunk and write nothing.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// The error of an interrupted run (exit status 130).
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted: stopped before the end, no output written")]
+pub struct Interrupted;
+
+pub fn check_interrupt() -> Result<()> {
+    if INTERRUPTED.load(Ordering::Relaxed) {
+        return Err(Interrupted.into());
+    }
+    Ok(())
+}
+
+/// What the command needs to know besides its own options.
+pub struct Ctx {
+    pub order: QuatOrder,
+    pub precision: Option<Precision>,
+    pub backend: quatflux::Backend,
+    pub quiet: bool,
+    pub chunk: usize,
+    pub on_invalid: OnInvalid,
+    pub shape: Option<Vec<i64>>,
+    /// The f32 engine (`--backend`), made on first use.
+    pub engine: OnceCell<quatflux::Engine>,
+}
+
+impl Ctx {
+    pub fn note(&self, msg: impl std::fmt::Display) {
+        if !self.quiet {
+            eprintln!("quatflux: {msg}");
+        }
+    }
+
+    pub fn engine(&self) -> Result<&quatflux::Engine> {
+        if let Some(e) = self.engine.get() {
+            return Ok(e);
+        }
+        let engine = quatflux::Engine::new(self.backend)?;
+        self.note(engine.describe());
+        Ok(self.engine.get_or_init(|| engine))
+    }
+
+    /// `--precision`, or the inputs' own: f32 when every input is stored in float32, else f64.
+    pub fn precision(&self, sources: &[&Source]) -> Result<Precision> {
+        let p = self.precision.unwrap_or_else(|| {
+            if !sources.is_empty() && sources.iter().all(|s| s.dtype() == Some(Dtype::F32)) {
+                Precision::F32
+            } else {
+                Precision::F64
+            }
+        });
+        if p == Precision::F64 && self.backend == quatflux::Backend::Gpu {
+            bail!(
+                "--precision f64 runs on the CPU engine (the GPU kernels are f32): use --precision f32 with --backend gpu{}",
+                if self.precision.is_none() {
+                    " (f64 was chosen because an input is CSV or float64)"
+                } else {
+                    ""
+                }
+            );
+        }
+        Ok(p)
+    }
+
+    pub fn open(&self, path: &Path, expect: &Expect) -> Result<Source> {
+        let shape = match io::Format::of(path)? {
+            io::Format::Raw(_) => self.shape.as_deref(),
+            _ => None,
+        };
+        Ok(Source::open(path, expect, shape)?)
+    }
+
+    pub fn quat_header(&self) -> Vec<String> {
+        let names = self.order.from_xyzw(["qx", "qy", "qz", "qw"]);
+        names.iter().map(|s| s.to_string()).collect()
+    }
+
+    pub fn quat(&self, row: &[f64]) -> [f64; 4] {
+        self.order.to_xyzw([row[0], row[1], row[2], row[3]])
+    }
+
+    pub fn no_policy(&self, what: &str) -> Result<()> {
+        if self.on_invalid != OnInvalid::Error {
+            bail!(
+                "--on-invalid {:?} does not apply to {what}: each sample carries the state to the next, so a bad one cannot be skipped; fix the input",
+                self.on_invalid
+            );
+        }
+        Ok(())
+    }
+}
+
+pub fn dtype(p: Precision) -> Dtype {
+    match p {
+        Precision::F32 => Dtype::F32,
+        Precision::F64 => Dtype::F64,
+    }
+}
+
+pub fn header(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+pub fn quats_expect() -> Expect {
+    Expect::rows("quaternions", 4)
+}
+
+/// A progress bar on stderr with rows/s, drawn only when stderr is a terminal and not `--quiet`.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    start: Instant,
+}
+
+impl Progress {
+    pub fn new(ctx: &Ctx, total_bytes: u64) -> Progress {
+        use std::io::IsTerminal;
+        let bar = (!ctx.quiet && std::io::stderr().is_terminal()).then(|| {
+            let bar = indicatif::ProgressBar::with_draw_target(
+                Some(total_bytes),
+                indicatif::ProgressDrawTarget::stderr_with_hz(4),
+            );
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{elapsed_precise} [{wide_bar}] {bytes}/{total_bytes} {msg} (eta {eta})",
+                )
+                .expect("the template is valid")
+                .progress_chars("=> "),
+            );
+            bar
+        });
+        Progress {
+            bar,
+            start: Instant::now(),
+        }
+    }
+
+    pub fn update(&self, bytes: u64, rows: u64) {
+        if let Some(bar) = &self.bar {
+            let secs = self.start.elapsed().as_secs_f64().max(1e-9);
+            bar.set_position(bytes);
+            bar.set_message(format!("{rows} rows, {:.0} rows/s", rows as f64 / secs));
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,192 @@
+//! `quatflux convert`: rotations from one form to another (quaternion, matrix, rotation vector,
+//! axis–angle, Euler angles), through quaternions.
+
+// `by_precision!` expands each body for f32 and f64; its `as f64` casts are no-ops in the f64 copy.
+#![allow(clippy::unnecessary_cast)]
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use super::context::{Ctx, by_precision, dtype, header};
+use super::stream::{Input, Role, stream_rows};
+use quatflux::io::{self, Expect, Sink};
+use quatflux::{AngleUnit, EulerSeq};
+
+#[derive(Args, Debug)]
+pub struct ConvertArgs {
+    /// Input form: quat | matrix | rotvec | axis-angle | euler:SEQ.
+    #[arg(long)]
+    pub from: String,
+    /// Output form: quat | matrix | rotvec | axis-angle | euler:SEQ.
+    #[arg(long)]
+    pub to: String,
+    /// Input CSV.
+    #[arg(long)]
+    pub input: PathBuf,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Angles (Euler, rotation vector length, axis–angle angle) in degrees instead of radians.
+    #[arg(long)]
+    pub degrees: bool,
+}
+
+/// A rotation form of `convert`.
+#[derive(Clone, Copy, Debug)]
+enum Form {
+    Quat,
+    Matrix,
+    Rotvec,
+    AxisAngle,
+    Euler(EulerSeq),
+}
+
+impl Form {
+    fn parse(s: &str) -> Result<Form> {
+        Ok(match s {
+            "quat" => Form::Quat,
+            "matrix" => Form::Matrix,
+            "rotvec" => Form::Rotvec,
+            "axis-angle" => Form::AxisAngle,
+            _ => match s.strip_prefix("euler:") {
+                Some(seq) => Form::Euler(seq.parse()?),
+                None => bail!(
+                    "unknown form {s:?}: expected quat, matrix, rotvec, axis-angle or euler:SEQ (e.g. euler:ZYX)"
+                ),
+            },
+        })
+    }
+
+    fn dims(self) -> Vec<usize> {
+        match self {
+            Form::Quat | Form::AxisAngle => vec![4],
+            Form::Matrix => vec![3, 3],
+            Form::Rotvec | Form::Euler(_) => vec![3],
+        }
+    }
+
+    fn header(self, ctx: &Ctx) -> Vec<String> {
+        match self {
+            Form::Quat => ctx.quat_header(),
+            Form::Matrix => header(&[
+                "m00", "m01", "m02", "m10", "m11", "m12", "m20", "m21", "m22",
+            ]),
+            Form::Rotvec => header(&["rx", "ry", "rz"]),
+            Form::AxisAngle => header(&["ux", "uy", "uz", "angle"]),
+            Form::Euler(seq) => {
+                let s = seq.to_string();
+                s.chars()
+                    .enumerate()
+                    .map(|(i, c)| format!("angle{}_{c}", i + 1))
+                    .collect()
+            }
+        }
+    }
+}
+
+pub fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
+    io::check_output(&a.out, &[&a.input])?;
+    let (from, to) = (Form::parse(&a.from)?, Form::parse(&a.to)?);
+    let unit = if a.degrees {
+        AngleUnit::Degrees
+    } else {
+        AngleUnit::Radians
+    };
+    let expect = Expect {
+        what: format!("{} rows", a.from),
+        dims: from.dims().into_iter().map(Some).collect(),
+        single: false,
+    };
+    let t = ctx.open(&a.input, &expect)?;
+    let p = ctx.precision(&[&t])?;
+    let mut sink = Sink::create(&a.out, &to.header(ctx), &to.dims(), dtype(p))?;
+    let width: usize = to.dims().iter().product();
+    let mut inputs = [Input {
+        source: t,
+        role: if matches!(from, Form::Quat) {
+            Role::Quat
+        } else {
+            Role::Values
+        },
+        field: "input",
+    }];
+    let (mut projected, mut locked) = (0usize, 0usize);
+    let done = by_precision!(ctx, p, m, e => {
+        stream_rows(ctx, p, &mut inputs, &mut sink, width, |bufs, n, out| {
+            let buf = &bufs[0];
+            let real = |i: usize| buf[i] as m::Real;
+            let mut quats = vec![m::Quat::IDENTITY; n];
+            match from {
+                Form::Quat => {
+                    for (q, c) in quats.iter_mut().zip(buf.chunks_exact(4)) {
+                        *q = m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real));
+                    }
+                }
+                Form::Matrix => {
+                    let mats: Vec<m::Mat3> = (0..n).map(|i| m::Mat3::from_cols_array(&std::array::from_fn(|k| real(9 * i + k))).transpose()).collect();
+                    projected += e.matrix_to_quat(&mats, &mut quats)?;
+                }
+                Form::Rotvec => {
+                    let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(3 * i + k)))).collect();
+                    e.rotvec_to_quat(&r, unit, &mut quats)?;
+                }
+                Form::AxisAngle => {
+                    let r: Vec<m::Vec4> = (0..n).map(|i| m::Vec4::from_array(std::array::from_fn(|k| real(4 * i + k)))).collect();
+                    e.axis_angle_to_quat(&r, unit, &mut quats)?;
+                }
+                Form::Euler(seq) => {
+                    let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(3 * i + k)))).collect();
+                    e.euler_to_quat(&r, seq, unit, &mut quats)?;
+                }
+            }
+            match to {
+                Form::Quat => {
+                    e.normalize(&quats.clone(), &mut quats)?;
+                    out.extend(quats.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
+                }
+                Form::Matrix => {
+                    let mut mats = vec![m::Mat3::IDENTITY; n];
+                    e.quat_to_matrix(&quats, &mut mats)?;
+                    out.extend(mats.iter().flat_map(|x| x.transpose().to_cols_array()).map(|x| x as f64));
+                }
+                Form::Rotvec => {
+                    let mut r = vec![m::Vec3::ZERO; n];
+                    e.quat_to_rotvec(&quats, unit, &mut r)?;
+                    out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+                }
+                Form::AxisAngle => {
+                    let mut r = vec![m::Vec4::ZERO; n];
+                    e.quat_to_axis_angle(&quats, unit, &mut r)?;
+                    out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+                }
+                Form::Euler(seq) => {
+                    let mut r = vec![m::Vec3::ZERO; n];
+                    locked += e.quat_to_euler(&quats, seq, unit, &mut r, None)?;
+                    out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+                }
+            }
+            Ok(())
+        })?
+    });
+    sink.finish()?;
+    let n = done.rows;
+    if projected > 0 {
+        ctx.note(format!(
+            "{projected} of {n} matrices were not orthogonal and were projected onto the nearest rotation"
+        ));
+    }
+    if locked > 0 {
+        ctx.note(format!(
+            "{locked} of {n} rows are at gimbal lock: their third angle is set to 0 and the first carries the rest"
+        ));
+    }
+    ctx.note(format!(
+        "converted {n} rows from {} to {} into {}",
+        a.from,
+        a.to,
+        a.out.display()
+    ));
+    Ok(())
+}

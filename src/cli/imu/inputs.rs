@@ -1,0 +1,161 @@
+//! Where the IMU inputs are: one CSV log with named columns, or one file per sensor.
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+
+use super::{ImuArgs, OrientationArg};
+use crate::cli::context::Ctx;
+use crate::cli::stream::{Input, Role};
+use quatflux::io::{self, Expect};
+
+/// Where each sensor's columns are in the inputs: (input index, first column or column list).
+pub struct ImuLayout {
+    pub time: Option<(usize, usize)>,
+    pub gyro: Option<(usize, [usize; 3])>,
+    pub accel: (usize, [usize; 3]),
+    pub mag: Option<(usize, [usize; 3])>,
+    pub quats: Option<(usize, [usize; 4])>,
+}
+
+/// Opens the IMU inputs: one CSV log with named columns, or one file per sensor.
+pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
+    let given = a.orientation == OrientationArg::Given;
+    if let Some(path) = &a.input {
+        if io::Format::of(path)? != io::Format::Csv {
+            bail!(
+                "{}: an IMU log is a CSV file with a header naming its columns; for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
+                path.display()
+            );
+        }
+        let mut mapping = std::collections::HashMap::new();
+        for pair in a
+            .columns
+            .split(',')
+            .map(str::trim)
+            .filter(|p| !p.is_empty())
+        {
+            let Some((name, header)) = pair.split_once('=') else {
+                bail!("--columns: {pair:?} is not NAME=HEADER (e.g. gx=GyroX)");
+            };
+            mapping.insert(name.trim().to_string(), header.trim().to_string());
+        }
+        let log = ctx.open(
+            path,
+            &Expect {
+                what: "IMU log columns".into(),
+                dims: vec![None],
+                single: false,
+            },
+        )?;
+        let find = |name: &str| {
+            let header = mapping.get(name).map(String::as_str).unwrap_or(name);
+            log.header().iter().position(|h| h == header)
+        };
+        let need = |names: &[&str]| -> Result<Vec<usize>> {
+            names
+                .iter()
+                .map(|name| {
+                    find(name).ok_or_else(|| {
+                        anyhow::anyhow!(
+                            "{}: no column {name:?} (header: {}); --columns maps another name, e.g. --columns {name}=MyName",
+                            log.path().display(),
+                            log.header().join(",")
+                        )
+                    })
+                })
+                .collect()
+        };
+        let three = |v: Vec<usize>| [v[0], v[1], v[2]];
+        let accel = (0, three(need(&["ax", "ay", "az"])?));
+        let gyro = if given {
+            None
+        } else {
+            Some((0, three(need(&["gx", "gy", "gz"])?)))
+        };
+        let mag = match ["mx", "my", "mz"].map(find) {
+            [Some(x), Some(y), Some(z)] => Some((0, [x, y, z])),
+            [None, None, None] => None,
+            _ => bail!(
+                "{}: a magnetometer needs all of mx, my, mz",
+                log.path().display()
+            ),
+        };
+        let quats = if given {
+            let c = need(&["qx", "qy", "qz", "qw"]).map_err(|e| {
+                anyhow::anyhow!("--orientation given needs qx,qy,qz,qw columns: {e}")
+            })?;
+            Some((0, [c[0], c[1], c[2], c[3]]))
+        } else {
+            None
+        };
+        let time = find("t").map(|c| (0, c));
+        let layout = ImuLayout {
+            time,
+            gyro,
+            accel,
+            mag,
+            quats,
+        };
+        return Ok((
+            vec![Input {
+                source: log,
+                role: Role::Values,
+                field: "log",
+            }],
+            layout,
+        ));
+    }
+    let Some(accel_path) = &a.accel else {
+        bail!("give --input LOG.csv, or --accel (with --gyro, or --quats and --orientation given)");
+    };
+    let mut inputs = vec![Input {
+        source: ctx.open(accel_path, &Expect::rows("accelerometer rows", 3))?,
+        role: Role::Values,
+        field: "accel",
+    }];
+    let add = |inputs: &mut Vec<Input>, path: &Path, what: &str, width, field| -> Result<usize> {
+        inputs.push(Input {
+            source: ctx.open(path, &Expect::rows(what, width))?,
+            role: Role::Values,
+            field,
+        });
+        Ok(inputs.len() - 1)
+    };
+    let gyro = if given {
+        None
+    } else {
+        let Some(path) = &a.gyro else {
+            bail!("--orientation gyro needs --gyro (or --input)")
+        };
+        Some((
+            add(&mut inputs, path, "gyroscope rows", 3, "gyro")?,
+            [0, 1, 2],
+        ))
+    };
+    let mag = match &a.mag {
+        Some(path) => Some((
+            add(&mut inputs, path, "magnetometer rows", 3, "mag")?,
+            [0, 1, 2],
+        )),
+        None => None,
+    };
+    let quats = if given {
+        let Some(path) = &a.quats else {
+            bail!("--orientation given needs --quats (or qx,qy,qz,qw columns in --input)")
+        };
+        let i = add(&mut inputs, path, "quaternions", 4, "orientation")?;
+        let c: [usize; 4] = ctx.order.to_xyzw([0, 1, 2, 3]);
+        Some((i, c))
+    } else {
+        None
+    };
+    let layout = ImuLayout {
+        time: None,
+        gyro,
+        accel: (0, [0, 1, 2]),
+        mag,
+        quats,
+    };
+    Ok((inputs, layout))
+}

@@ -1,0 +1,464 @@
+//! `quatflux imu`: an IMU log reprocessed into orientation, earth-frame acceleration, velocity,
+//! position and magnetic field, chunk by chunk with the state carried across.
+
+mod inputs;
+mod track;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+use glam::{DQuat, DVec3};
+
+use super::Precision;
+use super::context::{Ctx, Progress, check_interrupt, dtype};
+use super::stream::{check_lengths, place, read_lockstep};
+use super::values::parse_list;
+use inputs::imu_inputs;
+use quatflux::io::{self, Sink, Source};
+use track::{Filtering, ImuCarry, track_rows};
+
+/// Where the IMU orientation comes from.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OrientationArg {
+    /// Integrate the gyroscope from --initial.
+    Gyro,
+    /// Read qx,qy,qz,qw columns of the log, or --quats.
+    Given,
+    /// Madgwick's filter: gyro + accelerometer (+ magnetometer for heading), gain --beta.
+    Madgwick,
+    /// Mahony's complementary filter: gains --kp, --ki.
+    Mahony,
+}
+
+/// The earth frame of the results.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EarthFrameArg {
+    /// East, north, up.
+    Enu,
+    /// North, west, up.
+    Nwu,
+    /// North, east, down.
+    Ned,
+}
+
+#[derive(Args, Debug)]
+pub struct ImuArgs {
+    /// One CSV log holding all the sensor columns (see below).
+    #[arg(long, conflicts_with_all = ["gyro", "accel", "mag"])]
+    pub input: Option<PathBuf>,
+    /// Gyroscope CSV, gx,gy,gz rows (rad/s).
+    #[arg(long)]
+    pub gyro: Option<PathBuf>,
+    /// Accelerometer CSV, ax,ay,az rows (m/s², specific force).
+    #[arg(long)]
+    pub accel: Option<PathBuf>,
+    /// Magnetometer CSV, mx,my,mz rows.
+    #[arg(long)]
+    pub mag: Option<PathBuf>,
+    /// Orientations CSV (qx,qy,qz,qw rows) for --orientation given without --input.
+    #[arg(long)]
+    pub quats: Option<PathBuf>,
+    /// Sample period, seconds (default: from the log's t column).
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Output CSV.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where the orientation comes from.
+    #[arg(long, value_enum, default_value_t = OrientationArg::Gyro)]
+    pub orientation: OrientationArg,
+    /// Orientation before sample 0, x,y,z,w (w,x,y,z with --scalar-first).
+    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
+    pub initial: String,
+    /// Velocity at sample 0, x,y,z (m/s, earth frame).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub v0: String,
+    /// Position at sample 0, x,y,z (m, earth frame).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub p0: String,
+    /// Gravity, m/s².
+    #[arg(long, default_value_t = 9.80665)]
+    pub gravity: f64,
+    /// Earth frame of the results.
+    #[arg(long, value_enum, default_value_t = EarthFrameArg::Enu)]
+    pub frame: EarthFrameArg,
+    /// Madgwick's gain β, rad/s (--orientation madgwick).
+    #[arg(long, default_value_t = 0.1)]
+    pub beta: f64,
+    /// Mahony's proportional gain (--orientation mahony).
+    #[arg(long, default_value_t = 0.5)]
+    pub kp: f64,
+    /// Mahony's integral gain, which estimates the gyro bias (--orientation mahony).
+    #[arg(long, default_value_t = 0.0)]
+    pub ki: f64,
+    /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
+    #[arg(long, default_value = "")]
+    pub columns: String,
+}
+
+pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
+    let paths: Vec<&Path> = [&a.input, &a.gyro, &a.accel, &a.mag, &a.quats]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
+    io::check_output(&a.out, &paths)?;
+    ctx.no_policy("imu")?;
+    if let Some(dt) = a.dt
+        && !(dt.is_finite() && dt > 0.0)
+    {
+        bail!("invalid dt: {dt} is not a finite number above 0");
+    }
+    let (mut inputs, layout) = imu_inputs(ctx, &a)?;
+    let frame = match a.frame {
+        EarthFrameArg::Enu => quatflux::imu::EarthFrame::Enu,
+        EarthFrameArg::Nwu => quatflux::imu::EarthFrame::Nwu,
+        EarthFrameArg::Ned => quatflux::imu::EarthFrame::Ned,
+    };
+    let initial = ctx.order.to_xyzw(parse_list::<4>("--initial", &a.initial)?);
+    let base = quatflux::imu::ImuConfig {
+        dt: a.dt.unwrap_or(1.0),
+        initial: DQuat::from_array(initial),
+        v0: DVec3::from_array(parse_list::<3>("--v0", &a.v0)?),
+        p0: DVec3::from_array(parse_list::<3>("--p0", &a.p0)?),
+        gravity: a.gravity,
+        frame,
+    };
+    if initial.iter().map(|x| x * x).sum::<f64>() < f64::MIN_POSITIVE {
+        bail!(
+            "--initial {}: has zero norm and names no rotation",
+            a.initial
+        );
+    }
+    if !(a.gravity.is_finite()) {
+        bail!("--gravity {}: not a finite number", a.gravity);
+    }
+    check_lengths(&inputs)?;
+    let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
+    let p = ctx.precision(&sources)?;
+    let mut names = vec!["t".to_string()];
+    names.extend(ctx.quat_header());
+    names.extend(["ax", "ay", "az", "vx", "vy", "vz", "px", "py", "pz"].map(String::from));
+    if layout.mag.is_some() {
+        names.extend(["mx", "my", "mz"].map(String::from));
+    }
+    let width = names.len();
+    let mut sink = Sink::create(&a.out, &names, &[width], dtype(p))?;
+    let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
+    let progress = Progress::new(ctx, total);
+    let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
+    let mut bufs = vec![Vec::new(); inputs.len()];
+    let mut carry: Option<ImuCarry> = None;
+    let mut cpu_track = quatflux::imu::ImuTrack::default();
+    let filter_kind = match a.orientation {
+        OrientationArg::Madgwick => Some(quatflux::filter::FilterKind::Madgwick { beta: a.beta }),
+        OrientationArg::Mahony => Some(quatflux::filter::FilterKind::Mahony { kp: a.kp, ki: a.ki }),
+        _ => None,
+    };
+    let mut filtering = filter_kind.map(|_| match p {
+        Precision::F64 => Filtering::F64(quatflux::filter::FilterState::<DQuat, DVec3>::new(
+            DQuat::from_array(initial),
+        )),
+        Precision::F32 => Filtering::F32(
+            quatflux::filter::FilterState::<glam::Quat, glam::Vec3>::new(
+                DQuat::from_array(initial).as_quat(),
+            ),
+        ),
+    });
+    let mut dt = a.dt;
+    let mut last_t: Option<f64> = None;
+    let mut rows = 0u64;
+    let mut out = Vec::new();
+    loop {
+        check_interrupt()?;
+        let start = inputs[0].source.rows_read();
+        // At least two rows, so that the first chunk gives the time step of a `t` column.
+        let n = read_lockstep(ctx.chunk.max(2), &mut inputs, &mut bufs)?;
+        if n == 0 {
+            break;
+        }
+        let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
+        // The time column: the step from the first chunk, every step checked against it.
+        let times: Option<Vec<f64>> = layout
+            .time
+            .map(|(i, c)| bufs[i].chunks_exact(widths[i]).map(|r| r[c]).collect());
+        if let Some(t) = &times {
+            if dt.is_none() && n >= 2 {
+                dt = Some((t[n - 1] - t[0]) / (n - 1) as f64);
+            }
+            if a.dt.is_none()
+                && let Some(step) = dt
+            {
+                let mut prev = last_t;
+                for (k, &tk) in t.iter().enumerate() {
+                    if let Some(tp) = prev {
+                        let d = tk - tp;
+                        if !step.is_finite() || step <= 0.0 || !(d - step).abs().le(&(0.01 * step))
+                        {
+                            bail!(
+                                "{}: line {}: the time step {d} differs from the first steps' mean {step} by more than 1%; the pipeline needs a constant rate (give --dt to use one anyway)",
+                                inputs[0].source.path().display(),
+                                start + k as u64 + 2
+                            );
+                        }
+                    }
+                    prev = Some(tk);
+                }
+            }
+            last_t = t.last().copied();
+        }
+        let Some(dt) = dt else {
+            bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
+        };
+        // This chunk's samples, the previous chunk's last one first.
+        let skip = usize::from(carry.is_some());
+        let m = n + skip;
+        let pick = |idx: usize, cols: &[usize]| -> Vec<Vec<f64>> {
+            let mut v = Vec::with_capacity(m);
+            if let Some(c) = &carry {
+                v.push(cols.iter().map(|&k| c.rows[idx][k]).collect());
+            }
+            v.extend(
+                bufs[idx]
+                    .chunks_exact(widths[idx])
+                    .map(|r| cols.iter().map(|&k| r[k]).collect()),
+            );
+            v
+        };
+        let gyro = layout.gyro.map(|(i, c)| pick(i, &c));
+        let accel = pick(layout.accel.0, &layout.accel.1);
+        let mag = layout.mag.map(|(i, c)| pick(i, &c));
+        let quats = match (filter_kind, &mut filtering) {
+            (Some(kind), Some(state)) => {
+                // The filtered orientation of this chunk's samples, the overlap's carried first.
+                let fcfg = quatflux::filter::FilterConfig::new(kind, dt, frame);
+                let rows = |layout: Option<(usize, [usize; 3])>| -> Vec<DVec3> {
+                    layout.map_or_else(Vec::new, |(i, c)| {
+                        bufs[i]
+                            .chunks_exact(widths[i])
+                            .map(|r| DVec3::new(r[c[0]], r[c[1]], r[c[2]]))
+                            .collect()
+                    })
+                };
+                let (g, acc, mg) = (
+                    rows(layout.gyro),
+                    rows(Some(layout.accel)),
+                    rows(layout.mag),
+                );
+                let offsets = [0, n];
+                let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
+                let place_filter = |e: quatflux::Error| {
+                    let e = match e {
+                        quatflux::Error::InRecording { source, .. } => *source,
+                        e => e,
+                    };
+                    place(e, &sources, &fields, start)
+                };
+                let filtered: Vec<[f64; 4]> = match state {
+                    Filtering::F64(s) => {
+                        let batch = quatflux::filter::Batch {
+                            offsets: &offsets,
+                            gyro: &g,
+                            accel: &acc,
+                            mag: layout.mag.map(|_| &mg[..]),
+                        };
+                        let mut out = vec![DQuat::IDENTITY; n];
+                        quatflux::filter::f64::run(
+                            &fcfg,
+                            &batch,
+                            std::slice::from_mut(s),
+                            &mut out,
+                        )
+                        .map_err(place_filter)?;
+                        out.iter().map(|q| q.to_array()).collect()
+                    }
+                    Filtering::F32(s) => {
+                        let v32 = |v: &[DVec3]| v.iter().map(|x| x.as_vec3()).collect::<Vec<_>>();
+                        let (g, acc, mg) = (v32(&g), v32(&acc), v32(&mg));
+                        let batch = quatflux::filter::Batch {
+                            offsets: &offsets,
+                            gyro: &g,
+                            accel: &acc,
+                            mag: layout.mag.map(|_| &mg[..]),
+                        };
+                        let mut out = vec![glam::Quat::IDENTITY; n];
+                        let states = std::slice::from_mut(s);
+                        match ctx.engine()?.gpu() {
+                            Some(gpu) => gpu.filter(&fcfg, &batch, states, &mut out),
+                            None => quatflux::filter::f32::run(&fcfg, &batch, states, &mut out),
+                        }
+                        .map_err(place_filter)?;
+                        out.iter().map(|q| q.to_array().map(|x| x as f64)).collect()
+                    }
+                };
+                let mut q: Vec<Vec<f64>> = Vec::with_capacity(m);
+                if let Some(c) = &carry {
+                    q.push(c.q.to_vec());
+                }
+                q.extend(filtered.iter().map(|r| r.to_vec()));
+                Some(q)
+            }
+            _ => layout.quats.map(|(i, c)| pick(i, &c)),
+        };
+
+        let mut cfg = base;
+        cfg.dt = dt;
+        if let Some(c) = &carry {
+            cfg.initial = DQuat::from_array(c.q_before);
+            cfg.v0 = DVec3::from_array(c.v);
+            cfg.p0 = DVec3::from_array(c.p);
+        }
+        let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
+        // Library rows count from the overlap; the file's from `start`.
+        let origin = start - skip as u64;
+        let place_imu = |e: quatflux::Error| {
+            let field = match e.field() {
+                Some("gyro") => layout.gyro.map(|g| g.0),
+                Some("accel") => Some(layout.accel.0),
+                Some("mag") => layout.mag.map(|g| g.0),
+                Some("orientation") | Some("quats") => layout.quats.map(|g| g.0),
+                _ => None,
+            }
+            .unwrap_or(0);
+            match e.row() {
+                Some(r) => anyhow::Error::new(sources[field].error_at(
+                    origin + r as u64,
+                    None,
+                    format!("{} {}", e.field().unwrap_or("value"), e.detail()),
+                )),
+                None => place(e, &sources, &fields, origin),
+            }
+        };
+        // Results as rows of f64: q (x, y, z, w), a, v, p, [m].
+        let track: Vec<[f64; 17]> = match p {
+            Precision::F64 => {
+                let v3 = |v: &Vec<Vec<f64>>| {
+                    v.iter()
+                        .map(|r| DVec3::new(r[0], r[1], r[2]))
+                        .collect::<Vec<_>>()
+                };
+                let q: Option<Vec<DQuat>> = quats.as_ref().map(|q| {
+                    q.iter()
+                        .map(|r| DQuat::from_xyzw(r[0], r[1], r[2], r[3]))
+                        .collect()
+                });
+                let orientation = match &q {
+                    Some(q) => quatflux::imu::Orientation::Given(&q[..]),
+                    None => quatflux::imu::Orientation::Gyro,
+                };
+                let g = if quats.is_some() {
+                    Vec::new()
+                } else {
+                    gyro.as_ref().map(v3).unwrap_or_default()
+                };
+                let mg = mag.as_ref().map(v3);
+                let t =
+                    quatflux::imu::process_f64(orientation, &g, &v3(&accel), mg.as_deref(), &cfg)
+                        .map_err(place_imu)?;
+                track_rows(&t, |q: DQuat| q.to_array(), |v: DVec3| v.to_array())
+            }
+            Precision::F32 => {
+                let v3 = |v: &Vec<Vec<f64>>| {
+                    v.iter()
+                        .map(|r| glam::Vec3::new(r[0] as f32, r[1] as f32, r[2] as f32))
+                        .collect::<Vec<_>>()
+                };
+                let q: Option<Vec<glam::Quat>> = quats.as_ref().map(|q| {
+                    q.iter()
+                        .map(|r| {
+                            glam::Quat::from_xyzw(
+                                r[0] as f32,
+                                r[1] as f32,
+                                r[2] as f32,
+                                r[3] as f32,
+                            )
+                        })
+                        .collect()
+                });
+                let orientation = match &q {
+                    Some(q) => quatflux::imu::Orientation::Given(&q[..]),
+                    None => quatflux::imu::Orientation::Gyro,
+                };
+                let g = if quats.is_some() {
+                    Vec::new()
+                } else {
+                    gyro.as_ref().map(v3).unwrap_or_default()
+                };
+                let mg = mag.as_ref().map(v3);
+                let acc = v3(&accel);
+                let gpu_track;
+                let t = match ctx.engine()?.gpu() {
+                    Some(gpu) => {
+                        gpu_track = gpu
+                            .imu(orientation, &g, &acc, mg.as_deref(), &cfg)
+                            .map_err(place_imu)?;
+                        &gpu_track
+                    }
+                    None => {
+                        // The CPU path reuses one track's buffers from chunk to chunk.
+                        quatflux::imu::process_into(
+                            orientation,
+                            &g,
+                            &acc,
+                            mg.as_deref(),
+                            &cfg,
+                            &mut cpu_track,
+                        )
+                        .map_err(place_imu)?;
+                        &cpu_track
+                    }
+                };
+                track_rows(
+                    t,
+                    |q: glam::Quat| q.to_array().map(|x| x as f64),
+                    |v: glam::Vec3| v.to_array().map(|x| x as f64),
+                )
+            }
+        };
+        out.clear();
+        for (k, r) in track.iter().enumerate().skip(skip) {
+            let row = k - skip;
+            out.push(match &times {
+                Some(t) => t[row],
+                None => (start + row as u64) as f64 * dt,
+            });
+            let q: [f64; 4] = [r[0], r[1], r[2], r[3]];
+            out.extend(ctx.order.from_xyzw(q));
+            out.extend_from_slice(&r[4..13]);
+            if layout.mag.is_some() {
+                out.extend_from_slice(&r[13..16]);
+            }
+        }
+        sink.write(&out)?;
+        let last = &track[m - 1];
+        let q_before = if m >= 2 {
+            let b = &track[m - 2];
+            [b[0], b[1], b[2], b[3]]
+        } else {
+            cfg.initial.to_array()
+        };
+        carry = Some(ImuCarry {
+            rows: bufs
+                .iter()
+                .zip(&widths)
+                .map(|(b, &w)| b[(n - 1) * w..n * w].to_vec())
+                .collect(),
+            q_before,
+            q: [last[0], last[1], last[2], last[3]],
+            v: [last[7], last[8], last[9]],
+            p: [last[10], last[11], last[12]],
+        });
+        rows += n as u64;
+        let pos: u64 = inputs.iter().map(|i| i.source.position()).sum();
+        progress.update(pos, rows);
+    }
+    progress.finish();
+    sink.finish()?;
+    ctx.note(format!(
+        "reprocessed {rows} samples ({frame:?} frame, dt {} s) into {}",
+        dt.unwrap_or(f64::NAN),
+        a.out.display()
+    ));
+    Ok(())
+}

@@ -1,0 +1,95 @@
+//! `quatflux integrate`: gyroscope rates integrated into orientations, the running orientation
+//! carried from chunk to chunk.
+
+// `by_precision!` expands each body for f32 and f64; its `as f64` casts are no-ops in the f64 copy.
+#![allow(clippy::unnecessary_cast)]
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::{Args, ValueEnum};
+
+use super::context::{Ctx, by_precision, dtype};
+use super::engine_shim::Integrate;
+use super::stream::{Input, Role, stream_rows};
+use super::values::parse_list;
+use quatflux::Frame;
+use quatflux::io::{self, Expect, Sink};
+
+/// Frame of integration increments.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameArg {
+    /// q_k = q_{k−1} ⊗ dq_k (rates measured by the moving sensor).
+    Body,
+    /// q_k = dq_k ⊗ q_{k−1} (rates expressed in the fixed frame).
+    World,
+}
+
+#[derive(Args, Debug)]
+pub struct IntegrateArgs {
+    /// Angular rates, gx,gy,gz rows in rad/s.
+    #[arg(long)]
+    pub gyro: PathBuf,
+    /// Sample period in seconds.
+    #[arg(long)]
+    pub dt: f64,
+    /// Output CSV of orientations.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Frame of the rates.
+    #[arg(long, value_enum, default_value_t = FrameArg::Body)]
+    pub frame: FrameArg,
+    /// Initial orientation q_{−1} as x,y,z,w (w,x,y,z with --scalar-first).
+    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
+    pub initial: String,
+}
+
+pub fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
+    io::check_output(&a.out, &[&a.gyro])?;
+    ctx.no_policy("integrate")?;
+    if !(a.dt.is_finite() && a.dt > 0.0) {
+        bail!("invalid dt: {} is not a finite number above 0", a.dt);
+    }
+    let initial = ctx.order.to_xyzw(parse_list::<4>("--initial", &a.initial)?);
+    let n2: f64 = initial.iter().map(|x| x * x).sum();
+    if n2 < f64::MIN_POSITIVE {
+        bail!(
+            "--initial {}: has zero norm and names no rotation",
+            a.initial
+        );
+    }
+    let g = ctx.open(&a.gyro, &Expect::rows("angular rates", 3))?;
+    let frame = match a.frame {
+        FrameArg::Body => Frame::Body,
+        FrameArg::World => Frame::World,
+    };
+    let p = ctx.precision(&[&g])?;
+    let mut sink = Sink::create(&a.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut inputs = [Input {
+        source: g,
+        role: Role::Values,
+        field: "gyro",
+    }];
+    let order = ctx.order;
+    let done = by_precision!(ctx, p, m, e => {
+        // The orientation carried from chunk to chunk: q_{−1}, then the last of each chunk.
+        let mut carry = m::Quat::from_array(initial.map(|x| x as m::Real));
+        let mut rates = Vec::new();
+        stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
+            rates.clear();
+            rates.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
+            let mut res = vec![m::Quat::IDENTITY; n];
+            e.integrate_gyro(&rates, a.dt as m::Real, carry, frame, &mut res)?;
+            carry = res[n - 1];
+            out.extend(res.iter().flat_map(|q| order.from_xyzw(q.to_array())).map(|x| x as f64));
+            Ok(())
+        })?
+    });
+    sink.finish()?;
+    ctx.note(format!(
+        "integrated {} samples into {}",
+        done.rows,
+        a.out.display()
+    ));
+    Ok(())
+}

@@ -1,0 +1,107 @@
+//! `quatflux rotate`: vectors rotated by one quaternion each, or by one quaternion for all.
+
+// `by_precision!` expands each body for f32 and f64; its `as f64` casts are no-ops in the f64 copy.
+#![allow(clippy::unnecessary_cast)]
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::context::{Ctx, by_precision, dtype, header, quats_expect};
+use super::stream::{Input, Role, stream_rows};
+use quatflux::io::{self, Expect, FileError, Sink};
+
+#[derive(Args, Debug)]
+pub struct RotateArgs {
+    /// Quaternions: N rows, or one row applied to every vector.
+    #[arg(long)]
+    pub quats: PathBuf,
+    /// Vectors, x,y,z rows.
+    #[arg(long)]
+    pub vectors: PathBuf,
+    /// Output CSV (written atomically; never one of the inputs).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Apply the inverse rotations (q* ⊗ v ⊗ q).
+    #[arg(long)]
+    pub inverse: bool,
+}
+
+pub fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
+    io::check_output(&a.out, &[&a.quats, &a.vectors])?;
+    let mut single = quats_expect();
+    single.single = true;
+    let mut q = ctx.open(&a.quats, &single)?;
+    let v = ctx.open(&a.vectors, &Expect::rows("vectors", 3))?;
+    // One quaternion for all vectors, or one per vector.
+    let mut first = Vec::new();
+    let broadcast = match q.rows() {
+        Some(n) => n == 1,
+        None => q.read(2, &mut first)? == 1,
+    };
+    let p = ctx.precision(&[&q, &v])?;
+    let mut sink = Sink::create(&a.out, &header(&["x", "y", "z"]), &[3], dtype(p))?;
+    let done = if broadcast {
+        if first.is_empty() {
+            q.read(1, &mut first)?;
+        }
+        let quat = ctx.quat(&first);
+        let mut inputs = [Input {
+            source: v,
+            role: Role::Values,
+            field: "vectors",
+        }];
+        by_precision!(ctx, p, m, e => {
+            let quat = m::Quat::from_array(quat.map(|x| x as m::Real));
+            let mut vecs = Vec::new();
+            stream_rows(ctx, p, &mut inputs, &mut sink, 3, |bufs, n, out| {
+                vecs.clear();
+                vecs.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
+                let mut res = vec![m::Vec3::ZERO; n];
+                if a.inverse { e.rotate_all_inverse(quat, &vecs, &mut res) } else { e.rotate_all(quat, &vecs, &mut res) }?;
+                out.extend(res.iter().flat_map(|r| r.to_array()).map(|x| x as f64));
+                Ok(())
+            })
+            .map_err(|err| match err.downcast_ref::<FileError>() {
+                // The one quaternion is at fault: say so in its own file.
+                Some(fe) if fe.msg.starts_with("quat ") => anyhow::Error::new(q.error_at(0, None, fe.msg.clone())),
+                _ => err,
+            })?
+        })
+    } else {
+        let q = ctx.open(&a.quats, &quats_expect())?;
+        let mut inputs = [
+            Input {
+                source: q,
+                role: Role::Quat,
+                field: "quats",
+            },
+            Input {
+                source: v,
+                role: Role::Values,
+                field: "vectors",
+            },
+        ];
+        by_precision!(ctx, p, m, e => {
+            let (mut quats, mut vecs) = (Vec::new(), Vec::new());
+            stream_rows(ctx, p, &mut inputs, &mut sink, 3, |bufs, n, out| {
+                quats.clear();
+                quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real))));
+                vecs.clear();
+                vecs.extend(bufs[1].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
+                let mut res = vec![m::Vec3::ZERO; n];
+                if a.inverse { e.rotate_each_inverse(&quats, &vecs, &mut res) } else { e.rotate_each(&quats, &vecs, &mut res) }?;
+                out.extend(res.iter().flat_map(|r| r.to_array()).map(|x| x as f64));
+                Ok(())
+            })?
+        })
+    };
+    let rows = sink.finish()?;
+    ctx.note(format!(
+        "rotated {} vectors into {} ({rows} rows)",
+        done.rows,
+        a.out.display()
+    ));
+    Ok(())
+}
