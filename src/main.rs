@@ -9,8 +9,16 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let args = cli::Cli::parse();
-    match cli::run(args) {
+    let result = match cli::Cli::try_parse() {
+        Ok(args) => cli::run(args),
+        // A value that the command's own parsers refused (`--initial`, `--shape`, …) is reported
+        // like every other error; clap's usage errors, help and version print as clap prints them.
+        Err(e) => match cli::invalid_value(&e) {
+            Some(msg) => Err(anyhow::anyhow!(msg)),
+            None => e.exit(),
+        },
+    };
+    match result {
         Ok(code) => code,
         Err(e) => {
             eprintln!("quatflux: error: {e:#}");

@@ -11,17 +11,18 @@ use clap::Args;
 
 use super::context::{Ctx, by_precision, dtype, header};
 use super::stream::{Input, Role, stream_rows};
+use super::values::InvalidValue;
 use quatflux::io::{self, Expect, Sink};
 use quatflux::{AngleUnit, EulerSeq};
 
 #[derive(Args, Debug)]
 pub struct ConvertArgs {
     /// Input form: quat | matrix | rotvec | axis-angle | euler:SEQ.
-    #[arg(long)]
-    pub from: String,
+    #[arg(long, value_parser = parse_form)]
+    pub from: Form,
     /// Output form: quat | matrix | rotvec | axis-angle | euler:SEQ.
-    #[arg(long)]
-    pub to: String,
+    #[arg(long, value_parser = parse_form)]
+    pub to: Form,
     /// Input CSV.
     #[arg(long)]
     pub input: PathBuf,
@@ -35,7 +36,7 @@ pub struct ConvertArgs {
 
 /// A rotation form of `convert`.
 #[derive(Clone, Copy, Debug)]
-enum Form {
+pub enum Form {
     Quat,
     Matrix,
     Rotvec,
@@ -59,6 +60,7 @@ impl Form {
         })
     }
 
+    /// The columns of one row: its dimensions, rows first.
     fn dims(self) -> Vec<usize> {
         match self {
             Form::Quat | Form::AxisAngle => vec![4],
@@ -86,9 +88,27 @@ impl Form {
     }
 }
 
+/// Parses `--from` and `--to`.
+fn parse_form(text: &str) -> Result<Form, InvalidValue> {
+    Ok(Form::parse(text)?)
+}
+
+/// The form as the options spell it (`quat`, `euler:ZYX`, …).
+impl std::fmt::Display for Form {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Form::Quat => f.write_str("quat"),
+            Form::Matrix => f.write_str("matrix"),
+            Form::Rotvec => f.write_str("rotvec"),
+            Form::AxisAngle => f.write_str("axis-angle"),
+            Form::Euler(seq) => write!(f, "euler:{seq}"),
+        }
+    }
+}
+
 pub fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
     io::check_output(&a.out, &[&a.input])?;
-    let (from, to) = (Form::parse(&a.from)?, Form::parse(&a.to)?);
+    let (from, to) = (a.from, a.to);
     let unit = if a.degrees {
         AngleUnit::Degrees
     } else {

@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 use super::context::{Ctx, by_precision, dtype};
 use super::engine_shim::Integrate;
 use super::stream::{Input, Role, stream_rows};
-use super::values::parse_list;
+use super::values::parse_initial;
 use quatflux::Frame;
 use quatflux::io::{self, Expect, Sink};
 
@@ -40,8 +40,8 @@ pub struct IntegrateArgs {
     #[arg(long, value_enum, default_value_t = FrameArg::Body)]
     pub frame: FrameArg,
     /// Initial orientation q_{−1} as x,y,z,w (w,x,y,z with --scalar-first).
-    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
-    pub initial: String,
+    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true, value_parser = parse_initial)]
+    pub initial: [f64; 4],
 }
 
 pub fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
@@ -50,14 +50,7 @@ pub fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
     if !(a.dt.is_finite() && a.dt > 0.0) {
         bail!("invalid dt: {} is not a finite number above 0", a.dt);
     }
-    let initial = ctx.order.to_xyzw(parse_list::<4>("--initial", &a.initial)?);
-    let n2: f64 = initial.iter().map(|x| x * x).sum();
-    if n2 < f64::MIN_POSITIVE {
-        bail!(
-            "--initial {}: has zero norm and names no rotation",
-            a.initial
-        );
-    }
+    let initial = ctx.order.to_xyzw(a.initial);
     let g = ctx.open(&a.gyro, &Expect::rows("angular rates", 3))?;
     let frame = match a.frame {
         FrameArg::Body => Frame::Body,

@@ -29,9 +29,10 @@ use imu::ImuArgs;
 use integrate::IntegrateArgs;
 use quatflux::QuatOrder;
 use rotate::RotateArgs;
-use values::parse_shape;
+use values::{List, parse_shape};
 
 pub use context::Interrupted;
+pub use values::invalid_value;
 
 /// Batch quaternion rotations, chaining, orientation integration, IMU reprocessing and conversions
 /// on CSV, NPY and raw float files, streamed in chunks.
@@ -64,8 +65,8 @@ pub struct Cli {
     pub on_invalid: OnInvalid,
     /// Shape of raw .f32/.f64 inputs, rows first (-1: as many as the file holds), e.g. -1,3 or
     /// 1000,8,4. Without it a raw input holds rows of the shape the command reads.
-    #[arg(long, global = true, allow_hyphen_values = true, value_name = "SHAPE")]
-    pub shape: Option<String>,
+    #[arg(long, global = true, allow_hyphen_values = true, value_name = "SHAPE", value_parser = parse_shape)]
+    pub shape: Option<List<i64>>,
 }
 
 /// The policy for invalid rows.
@@ -158,7 +159,6 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     if cli.chunk_rows == 0 {
         bail!("--chunk-rows must be at least 1");
     }
-    let shape = cli.shape.as_deref().map(parse_shape).transpose()?;
     let ctx = Ctx {
         order: if cli.scalar_first {
             QuatOrder::Wxyz
@@ -170,7 +170,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         quiet: cli.quiet,
         chunk: cli.chunk_rows,
         on_invalid: cli.on_invalid,
-        shape,
+        shape: cli.shape.map(|s| s.0),
         engine: OnceCell::new(),
     };
     if !matches!(cli.command, Command::Info | Command::Bench(_)) {

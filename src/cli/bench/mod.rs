@@ -14,21 +14,22 @@ use clap::Args;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use ops::{OPS, inputs, max_diff, op};
+use super::values::{InvalidValue, List};
+use ops::{Operation, inputs, max_diff, prepare};
 use plot::plot;
 use quatflux::gpu::Gpu;
 
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Operations, comma-separated, or `all`.
-    #[arg(long, default_value = "all")]
-    pub ops: String,
+    #[arg(long, default_value = "all", value_parser = parse_ops)]
+    pub ops: List<Operation>,
     /// Backends, comma-separated: cpu, gpu (GPU rows are skipped, with a message, without an adapter).
-    #[arg(long, default_value = "cpu,gpu")]
-    pub backends: String,
+    #[arg(long, default_value = "cpu,gpu", value_parser = parse_backends)]
+    pub backends: List<BenchBackend>,
     /// Row counts, comma-separated.
-    #[arg(long, default_value = "1024,65536,1048576,4194304")]
-    pub sizes: String,
+    #[arg(long, default_value = "1024,65536,1048576,4194304", value_parser = parse_sizes)]
+    pub sizes: List<usize>,
     /// Timed runs per measurement (the median is reported).
     #[arg(long, default_value_t = 5)]
     pub reps: usize,
@@ -38,6 +39,73 @@ pub struct BenchArgs {
     /// Draw throughput against size (SVG) to this file.
     #[arg(long)]
     pub plot: Option<PathBuf>,
+}
+
+/// An engine that `quatflux bench` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchBackend {
+    Cpu,
+    Gpu,
+}
+
+impl BenchBackend {
+    /// Its name in `--backends`, the table and the JSON records.
+    fn name(self) -> &'static str {
+        match self {
+            BenchBackend::Cpu => "cpu",
+            BenchBackend::Gpu => "gpu",
+        }
+    }
+}
+
+impl std::fmt::Display for BenchBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // `pad`, so that the table's `{:<4}` aligns it.
+        f.pad(self.name())
+    }
+}
+
+/// Parses `--ops`: operation names, comma-separated, or `all`.
+fn parse_ops(text: &str) -> Result<List<Operation>, InvalidValue> {
+    if text == "all" {
+        return Ok(List(Operation::ALL.to_vec()));
+    }
+    let ops = text
+        .split(',')
+        .map(|name| Operation::from_name(name.trim()))
+        .collect::<Result<_>>()?;
+    Ok(List(ops))
+}
+
+/// Parses `--backends`: cpu, gpu, comma-separated.
+fn parse_backends(text: &str) -> Result<List<BenchBackend>, InvalidValue> {
+    let backends = text
+        .split(',')
+        .map(|b| match b.trim() {
+            "cpu" => Ok(BenchBackend::Cpu),
+            "gpu" => Ok(BenchBackend::Gpu),
+            b => Err(InvalidValue(format!("--backends: {b:?} is not cpu or gpu"))),
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(List(backends))
+}
+
+/// Parses `--sizes`: row counts of at least 4, comma-separated.
+fn parse_sizes(text: &str) -> Result<List<usize>, InvalidValue> {
+    let sizes: Vec<usize> = text
+        .split(',')
+        .map(|s| {
+            s.trim()
+                .parse::<usize>()
+                .with_context(|| format!("--sizes: {s:?} is not a row count"))
+        })
+        .collect::<Result<_>>()?;
+    if sizes.iter().any(|&n| n < 4) {
+        return Err(InvalidValue(
+            "--sizes: every size must be at least 4".into(),
+        ));
+    }
+    Ok(List(sizes))
 }
 
 /// One operation × backend × size.
@@ -99,31 +167,10 @@ fn median(mut xs: Vec<f64>) -> f64 {
 }
 
 pub fn bench(args: &BenchArgs) -> Result<()> {
-    let ops: Vec<&str> = if args.ops == "all" {
-        OPS.to_vec()
-    } else {
-        args.ops.split(',').map(str::trim).collect()
-    };
-    let sizes: Vec<usize> = args
-        .sizes
-        .split(',')
-        .map(|s| {
-            s.trim()
-                .parse::<usize>()
-                .with_context(|| format!("--sizes: {s:?} is not a row count"))
-        })
-        .collect::<Result<_>>()?;
-    if sizes.iter().any(|&n| n < 4) {
-        bail!("--sizes: every size must be at least 4");
-    }
-    let backends: Vec<&str> = args.backends.split(',').map(str::trim).collect();
-    if let Some(b) = backends.iter().find(|b| !matches!(**b, "cpu" | "gpu")) {
-        bail!("--backends: {b:?} is not cpu or gpu");
-    }
     let cpu_name = format!("{} ({} threads)", cpu_model(), rayon::current_num_threads());
     let copy = host_copy_gb_per_s();
     println!("host: {cpu_name}; copy bandwidth {copy:.2} GB/s (read + written)");
-    let gpu = if backends.contains(&"gpu") {
+    let gpu = if args.backends.contains(&BenchBackend::Gpu) {
         match Gpu::new(Default::default()) {
             Ok(g) => Some(g),
             Err(e) => {
@@ -153,17 +200,18 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         "op", "n", "on", "median", "elements/s", "GB/s", "ceiling"
     );
     let mut records = Vec::new();
-    for &n in &sizes {
+    for &n in args.sizes.iter() {
         let x = inputs(n);
-        for &name in &ops {
-            let op = op(name, &x)?;
-            for &backend in &backends {
+        for &operation in args.ops.iter() {
+            let name = operation.name();
+            let op = prepare(operation, &x)?;
+            for &backend in args.backends.iter() {
                 let device = match backend {
-                    "gpu" => match &gpu {
+                    BenchBackend::Gpu => match &gpu {
                         Some(g) => Some(g),
                         None => continue,
                     },
-                    _ => None,
+                    BenchBackend::Cpu => None,
                 };
                 let check = |out: &[f32]| -> Result<f64> {
                     let err = max_diff(out, &op.reference, op.quats);
@@ -189,7 +237,9 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 let bytes = op.bytes.0 + op.bytes.1;
                 let gb = (n * bytes) as f64 / median_s / 1e9;
                 let (ceiling, ceiling_gb) = match (backend, ceilings) {
-                    ("gpu", Some((_, transfer))) => ("host<->device transfer", transfer),
+                    (BenchBackend::Gpu, Some((_, transfer))) => {
+                        ("host<->device transfer", transfer)
+                    }
                     _ => ("host copy", copy),
                 };
                 // The GPU time split, each part measured alone in this run: the upload of the
@@ -200,14 +250,14 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                         let scaled = |m: quatflux::gpu::Measured, row_bytes: u64| {
                             m.seconds * n as f64 / (m.bytes / row_bytes).max(1) as f64
                         };
-                        let kernel = match (op.kernel, name) {
+                        let kernel = match (op.kernel, operation) {
                             (Some((kernel, k)), _) => {
                                 Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds)
                             }
-                            (None, "integrate") => {
+                            (None, Operation::Integrate) => {
                                 Some(scaled(g.measure_scan_resident(n, 10)?, 40))
                             }
-                            (None, "imu") => {
+                            (None, Operation::Imu) => {
                                 Some(scaled(g.measure_imu_resident(n, false, 10)?, 76))
                             }
                             (None, _) => None,
@@ -220,7 +270,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                 };
                 let record = Record {
                     op: name.to_string(),
-                    backend: backend.to_string(),
+                    backend: backend.name().to_string(),
                     adapter: device.map_or(cpu_name.clone(), |g| g.adapter().to_string()),
                     n,
                     median_s,

@@ -11,16 +11,60 @@ use quatflux::gpu::{Gpu, Kernel};
 use quatflux::imu::{ImuConfig, Orientation};
 use quatflux::{AngleUnit, EulerSeq, Frame};
 
-pub const OPS: &[&str] = &[
-    "rotate_each",
-    "rotate_all",
-    "compose_each",
-    "chain",
-    "euler_to_quat",
-    "quat_to_matrix",
-    "integrate",
-    "imu",
-];
+/// An operation that `quatflux bench` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Operation {
+    RotateEach,
+    RotateAll,
+    ComposeEach,
+    Chain,
+    EulerToQuat,
+    QuatToMatrix,
+    Integrate,
+    Imu,
+}
+
+impl Operation {
+    /// Every operation, in the order of the table.
+    pub const ALL: [Operation; 8] = [
+        Operation::RotateEach,
+        Operation::RotateAll,
+        Operation::ComposeEach,
+        Operation::Chain,
+        Operation::EulerToQuat,
+        Operation::QuatToMatrix,
+        Operation::Integrate,
+        Operation::Imu,
+    ];
+
+    /// Its name in `--ops`, the table and the JSON records.
+    pub fn name(self) -> &'static str {
+        match self {
+            Operation::RotateEach => "rotate_each",
+            Operation::RotateAll => "rotate_all",
+            Operation::ComposeEach => "compose_each",
+            Operation::Chain => "chain",
+            Operation::EulerToQuat => "euler_to_quat",
+            Operation::QuatToMatrix => "quat_to_matrix",
+            Operation::Integrate => "integrate",
+            Operation::Imu => "imu",
+        }
+    }
+
+    /// The operation of a name.
+    pub fn from_name(name: &str) -> Result<Operation> {
+        match Operation::ALL.into_iter().find(|op| op.name() == name) {
+            Some(op) => Ok(op),
+            None => {
+                let names: Vec<&str> = Operation::ALL.map(Operation::name).to_vec();
+                bail!(
+                    "unknown operation {name:?}: expected some of {}",
+                    names.join(",")
+                )
+            }
+        }
+    }
+}
 
 /// The inputs of every operation at one size, drawn once from a fixed seed.
 pub struct Inputs {
@@ -123,14 +167,14 @@ fn flat64<T: bytemuck::Pod>(x: &[T]) -> Vec<f64> {
     bytemuck::cast_slice(x).to_vec()
 }
 
-pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
+pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
     let n = x.q.len();
     let imu_cfg = ImuConfig {
         dt: 0.005,
         ..Default::default()
     };
-    Ok(match name {
-        "rotate_each" => {
+    Ok(match op {
+        Operation::RotateEach => {
             let mut r = vec![DVec3::ZERO; n];
             c64::rotate_each(&x.q64, &x.v64, &mut r)?;
             let o_run = out(n, Vec3::ZERO);
@@ -152,7 +196,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "rotate_all" => {
+        Operation::RotateAll => {
             let mut r = vec![DVec3::ZERO; n];
             c64::rotate_all(DQuat::from_rotation_y(0.7), &x.v64, &mut r)?;
             let o_run = out(n, Vec3::ZERO);
@@ -175,7 +219,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "compose_each" => {
+        Operation::ComposeEach => {
             let mut r = vec![DQuat::IDENTITY; n];
             c64::compose_each(&x.q64, &x.b64, &mut r)?;
             let o_run = out(n, Quat::IDENTITY);
@@ -197,7 +241,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "chain" => {
+        Operation::Chain => {
             // Rows of 4: n/4 chains of the first n quaternions.
             let rows = n / 4;
             let mut r = vec![DQuat::IDENTITY; rows];
@@ -221,7 +265,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "euler_to_quat" => {
+        Operation::EulerToQuat => {
             let seq: EulerSeq = "ZYX".parse()?;
             let mut r = vec![DQuat::IDENTITY; n];
             c64::euler_to_quat(&x.v64, seq, AngleUnit::Radians, &mut r)?;
@@ -244,7 +288,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "quat_to_matrix" => {
+        Operation::QuatToMatrix => {
             let mut r = vec![DMat3::IDENTITY; n];
             c64::quat_to_matrix(&x.q64, &mut r)?;
             let o_run = out(n, Mat3::IDENTITY);
@@ -266,7 +310,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "integrate" => {
+        Operation::Integrate => {
             let mut dq = vec![DQuat::IDENTITY; n];
             c64::gyro_to_delta(&x.w64, 0.005, &mut dq)?;
             let mut r = vec![DQuat::IDENTITY; n];
@@ -296,7 +340,7 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        "imu" => {
+        Operation::Imu => {
             // Orientation from the gyro, accelerometer = the vectors (m/s²); checked on the
             // orientation column (the double integral of random input is not a useful check).
             let r = quatflux::imu::process_f64(Orientation::Gyro, &x.w64, &x.v64, None, &imu_cfg)?;
@@ -347,9 +391,5 @@ pub fn op<'a>(name: &str, x: &'a Inputs) -> Result<Op<'a>> {
                 }),
             }
         }
-        other => bail!(
-            "unknown operation {other:?}: expected some of {}",
-            OPS.join(",")
-        ),
     })
 }

@@ -28,18 +28,6 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
                 path.display()
             );
         }
-        let mut mapping = std::collections::HashMap::new();
-        for pair in a
-            .columns
-            .split(',')
-            .map(str::trim)
-            .filter(|p| !p.is_empty())
-        {
-            let Some((name, header)) = pair.split_once('=') else {
-                bail!("--columns: {pair:?} is not NAME=HEADER (e.g. gx=GyroX)");
-            };
-            mapping.insert(name.trim().to_string(), header.trim().to_string());
-        }
         let log = ctx.open(
             path,
             &Expect {
@@ -49,7 +37,13 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
             },
         )?;
         let find = |name: &str| {
-            let header = mapping.get(name).map(String::as_str).unwrap_or(name);
+            // The last pair naming it wins, as when the same option is given twice.
+            let header = a
+                .columns
+                .iter()
+                .rev()
+                .find(|(n, _)| n == name)
+                .map_or(name, |(_, h)| h.as_str());
             log.header().iter().position(|h| h == header)
         };
         let need = |names: &[&str]| -> Result<Vec<usize>> {

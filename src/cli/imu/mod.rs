@@ -13,7 +13,7 @@ use glam::{DQuat, DVec3};
 use super::Precision;
 use super::context::{Ctx, Progress, check_interrupt, dtype};
 use super::stream::{check_lengths, place, read_lockstep};
-use super::values::parse_list;
+use super::values::{List, parse_columns, parse_initial, parse_p0, parse_v0};
 use inputs::imu_inputs;
 use quatflux::io::{self, Sink, Source};
 use track::{Filtering, ImuCarry, track_rows};
@@ -69,14 +69,14 @@ pub struct ImuArgs {
     #[arg(long, value_enum, default_value_t = OrientationArg::Gyro)]
     pub orientation: OrientationArg,
     /// Orientation before sample 0, x,y,z,w (w,x,y,z with --scalar-first).
-    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true)]
-    pub initial: String,
+    #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true, value_parser = parse_initial)]
+    pub initial: [f64; 4],
     /// Velocity at sample 0, x,y,z (m/s, earth frame).
-    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
-    pub v0: String,
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true, value_parser = parse_v0)]
+    pub v0: [f64; 3],
     /// Position at sample 0, x,y,z (m, earth frame).
-    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
-    pub p0: String,
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true, value_parser = parse_p0)]
+    pub p0: [f64; 3],
     /// Gravity, m/s².
     #[arg(long, default_value_t = 9.80665)]
     pub gravity: f64,
@@ -93,8 +93,8 @@ pub struct ImuArgs {
     #[arg(long, default_value_t = 0.0)]
     pub ki: f64,
     /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
-    #[arg(long, default_value = "")]
-    pub columns: String,
+    #[arg(long, default_value = "", value_parser = parse_columns)]
+    pub columns: List<(String, String)>,
 }
 
 pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
@@ -116,21 +116,15 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
         EarthFrameArg::Nwu => quatflux::imu::EarthFrame::Nwu,
         EarthFrameArg::Ned => quatflux::imu::EarthFrame::Ned,
     };
-    let initial = ctx.order.to_xyzw(parse_list::<4>("--initial", &a.initial)?);
+    let initial = ctx.order.to_xyzw(a.initial);
     let base = quatflux::imu::ImuConfig {
         dt: a.dt.unwrap_or(1.0),
         initial: DQuat::from_array(initial),
-        v0: DVec3::from_array(parse_list::<3>("--v0", &a.v0)?),
-        p0: DVec3::from_array(parse_list::<3>("--p0", &a.p0)?),
+        v0: DVec3::from_array(a.v0),
+        p0: DVec3::from_array(a.p0),
         gravity: a.gravity,
         frame,
     };
-    if initial.iter().map(|x| x * x).sum::<f64>() < f64::MIN_POSITIVE {
-        bail!(
-            "--initial {}: has zero norm and names no rotation",
-            a.initial
-        );
-    }
     if !(a.gravity.is_finite()) {
         bail!("--gravity {}: not a finite number", a.gravity);
     }
