@@ -8,10 +8,11 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Ctx, by_precision, dtype};
-use super::stream::{Input, Role, stream_rows};
+use super::context::{Context, by_precision, dtype};
+use super::stream::{Input, RowKind, stream_rows};
 use quatflux::io::{self, Expect, Sink};
 
+/// The options of `quatflux chain`.
 #[derive(Args, Debug)]
 pub struct ChainArgs {
     /// Rows of K quaternions, 4·K columns.
@@ -22,31 +23,32 @@ pub struct ChainArgs {
     pub out: PathBuf,
 }
 
-pub fn chain(ctx: &Ctx, a: ChainArgs) -> Result<()> {
-    io::check_output(&a.out, &[&a.quats])?;
+/// Runs `quatflux chain`.
+pub fn chain(ctx: &Context, args: ChainArgs) -> Result<()> {
+    io::check_output(&args.out, &[&args.quats])?;
     let expect = Expect {
         what: "chains of quaternions".into(),
         dims: vec![None, Some(4)],
         single: false,
     };
-    let t = ctx.open(&a.quats, &expect)?;
+    let t = ctx.open(&args.quats, &expect)?;
     let k = t.dims()[0];
     let p = ctx.precision(&[&t])?;
-    let mut sink = Sink::create(&a.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [Input {
         source: t,
-        role: Role::Values,
+        kind: RowKind::Values,
         field: "quats",
     }];
     let order = ctx.order;
-    let done = by_precision!(ctx, p, m, e => {
+    let done = by_precision!(ctx, p, m, engine => {
         let mut quats = Vec::new();
         stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
             quats.clear();
-            quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real))));
+            quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
             let mut res = vec![m::Quat::IDENTITY; n];
             // The library counts quaternions; the file counts rows of k.
-            e.chain(&quats, k, &mut res).map_err(|err| match err {
+            engine.chain(&quats, k, &mut res).map_err(|err| match err {
                 quatflux::Error::NonFinite { row, .. } => quatflux::Error::NonFinite { field: "quats", row: row / k },
                 quatflux::Error::ZeroNorm { row, .. } => quatflux::Error::ZeroNorm { field: "quats", row: row / k },
                 quatflux::Error::NormOverflow { row, .. } => quatflux::Error::NormOverflow { field: "quats", row: row / k },
@@ -60,7 +62,7 @@ pub fn chain(ctx: &Ctx, a: ChainArgs) -> Result<()> {
     ctx.note(format!(
         "chained {} rows of {k} into {}",
         done.rows,
-        a.out.display()
+        args.out.display()
     ));
     Ok(())
 }

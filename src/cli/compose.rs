@@ -8,10 +8,11 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Ctx, by_precision, dtype, quats_expect};
-use super::stream::{Input, Role, stream_rows};
+use super::context::{Context, by_precision, dtype, quats_expect};
+use super::stream::{Input, RowKind, stream_rows};
 use quatflux::io::{self, Sink};
 
+/// The options of `quatflux compose`.
 #[derive(Args, Debug)]
 pub struct ComposeArgs {
     /// Left factors (applied second).
@@ -25,33 +26,34 @@ pub struct ComposeArgs {
     pub out: PathBuf,
 }
 
-pub fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
-    io::check_output(&a.out, &[&a.left, &a.right])?;
-    let l = ctx.open(&a.left, &quats_expect())?;
-    let r = ctx.open(&a.right, &quats_expect())?;
+/// Runs `quatflux compose`.
+pub fn compose(ctx: &Context, args: ComposeArgs) -> Result<()> {
+    io::check_output(&args.out, &[&args.left, &args.right])?;
+    let l = ctx.open(&args.left, &quats_expect())?;
+    let r = ctx.open(&args.right, &quats_expect())?;
     let p = ctx.precision(&[&l, &r])?;
-    let mut sink = Sink::create(&a.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [
         Input {
             source: l,
-            role: Role::Quat,
+            kind: RowKind::Quat,
             field: "left",
         },
         Input {
             source: r,
-            role: Role::Quat,
+            kind: RowKind::Quat,
             field: "right",
         },
     ];
-    let done = by_precision!(ctx, p, m, e => {
+    let done = by_precision!(ctx, p, m, engine => {
         let (mut lq, mut rq) = (Vec::new(), Vec::new());
         stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
             for (q, buf) in [(&mut lq, &bufs[0]), (&mut rq, &bufs[1])] {
                 q.clear();
-                q.extend(buf.chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real))));
+                q.extend(buf.chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
             }
             let mut res = vec![m::Quat::IDENTITY; n];
-            e.compose_each(&lq, &rq, &mut res)?;
+            engine.compose_each(&lq, &rq, &mut res)?;
             out.extend(res.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
             Ok(())
         })?
@@ -60,7 +62,7 @@ pub fn compose(ctx: &Ctx, a: ComposeArgs) -> Result<()> {
     ctx.note(format!(
         "composed {} pairs into {}",
         done.rows,
-        a.out.display()
+        args.out.display()
     ));
     Ok(())
 }

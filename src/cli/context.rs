@@ -1,4 +1,4 @@
-//! What every handler shares: the run's settings and engine (`Ctx`), `by_precision!`, the Ctrl-C
+//! What every handler shares: the run's settings and engine (`Context`), `by_precision!`, the Ctrl-C
 //! flag, output headers and the progress bar.
 
 use std::cell::OnceCell;
@@ -44,6 +44,7 @@ pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 #[error("interrupted: stopped before the end, no output written")]
 pub struct Interrupted;
 
+/// The `Interrupted` error once Ctrl-C was pressed.
 pub fn check_interrupt() -> Result<()> {
     if INTERRUPTED.load(Ordering::Relaxed) {
         return Err(Interrupted.into());
@@ -51,26 +52,32 @@ pub fn check_interrupt() -> Result<()> {
     Ok(())
 }
 
-/// What the command needs to know besides its own options.
-pub struct Ctx {
+/// What a handler needs to know besides its own options: the global options, and the engine.
+pub struct Context {
+    /// The order of quaternion components in files and options (`--scalar-first`).
     pub order: QuatOrder,
+    /// `--precision`, if given.
     pub precision: Option<Precision>,
     pub backend: quatflux::Backend,
     pub quiet: bool,
-    pub chunk: usize,
+    /// Rows per chunk (at least 1).
+    pub chunk_rows: usize,
     pub on_invalid: OnInvalid,
+    /// `--shape`, for raw inputs.
     pub shape: Option<Vec<i64>>,
     /// The f32 engine (`--backend`), made on first use.
     pub engine: OnceCell<quatflux::Engine>,
 }
 
-impl Ctx {
+impl Context {
+    /// Prints a note on stderr, unless `--quiet`.
     pub fn note(&self, msg: impl std::fmt::Display) {
         if !self.quiet {
             eprintln!("quatflux: {msg}");
         }
     }
 
+    /// The f32 engine, made (and described in a note) on first use.
     pub fn engine(&self) -> Result<&quatflux::Engine> {
         if let Some(e) = self.engine.get() {
             return Ok(e);
@@ -102,6 +109,7 @@ impl Ctx {
         Ok(p)
     }
 
+    /// Opens an input, with `--shape` if it is a raw file.
     pub fn open(&self, path: &Path, expect: &Expect) -> Result<Source> {
         let shape = match io::Format::of(path)? {
             io::Format::Raw(_) => self.shape.as_deref(),
@@ -110,16 +118,19 @@ impl Ctx {
         Ok(Source::open(path, expect, shape)?)
     }
 
+    /// The header of quaternion columns, in the order of `--scalar-first`.
     pub fn quat_header(&self) -> Vec<String> {
         let names = self.order.from_xyzw(["qx", "qy", "qz", "qw"]);
         names.iter().map(|s| s.to_string()).collect()
     }
 
-    pub fn quat(&self, row: &[f64]) -> [f64; 4] {
+    /// A quaternion read from a row in the file order, as x, y, z, w.
+    pub fn quat_xyzw(&self, row: &[f64]) -> [f64; 4] {
         self.order.to_xyzw([row[0], row[1], row[2], row[3]])
     }
 
-    pub fn no_policy(&self, what: &str) -> Result<()> {
+    /// Refuses `--on-invalid skip|nan` for a command whose samples carry state to the next.
+    pub fn require_on_invalid_error(&self, what: &str) -> Result<()> {
         if self.on_invalid != OnInvalid::Error {
             bail!(
                 "--on-invalid {:?} does not apply to {what}: each sample carries the state to the next, so a bad one cannot be skipped; fix the input",
@@ -130,6 +141,7 @@ impl Ctx {
     }
 }
 
+/// The stored type of an output in this precision.
 pub fn dtype(p: Precision) -> Dtype {
     match p {
         Precision::F32 => Dtype::F32,
@@ -137,10 +149,12 @@ pub fn dtype(p: Precision) -> Dtype {
     }
 }
 
+/// An output header from column names.
 pub fn header(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| s.to_string()).collect()
 }
 
+/// What an input of one quaternion per row must hold.
 pub fn quats_expect() -> Expect {
     Expect::rows("quaternions", 4)
 }
@@ -152,7 +166,7 @@ pub struct Progress {
 }
 
 impl Progress {
-    pub fn new(ctx: &Ctx, total_bytes: u64) -> Progress {
+    pub fn new(ctx: &Context, total_bytes: u64) -> Progress {
         use std::io::IsTerminal;
         let bar = (!ctx.quiet && std::io::stderr().is_terminal()).then(|| {
             let bar = indicatif::ProgressBar::with_draw_target(

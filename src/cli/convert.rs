@@ -9,12 +9,13 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use super::context::{Ctx, by_precision, dtype, header};
-use super::stream::{Input, Role, stream_rows};
+use super::context::{Context, by_precision, dtype, header};
+use super::stream::{Input, RowKind, stream_rows};
 use super::values::InvalidValue;
 use quatflux::io::{self, Expect, Sink};
 use quatflux::{AngleUnit, EulerSeq};
 
+/// The options of `quatflux convert`.
 #[derive(Args, Debug)]
 pub struct ConvertArgs {
     /// Input form: quat | matrix | rotvec | axis-angle | euler:SEQ.
@@ -69,7 +70,7 @@ impl Form {
         }
     }
 
-    fn header(self, ctx: &Ctx) -> Vec<String> {
+    fn header(self, ctx: &Context) -> Vec<String> {
         match self {
             Form::Quat => ctx.quat_header(),
             Form::Matrix => header(&[
@@ -106,34 +107,35 @@ impl std::fmt::Display for Form {
     }
 }
 
-pub fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
-    io::check_output(&a.out, &[&a.input])?;
-    let (from, to) = (a.from, a.to);
-    let unit = if a.degrees {
+/// Runs `quatflux convert`.
+pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
+    io::check_output(&args.out, &[&args.input])?;
+    let (from, to) = (args.from, args.to);
+    let unit = if args.degrees {
         AngleUnit::Degrees
     } else {
         AngleUnit::Radians
     };
     let expect = Expect {
-        what: format!("{} rows", a.from),
+        what: format!("{} rows", args.from),
         dims: from.dims().into_iter().map(Some).collect(),
         single: false,
     };
-    let t = ctx.open(&a.input, &expect)?;
+    let t = ctx.open(&args.input, &expect)?;
     let p = ctx.precision(&[&t])?;
-    let mut sink = Sink::create(&a.out, &to.header(ctx), &to.dims(), dtype(p))?;
+    let mut sink = Sink::create(&args.out, &to.header(ctx), &to.dims(), dtype(p))?;
     let width: usize = to.dims().iter().product();
     let mut inputs = [Input {
         source: t,
-        role: if matches!(from, Form::Quat) {
-            Role::Quat
+        kind: if matches!(from, Form::Quat) {
+            RowKind::Quat
         } else {
-            Role::Values
+            RowKind::Values
         },
         field: "input",
     }];
     let (mut projected, mut locked) = (0usize, 0usize);
-    let done = by_precision!(ctx, p, m, e => {
+    let done = by_precision!(ctx, p, m, engine => {
         stream_rows(ctx, p, &mut inputs, &mut sink, width, |bufs, n, out| {
             let buf = &bufs[0];
             let real = |i: usize| buf[i] as m::Real;
@@ -141,49 +143,49 @@ pub fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
             match from {
                 Form::Quat => {
                     for (q, c) in quats.iter_mut().zip(buf.chunks_exact(4)) {
-                        *q = m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real));
+                        *q = m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real));
                     }
                 }
                 Form::Matrix => {
                     let mats: Vec<m::Mat3> = (0..n).map(|i| m::Mat3::from_cols_array(&std::array::from_fn(|k| real(9 * i + k))).transpose()).collect();
-                    projected += e.matrix_to_quat(&mats, &mut quats)?;
+                    projected += engine.matrix_to_quat(&mats, &mut quats)?;
                 }
                 Form::Rotvec => {
                     let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(3 * i + k)))).collect();
-                    e.rotvec_to_quat(&r, unit, &mut quats)?;
+                    engine.rotvec_to_quat(&r, unit, &mut quats)?;
                 }
                 Form::AxisAngle => {
                     let r: Vec<m::Vec4> = (0..n).map(|i| m::Vec4::from_array(std::array::from_fn(|k| real(4 * i + k)))).collect();
-                    e.axis_angle_to_quat(&r, unit, &mut quats)?;
+                    engine.axis_angle_to_quat(&r, unit, &mut quats)?;
                 }
                 Form::Euler(seq) => {
                     let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(3 * i + k)))).collect();
-                    e.euler_to_quat(&r, seq, unit, &mut quats)?;
+                    engine.euler_to_quat(&r, seq, unit, &mut quats)?;
                 }
             }
             match to {
                 Form::Quat => {
-                    e.normalize(&quats.clone(), &mut quats)?;
+                    engine.normalize(&quats.clone(), &mut quats)?;
                     out.extend(quats.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
                 }
                 Form::Matrix => {
                     let mut mats = vec![m::Mat3::IDENTITY; n];
-                    e.quat_to_matrix(&quats, &mut mats)?;
+                    engine.quat_to_matrix(&quats, &mut mats)?;
                     out.extend(mats.iter().flat_map(|x| x.transpose().to_cols_array()).map(|x| x as f64));
                 }
                 Form::Rotvec => {
                     let mut r = vec![m::Vec3::ZERO; n];
-                    e.quat_to_rotvec(&quats, unit, &mut r)?;
+                    engine.quat_to_rotvec(&quats, unit, &mut r)?;
                     out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
                 }
                 Form::AxisAngle => {
                     let mut r = vec![m::Vec4::ZERO; n];
-                    e.quat_to_axis_angle(&quats, unit, &mut r)?;
+                    engine.quat_to_axis_angle(&quats, unit, &mut r)?;
                     out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
                 }
                 Form::Euler(seq) => {
                     let mut r = vec![m::Vec3::ZERO; n];
-                    locked += e.quat_to_euler(&quats, seq, unit, &mut r, None)?;
+                    locked += engine.quat_to_euler(&quats, seq, unit, &mut r, None)?;
                     out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
                 }
             }
@@ -204,9 +206,9 @@ pub fn convert(ctx: &Ctx, a: ConvertArgs) -> Result<()> {
     }
     ctx.note(format!(
         "converted {n} rows from {} to {} into {}",
-        a.from,
-        a.to,
-        a.out.display()
+        args.from,
+        args.to,
+        args.out.display()
     ));
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! `quatflux info`: the engines this build has and the machine they run on.
 
+/// Runs `quatflux info`: prints the engines and adapters.
 pub fn info() {
     println!("quatflux {}", env!("CARGO_PKG_VERSION"));
     println!(

@@ -9,9 +9,9 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
-use super::context::{Ctx, by_precision, dtype};
+use super::context::{Context, by_precision, dtype};
 use super::engine_shim::Integrate;
-use super::stream::{Input, Role, stream_rows};
+use super::stream::{Input, RowKind, stream_rows};
 use super::values::parse_initial;
 use quatflux::Frame;
 use quatflux::io::{self, Expect, Sink};
@@ -25,6 +25,7 @@ pub enum FrameArg {
     World,
 }
 
+/// The options of `quatflux integrate`.
 #[derive(Args, Debug)]
 pub struct IntegrateArgs {
     /// Angular rates, gx,gy,gz rows in rad/s.
@@ -44,27 +45,28 @@ pub struct IntegrateArgs {
     pub initial: [f64; 4],
 }
 
-pub fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
-    io::check_output(&a.out, &[&a.gyro])?;
-    ctx.no_policy("integrate")?;
-    if !(a.dt.is_finite() && a.dt > 0.0) {
-        bail!("invalid dt: {} is not a finite number above 0", a.dt);
+/// Runs `quatflux integrate`.
+pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
+    io::check_output(&args.out, &[&args.gyro])?;
+    ctx.require_on_invalid_error("integrate")?;
+    if !(args.dt.is_finite() && args.dt > 0.0) {
+        bail!("invalid dt: {} is not a finite number above 0", args.dt);
     }
-    let initial = ctx.order.to_xyzw(a.initial);
-    let g = ctx.open(&a.gyro, &Expect::rows("angular rates", 3))?;
-    let frame = match a.frame {
+    let initial = ctx.order.to_xyzw(args.initial);
+    let g = ctx.open(&args.gyro, &Expect::rows("angular rates", 3))?;
+    let frame = match args.frame {
         FrameArg::Body => Frame::Body,
         FrameArg::World => Frame::World,
     };
     let p = ctx.precision(&[&g])?;
-    let mut sink = Sink::create(&a.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [Input {
         source: g,
-        role: Role::Values,
+        kind: RowKind::Values,
         field: "gyro",
     }];
     let order = ctx.order;
-    let done = by_precision!(ctx, p, m, e => {
+    let done = by_precision!(ctx, p, m, engine => {
         // The orientation carried from chunk to chunk: q_{−1}, then the last of each chunk.
         let mut carry = m::Quat::from_array(initial.map(|x| x as m::Real));
         let mut rates = Vec::new();
@@ -72,7 +74,7 @@ pub fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
             rates.clear();
             rates.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
             let mut res = vec![m::Quat::IDENTITY; n];
-            e.integrate_gyro(&rates, a.dt as m::Real, carry, frame, &mut res)?;
+            engine.integrate_gyro(&rates, args.dt as m::Real, carry, frame, &mut res)?;
             carry = res[n - 1];
             out.extend(res.iter().flat_map(|q| order.from_xyzw(q.to_array())).map(|x| x as f64));
             Ok(())
@@ -82,7 +84,7 @@ pub fn integrate(ctx: &Ctx, a: IntegrateArgs) -> Result<()> {
     ctx.note(format!(
         "integrated {} samples into {}",
         done.rows,
-        a.out.display()
+        args.out.display()
     ));
     Ok(())
 }

@@ -23,7 +23,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use bench::BenchArgs;
 use chain::ChainArgs;
 use compose::ComposeArgs;
-use context::{Ctx, INTERRUPTED};
+use context::{Context, INTERRUPTED};
 use convert::ConvertArgs;
 use imu::ImuArgs;
 use integrate::IntegrateArgs;
@@ -159,7 +159,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     if cli.chunk_rows == 0 {
         bail!("--chunk-rows must be at least 1");
     }
-    let ctx = Ctx {
+    let ctx = Context {
         order: if cli.scalar_first {
             QuatOrder::Wxyz
         } else {
@@ -168,7 +168,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         precision: cli.precision,
         backend,
         quiet: cli.quiet,
-        chunk: cli.chunk_rows,
+        chunk_rows: cli.chunk_rows,
         on_invalid: cli.on_invalid,
         shape: cli.shape.map(|s| s.0),
         engine: OnceCell::new(),

@@ -8,10 +8,11 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Ctx, by_precision, dtype, header, quats_expect};
-use super::stream::{Input, Role, stream_rows};
+use super::context::{Context, by_precision, dtype, header, quats_expect};
+use super::stream::{Input, RowKind, stream_rows};
 use quatflux::io::{self, Expect, FileError, Sink};
 
+/// The options of `quatflux rotate`.
 #[derive(Args, Debug)]
 pub struct RotateArgs {
     /// Quaternions: N rows, or one row applied to every vector.
@@ -28,12 +29,13 @@ pub struct RotateArgs {
     pub inverse: bool,
 }
 
-pub fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
-    io::check_output(&a.out, &[&a.quats, &a.vectors])?;
+/// Runs `quatflux rotate`.
+pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
+    io::check_output(&args.out, &[&args.quats, &args.vectors])?;
     let mut single = quats_expect();
     single.single = true;
-    let mut q = ctx.open(&a.quats, &single)?;
-    let v = ctx.open(&a.vectors, &Expect::rows("vectors", 3))?;
+    let mut q = ctx.open(&args.quats, &single)?;
+    let v = ctx.open(&args.vectors, &Expect::rows("vectors", 3))?;
     // One quaternion for all vectors, or one per vector.
     let mut first = Vec::new();
     let broadcast = match q.rows() {
@@ -41,25 +43,25 @@ pub fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
         None => q.read(2, &mut first)? == 1,
     };
     let p = ctx.precision(&[&q, &v])?;
-    let mut sink = Sink::create(&a.out, &header(&["x", "y", "z"]), &[3], dtype(p))?;
+    let mut sink = Sink::create(&args.out, &header(&["x", "y", "z"]), &[3], dtype(p))?;
     let done = if broadcast {
         if first.is_empty() {
             q.read(1, &mut first)?;
         }
-        let quat = ctx.quat(&first);
+        let quat = ctx.quat_xyzw(&first);
         let mut inputs = [Input {
             source: v,
-            role: Role::Values,
+            kind: RowKind::Values,
             field: "vectors",
         }];
-        by_precision!(ctx, p, m, e => {
+        by_precision!(ctx, p, m, engine => {
             let quat = m::Quat::from_array(quat.map(|x| x as m::Real));
             let mut vecs = Vec::new();
             stream_rows(ctx, p, &mut inputs, &mut sink, 3, |bufs, n, out| {
                 vecs.clear();
                 vecs.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
                 let mut res = vec![m::Vec3::ZERO; n];
-                if a.inverse { e.rotate_all_inverse(quat, &vecs, &mut res) } else { e.rotate_all(quat, &vecs, &mut res) }?;
+                if args.inverse { engine.rotate_all_inverse(quat, &vecs, &mut res) } else { engine.rotate_all(quat, &vecs, &mut res) }?;
                 out.extend(res.iter().flat_map(|r| r.to_array()).map(|x| x as f64));
                 Ok(())
             })
@@ -70,28 +72,28 @@ pub fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
             })?
         })
     } else {
-        let q = ctx.open(&a.quats, &quats_expect())?;
+        let q = ctx.open(&args.quats, &quats_expect())?;
         let mut inputs = [
             Input {
                 source: q,
-                role: Role::Quat,
+                kind: RowKind::Quat,
                 field: "quats",
             },
             Input {
                 source: v,
-                role: Role::Values,
+                kind: RowKind::Values,
                 field: "vectors",
             },
         ];
-        by_precision!(ctx, p, m, e => {
+        by_precision!(ctx, p, m, engine => {
             let (mut quats, mut vecs) = (Vec::new(), Vec::new());
             stream_rows(ctx, p, &mut inputs, &mut sink, 3, |bufs, n, out| {
                 quats.clear();
-                quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat(c).map(|x| x as m::Real))));
+                quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
                 vecs.clear();
                 vecs.extend(bufs[1].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
                 let mut res = vec![m::Vec3::ZERO; n];
-                if a.inverse { e.rotate_each_inverse(&quats, &vecs, &mut res) } else { e.rotate_each(&quats, &vecs, &mut res) }?;
+                if args.inverse { engine.rotate_each_inverse(&quats, &vecs, &mut res) } else { engine.rotate_each(&quats, &vecs, &mut res) }?;
                 out.extend(res.iter().flat_map(|r| r.to_array()).map(|x| x as f64));
                 Ok(())
             })?
@@ -101,7 +103,7 @@ pub fn rotate(ctx: &Ctx, a: RotateArgs) -> Result<()> {
     ctx.note(format!(
         "rotated {} vectors into {} ({rows} rows)",
         done.rows,
-        a.out.display()
+        args.out.display()
     ));
     Ok(())
 }

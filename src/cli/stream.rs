@@ -3,13 +3,14 @@
 
 use anyhow::{Result, bail};
 
-use super::context::{Ctx, Progress, check_interrupt};
+use super::context::{Context, Progress, check_interrupt};
 use super::{OnInvalid, Precision};
 use quatflux::QuatOrder;
 use quatflux::io::{Sink, Source};
 
-/// Places a library error in the file its field names.
-pub fn place(
+/// Turns a library error into an error of the input its field names (the first input when it
+/// names none), at its row: `start` is the file row of the chunk's first row.
+pub fn locate_error(
     e: quatflux::Error,
     sources: &[&Source],
     fields: &[&str],
@@ -29,24 +30,28 @@ pub fn place(
     }
 }
 
-/// Whether a row can enter the engine: finite, and for a quaternion a usable norm.
+/// What an input's rows hold, which says when a row is invalid and what stands in for it.
 #[derive(Clone, Copy, PartialEq, Eq)]
-pub enum Role {
+pub enum RowKind {
+    /// A quaternion: finite, with a norm that the precision can normalize.
     Quat,
+    /// Other values (vectors, angles, matrices): finite.
     Values,
 }
 
-pub fn row_ok(role: Role, row: &[f64], p: Precision) -> bool {
+/// Whether a row of this kind can enter the engine in this precision: finite, and for a
+/// quaternion a usable norm.
+pub fn row_ok(kind: RowKind, row: &[f64], p: Precision) -> bool {
     if !row.iter().all(|x| x.is_finite()) {
         return false;
     }
-    match (role, p) {
-        (Role::Values, _) => true,
-        (Role::Quat, Precision::F64) => {
+    match (kind, p) {
+        (RowKind::Values, _) => true,
+        (RowKind::Quat, Precision::F64) => {
             let n2: f64 = row.iter().map(|x| x * x).sum();
             n2.is_finite() && n2 >= f64::MIN_POSITIVE
         }
-        (Role::Quat, Precision::F32) => {
+        (RowKind::Quat, Precision::F32) => {
             let n2: f32 = row.iter().map(|&x| (x as f32) * (x as f32)).sum();
             n2.is_finite() && n2 >= f32::MIN_POSITIVE
         }
@@ -54,19 +59,19 @@ pub fn row_ok(role: Role, row: &[f64], p: Precision) -> bool {
 }
 
 /// A harmless row that stands in for an invalid one while the chunk runs.
-pub fn neutral(role: Role, width: usize, order: QuatOrder) -> Vec<f64> {
-    match role {
-        Role::Quat => order.from_xyzw([0.0, 0.0, 0.0, 1.0]).to_vec(),
-        Role::Values if width == 9 => vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        Role::Values if width == 4 => vec![1.0, 0.0, 0.0, 0.0],
-        Role::Values => vec![0.0; width],
+pub fn stand_in_row(kind: RowKind, width: usize, order: QuatOrder) -> Vec<f64> {
+    match kind {
+        RowKind::Quat => order.from_xyzw([0.0, 0.0, 0.0, 1.0]).to_vec(),
+        RowKind::Values if width == 9 => vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        RowKind::Values if width == 4 => vec![1.0, 0.0, 0.0, 0.0],
+        RowKind::Values => vec![0.0; width],
     }
 }
 
 /// One input of a row-by-row operation: the file, what its rows are, the library's name for it.
 pub struct Input {
     pub source: Source,
-    pub role: Role,
+    pub kind: RowKind,
     pub field: &'static str,
 }
 
@@ -85,6 +90,7 @@ pub fn read_lockstep(rows: usize, inputs: &mut [Input], bufs: &mut [Vec<f64>]) -
     Ok(n.unwrap_or(0))
 }
 
+/// The error for inputs that ran out at different rows, with each one's row count.
 pub fn length_mismatch(inputs: &mut [Input]) -> anyhow::Error {
     let mut counts = Vec::new();
     for input in inputs.iter_mut() {
@@ -104,6 +110,7 @@ pub fn length_mismatch(inputs: &mut [Input]) -> anyhow::Error {
     )
 }
 
+/// Refuses inputs whose known row counts differ, before anything is read.
 pub fn check_lengths(inputs: &[Input]) -> Result<()> {
     let known: Vec<(u64, &Source)> = inputs
         .iter()
@@ -130,9 +137,9 @@ pub struct Done {
 
 /// Streams row-by-row work: each chunk of the inputs goes through `compute` (input buffers, row
 /// count, output values) and into the sink. Invalid rows follow `--on-invalid`: the first is an
-/// error naming its place, or each is skipped, or its output row is NaN.
+/// error naming its locate_error, or each is skipped, or its output row is NaN.
 pub fn stream_rows(
-    ctx: &Ctx,
+    ctx: &Context,
     p: Precision,
     inputs: &mut [Input],
     sink: &mut Sink,
@@ -153,7 +160,7 @@ pub fn stream_rows(
     loop {
         check_interrupt()?;
         let start = inputs[0].source.rows_read();
-        let n = read_lockstep(ctx.chunk, inputs, &mut bufs)?;
+        let n = read_lockstep(ctx.chunk_rows, inputs, &mut bufs)?;
         if n == 0 {
             break;
         }
@@ -161,9 +168,9 @@ pub fn stream_rows(
         if ctx.on_invalid != OnInvalid::Error {
             for (input, buf) in inputs.iter().zip(&mut bufs) {
                 let w = input.source.width();
-                let stand_in = neutral(input.role, w, ctx.order);
+                let stand_in = stand_in_row(input.kind, w, ctx.order);
                 for (r, row) in buf.chunks_exact_mut(w).enumerate() {
-                    if !row_ok(input.role, row, p) {
+                    if !row_ok(input.kind, row, p) {
                         bad[r] = true;
                         row.copy_from_slice(&stand_in);
                     }
@@ -178,18 +185,18 @@ pub fn stream_rows(
                     let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
                     let (Some(row), OnInvalid::Skip | OnInvalid::Nan) = (e.row(), ctx.on_invalid)
                     else {
-                        return Err(place(e, &sources, &fields, start));
+                        return Err(locate_error(e, &sources, &fields, start));
                     };
                     // What the engine still refuses (a singular matrix, …): stand it in, rerun.
                     let row = row.min(n - 1);
                     if bad[row] {
-                        return Err(place(e, &sources, &fields, start));
+                        return Err(locate_error(e, &sources, &fields, start));
                     }
                     bad[row] = true;
                     for (input, buf) in inputs.iter().zip(&mut bufs) {
                         let w = input.source.width();
                         buf[row * w..(row + 1) * w]
-                            .copy_from_slice(&neutral(input.role, w, ctx.order));
+                            .copy_from_slice(&stand_in_row(input.kind, w, ctx.order));
                     }
                 }
             }

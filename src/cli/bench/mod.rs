@@ -15,10 +15,11 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::values::{InvalidValue, List};
-use ops::{Operation, inputs, max_diff, prepare};
+use ops::{Operation, max_diff, prepare, random_inputs};
 use plot::plot;
 use quatflux::gpu::Gpu;
 
+/// The options of `quatflux bench`.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
     /// Operations, comma-separated, or `all`.
@@ -131,6 +132,7 @@ pub struct Record {
     pub transfer_gb_per_s: Option<f64>,
 }
 
+/// The CPU's model name (from /proc/cpuinfo), else the architecture.
 fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
@@ -161,11 +163,13 @@ fn host_copy_gb_per_s() -> f64 {
     2.0 * bytes as f64 / best / 1e9
 }
 
+/// The median of the run times (the upper one of an even count).
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(|a, b| a.total_cmp(b));
     xs[xs.len() / 2]
 }
 
+/// Runs `quatflux bench`: the table on stdout, then the plot and the JSON records if asked.
 pub fn bench(args: &BenchArgs) -> Result<()> {
     let cpu_name = format!("{} ({} threads)", cpu_model(), rayon::current_num_threads());
     let copy = host_copy_gb_per_s();
@@ -201,10 +205,10 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
     );
     let mut records = Vec::new();
     for &n in args.sizes.iter() {
-        let x = inputs(n);
+        let input = random_inputs(n);
         for &operation in args.ops.iter() {
             let name = operation.name();
-            let op = prepare(operation, &x)?;
+            let op = prepare(operation, &input)?;
             for &backend in args.backends.iter() {
                 let device = match backend {
                     BenchBackend::Gpu => match &gpu {

@@ -79,7 +79,8 @@ pub struct Inputs {
     w64: Vec<DVec3>,
 }
 
-pub fn inputs(n: usize) -> Inputs {
+/// The inputs at `n` rows, from a seed that depends on `n` only.
+pub fn random_inputs(n: usize) -> Inputs {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(n as u64 ^ 0x9e37_79b9);
     let mut g = || rng.sample::<f64, _>(StandardNormal);
     let q64: Vec<DQuat> = (0..n)
@@ -137,10 +138,13 @@ pub struct Op<'a> {
     pub bytes: (usize, usize),
     /// The GPU kernel that does the work, for the kernel-only time (elementwise ones).
     pub kernel: Option<(quatflux::gpu::Kernel, usize)>,
+    /// Whether the output is quaternions (compared up to sign).
     pub quats: bool,
+    /// The largest difference from the reference that passes the check.
     pub tolerance: f64,
     pub reference: Vec<f64>,
     pub run: Run<'a>,
+    /// The last run's output, flat.
     pub output: Box<dyn Fn() -> Vec<f32> + 'a>,
 }
 
@@ -148,27 +152,32 @@ pub struct Op<'a> {
 pub type Run<'a> = Box<dyn Fn(Option<&Gpu>) -> quatflux::Result<()> + 'a>;
 
 /// An output buffer shared by an operation's `run` and `output`.
-pub type Out<T> = std::rc::Rc<std::cell::RefCell<Vec<T>>>;
+pub type SharedOutput<T> = std::rc::Rc<std::cell::RefCell<Vec<T>>>;
 
-fn out<T: Clone>(n: usize, fill: T) -> Out<T> {
+/// A shared output of `n` elements, filled with `fill`.
+fn shared_output<T: Clone>(n: usize, fill: T) -> SharedOutput<T> {
     std::rc::Rc::new(std::cell::RefCell::new(vec![fill; n]))
 }
 
-fn output_of<'a, T: bytemuck::Pod + 'a>(o: &Out<T>) -> Box<dyn Fn() -> Vec<f32> + 'a> {
+/// The reader of a shared output, as flat f32 (the `output` of an `Op`).
+fn flat_reader<'a, T: bytemuck::Pod + 'a>(o: &SharedOutput<T>) -> Box<dyn Fn() -> Vec<f32> + 'a> {
     let o = o.clone();
-    Box::new(move || flat(&o.borrow()))
+    Box::new(move || flat_f32(&o.borrow()))
 }
 
-fn flat<T: bytemuck::Pod>(x: &[T]) -> Vec<f32> {
+/// The f32 components of f32 values (vectors, quaternions, matrices), in memory order.
+fn flat_f32<T: bytemuck::Pod>(x: &[T]) -> Vec<f32> {
     bytemuck::cast_slice(x).to_vec()
 }
 
-fn flat64<T: bytemuck::Pod>(x: &[T]) -> Vec<f64> {
+/// The f64 components of f64 values, in memory order.
+fn flat_f64<T: bytemuck::Pod>(x: &[T]) -> Vec<f64> {
     bytemuck::cast_slice(x).to_vec()
 }
 
-pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
-    let n = x.q.len();
+/// Prepares an operation at the inputs' size: its f64 reference computed, its output allocated.
+pub fn prepare(op: Operation, input: &Inputs) -> Result<Op<'_>> {
+    let n = input.q.len();
     let imu_cfg = ImuConfig {
         dt: 0.005,
         ..Default::default()
@@ -176,21 +185,21 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
     Ok(match op {
         Operation::RotateEach => {
             let mut r = vec![DVec3::ZERO; n];
-            c64::rotate_each(&x.q64, &x.v64, &mut r)?;
-            let o_run = out(n, Vec3::ZERO);
-            let output = output_of(&o_run);
+            c64::rotate_each(&input.q64, &input.v64, &mut r)?;
+            let buffer = shared_output(n, Vec3::ZERO);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (28, 12),
                 kernel: Some((Kernel::RotateEach, 1)),
                 quats: false,
                 tolerance: 1e-5,
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     match gpu {
-                        Some(g) => g.rotate_each(&x.q, &x.v, &mut o[..])?,
-                        None => c32::rotate_each(&x.q, &x.v, &mut o[..])?,
+                        Some(g) => g.rotate_each(&input.q, &input.v, &mut o[..])?,
+                        None => c32::rotate_each(&input.q, &input.v, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -198,22 +207,22 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
         }
         Operation::RotateAll => {
             let mut r = vec![DVec3::ZERO; n];
-            c64::rotate_all(DQuat::from_rotation_y(0.7), &x.v64, &mut r)?;
-            let o_run = out(n, Vec3::ZERO);
-            let output = output_of(&o_run);
+            c64::rotate_all(DQuat::from_rotation_y(0.7), &input.v64, &mut r)?;
+            let buffer = shared_output(n, Vec3::ZERO);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (12, 12),
                 kernel: Some((Kernel::RotateAll, 1)),
                 quats: false,
                 tolerance: 1e-5,
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     let q = Quat::from_rotation_y(0.7);
                     match gpu {
-                        Some(g) => g.rotate_all(q, &x.v, &mut o[..])?,
-                        None => c32::rotate_all(q, &x.v, &mut o[..])?,
+                        Some(g) => g.rotate_all(q, &input.v, &mut o[..])?,
+                        None => c32::rotate_all(q, &input.v, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -221,21 +230,21 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
         }
         Operation::ComposeEach => {
             let mut r = vec![DQuat::IDENTITY; n];
-            c64::compose_each(&x.q64, &x.b64, &mut r)?;
-            let o_run = out(n, Quat::IDENTITY);
-            let output = output_of(&o_run);
+            c64::compose_each(&input.q64, &input.b64, &mut r)?;
+            let buffer = shared_output(n, Quat::IDENTITY);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (32, 16),
                 kernel: Some((Kernel::ComposeEach, 1)),
                 quats: true,
                 tolerance: 1e-5,
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     match gpu {
-                        Some(g) => g.compose_each(&x.q, &x.b, &mut o[..])?,
-                        None => c32::compose_each(&x.q, &x.b, &mut o[..])?,
+                        Some(g) => g.compose_each(&input.q, &input.b, &mut o[..])?,
+                        None => c32::compose_each(&input.q, &input.b, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -245,21 +254,21 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
             // Rows of 4: n/4 chains of the first n quaternions.
             let rows = n / 4;
             let mut r = vec![DQuat::IDENTITY; rows];
-            c64::chain(&x.q64[..rows * 4], 4, &mut r)?;
-            let o_run = out(rows, Quat::IDENTITY);
-            let output = output_of(&o_run);
+            c64::chain(&input.q64[..rows * 4], 4, &mut r)?;
+            let buffer = shared_output(rows, Quat::IDENTITY);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (16, 4),
                 kernel: Some((Kernel::Chain, 4)),
                 quats: true,
                 tolerance: 1e-5,
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     match gpu {
-                        Some(g) => g.chain(&x.q[..rows * 4], 4, &mut o[..])?,
-                        None => c32::chain(&x.q[..rows * 4], 4, &mut o[..])?,
+                        Some(g) => g.chain(&input.q[..rows * 4], 4, &mut o[..])?,
+                        None => c32::chain(&input.q[..rows * 4], 4, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -268,21 +277,23 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
         Operation::EulerToQuat => {
             let seq: EulerSeq = "ZYX".parse()?;
             let mut r = vec![DQuat::IDENTITY; n];
-            c64::euler_to_quat(&x.v64, seq, AngleUnit::Radians, &mut r)?;
-            let o_run = out(n, Quat::IDENTITY);
-            let output = output_of(&o_run);
+            c64::euler_to_quat(&input.v64, seq, AngleUnit::Radians, &mut r)?;
+            let buffer = shared_output(n, Quat::IDENTITY);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (12, 16),
                 kernel: Some((Kernel::EulerToQuat, 1)),
                 quats: true,
                 tolerance: 2e-5,
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     match gpu {
-                        Some(g) => g.euler_to_quat(&x.v, seq, AngleUnit::Radians, &mut o[..])?,
-                        None => c32::euler_to_quat(&x.v, seq, AngleUnit::Radians, &mut o[..])?,
+                        Some(g) => {
+                            g.euler_to_quat(&input.v, seq, AngleUnit::Radians, &mut o[..])?
+                        }
+                        None => c32::euler_to_quat(&input.v, seq, AngleUnit::Radians, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -290,21 +301,21 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
         }
         Operation::QuatToMatrix => {
             let mut r = vec![DMat3::IDENTITY; n];
-            c64::quat_to_matrix(&x.q64, &mut r)?;
-            let o_run = out(n, Mat3::IDENTITY);
-            let output = output_of(&o_run);
+            c64::quat_to_matrix(&input.q64, &mut r)?;
+            let buffer = shared_output(n, Mat3::IDENTITY);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (16, 36),
                 kernel: Some((Kernel::QuatToMatrix, 1)),
                 quats: false,
                 tolerance: 1e-5,
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     match gpu {
-                        Some(g) => g.quat_to_matrix(&x.q, &mut o[..])?,
-                        None => c32::quat_to_matrix(&x.q, &mut o[..])?,
+                        Some(g) => g.quat_to_matrix(&input.q, &mut o[..])?,
+                        None => c32::quat_to_matrix(&input.q, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -312,27 +323,31 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
         }
         Operation::Integrate => {
             let mut dq = vec![DQuat::IDENTITY; n];
-            c64::gyro_to_delta(&x.w64, 0.005, &mut dq)?;
+            c64::gyro_to_delta(&input.w64, 0.005, &mut dq)?;
             let mut r = vec![DQuat::IDENTITY; n];
             c64::prefix_product_sequential(&dq, DQuat::IDENTITY, Frame::Body, &mut r)?;
-            let o_run = out(n, Quat::IDENTITY);
-            let output = output_of(&o_run);
+            let buffer = shared_output(n, Quat::IDENTITY);
+            let output = flat_reader(&buffer);
             Op {
                 bytes: (12, 16),
                 kernel: None,
                 quats: true,
                 tolerance: 2e-2, // f32 drift over up to millions of steps of random rates
-                reference: flat64(&r),
+                reference: flat_f64(&r),
                 output,
                 run: Box::new(move |gpu| {
-                    let mut o = o_run.borrow_mut();
+                    let mut o = buffer.borrow_mut();
                     match gpu {
-                        Some(g) => {
-                            g.integrate_gyro(&x.w, 0.005, Quat::IDENTITY, Frame::Body, &mut o[..])?
-                        }
+                        Some(g) => g.integrate_gyro(
+                            &input.w,
+                            0.005,
+                            Quat::IDENTITY,
+                            Frame::Body,
+                            &mut o[..],
+                        )?,
                         None => {
                             // Increments into the output, then the scan in place.
-                            c32::gyro_to_delta(&x.w, 0.005, &mut o[..])?;
+                            c32::gyro_to_delta(&input.w, 0.005, &mut o[..])?;
                             c32::prefix_product_in_place(&mut o[..], Quat::IDENTITY, Frame::Body)?;
                         }
                     }
@@ -343,10 +358,16 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
         Operation::Imu => {
             // Orientation from the gyro, accelerometer = the vectors (m/s²); checked on the
             // orientation column (the double integral of random input is not a useful check).
-            let r = quatflux::imu::process_f64(Orientation::Gyro, &x.w64, &x.v64, None, &imu_cfg)?;
+            let r = quatflux::imu::process_f64(
+                Orientation::Gyro,
+                &input.w64,
+                &input.v64,
+                None,
+                &imu_cfg,
+            )?;
             // The CPU path writes into a track allocated outside the timing (`process_into`), as
             // every other op writes into its preallocated output; the GPU path returns its track.
-            let last = out(0, Quat::IDENTITY);
+            let last = shared_output(0, Quat::IDENTITY);
             let track =
                 std::rc::Rc::new(std::cell::RefCell::new(quatflux::imu::ImuTrack::default()));
             // The latest run's orientations: the GPU's copied into `last`, the CPU's read in place.
@@ -355,9 +376,9 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
                 Box::new(move || {
                     let l = last.borrow();
                     if l.is_empty() {
-                        flat(&track.borrow().orientation)
+                        flat_f32(&track.borrow().orientation)
                     } else {
-                        flat(&l)
+                        flat_f32(&l)
                     }
                 })
             };
@@ -366,20 +387,20 @@ pub fn prepare(op: Operation, x: &Inputs) -> Result<Op<'_>> {
                 kernel: None,
                 quats: true,
                 tolerance: 2e-2,
-                reference: flat64(&r.orientation),
+                reference: flat_f64(&r.orientation),
                 output,
                 run: Box::new(move |gpu| {
                     match gpu {
                         Some(g) => {
-                            let t = g.imu(Orientation::Gyro, &x.w, &x.v, None, &imu_cfg)?;
+                            let t = g.imu(Orientation::Gyro, &input.w, &input.v, None, &imu_cfg)?;
                             *last.borrow_mut() = t.orientation;
                         }
                         None => {
                             let mut t = track.borrow_mut();
                             quatflux::imu::process_into(
                                 Orientation::Gyro,
-                                &x.w,
-                                &x.v,
+                                &input.w,
+                                &input.v,
                                 None,
                                 &imu_cfg,
                                 &mut t,

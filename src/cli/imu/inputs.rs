@@ -5,8 +5,8 @@ use std::path::Path;
 use anyhow::{Result, bail};
 
 use super::{ImuArgs, OrientationArg};
-use crate::cli::context::Ctx;
-use crate::cli::stream::{Input, Role};
+use crate::cli::context::Context;
+use crate::cli::stream::{Input, RowKind};
 use quatflux::io::{self, Expect};
 
 /// Where each sensor's columns are in the inputs: (input index, first column or column list).
@@ -19,9 +19,9 @@ pub struct ImuLayout {
 }
 
 /// Opens the IMU inputs: one CSV log with named columns, or one file per sensor.
-pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
-    let given = a.orientation == OrientationArg::Given;
-    if let Some(path) = &a.input {
+pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
+    let given = args.orientation == OrientationArg::Given;
+    if let Some(path) = &args.input {
         if io::Format::of(path)? != io::Format::Csv {
             bail!(
                 "{}: an IMU log is a CSV file with a header naming its columns; for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
@@ -38,7 +38,7 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
         )?;
         let find = |name: &str| {
             // The last pair naming it wins, as when the same option is given twice.
-            let header = a
+            let header = args
                 .columns
                 .iter()
                 .rev()
@@ -94,24 +94,24 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
         return Ok((
             vec![Input {
                 source: log,
-                role: Role::Values,
+                kind: RowKind::Values,
                 field: "log",
             }],
             layout,
         ));
     }
-    let Some(accel_path) = &a.accel else {
+    let Some(accel_path) = &args.accel else {
         bail!("give --input LOG.csv, or --accel (with --gyro, or --quats and --orientation given)");
     };
     let mut inputs = vec![Input {
         source: ctx.open(accel_path, &Expect::rows("accelerometer rows", 3))?,
-        role: Role::Values,
+        kind: RowKind::Values,
         field: "accel",
     }];
     let add = |inputs: &mut Vec<Input>, path: &Path, what: &str, width, field| -> Result<usize> {
         inputs.push(Input {
             source: ctx.open(path, &Expect::rows(what, width))?,
-            role: Role::Values,
+            kind: RowKind::Values,
             field,
         });
         Ok(inputs.len() - 1)
@@ -119,7 +119,7 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
     let gyro = if given {
         None
     } else {
-        let Some(path) = &a.gyro else {
+        let Some(path) = &args.gyro else {
             bail!("--orientation gyro needs --gyro (or --input)")
         };
         Some((
@@ -127,7 +127,7 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
             [0, 1, 2],
         ))
     };
-    let mag = match &a.mag {
+    let mag = match &args.mag {
         Some(path) => Some((
             add(&mut inputs, path, "magnetometer rows", 3, "mag")?,
             [0, 1, 2],
@@ -135,7 +135,7 @@ pub fn imu_inputs(ctx: &Ctx, a: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
         None => None,
     };
     let quats = if given {
-        let Some(path) = &a.quats else {
+        let Some(path) = &args.quats else {
             bail!("--orientation given needs --quats (or qx,qy,qz,qw columns in --input)")
         };
         let i = add(&mut inputs, path, "quaternions", 4, "orientation")?;

@@ -11,8 +11,8 @@ use clap::{Args, ValueEnum};
 use glam::{DQuat, DVec3};
 
 use super::Precision;
-use super::context::{Ctx, Progress, check_interrupt, dtype};
-use super::stream::{check_lengths, place, read_lockstep};
+use super::context::{Context, Progress, check_interrupt, dtype};
+use super::stream::{check_lengths, locate_error, read_lockstep};
 use super::values::{List, parse_columns, parse_initial, parse_p0, parse_v0};
 use inputs::imu_inputs;
 use quatflux::io::{self, Sink, Source};
@@ -42,6 +42,7 @@ pub enum EarthFrameArg {
     Ned,
 }
 
+/// The options of `quatflux imu`.
 #[derive(Args, Debug)]
 pub struct ImuArgs {
     /// One CSV log holding all the sensor columns (see below).
@@ -97,36 +98,37 @@ pub struct ImuArgs {
     pub columns: List<(String, String)>,
 }
 
-pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
-    let paths: Vec<&Path> = [&a.input, &a.gyro, &a.accel, &a.mag, &a.quats]
+/// Runs `quatflux imu`.
+pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
+    let paths: Vec<&Path> = [&args.input, &args.gyro, &args.accel, &args.mag, &args.quats]
         .into_iter()
         .flatten()
         .map(|p| p.as_path())
         .collect();
-    io::check_output(&a.out, &paths)?;
-    ctx.no_policy("imu")?;
-    if let Some(dt) = a.dt
+    io::check_output(&args.out, &paths)?;
+    ctx.require_on_invalid_error("imu")?;
+    if let Some(dt) = args.dt
         && !(dt.is_finite() && dt > 0.0)
     {
         bail!("invalid dt: {dt} is not a finite number above 0");
     }
-    let (mut inputs, layout) = imu_inputs(ctx, &a)?;
-    let frame = match a.frame {
+    let (mut inputs, layout) = imu_inputs(ctx, &args)?;
+    let frame = match args.frame {
         EarthFrameArg::Enu => quatflux::imu::EarthFrame::Enu,
         EarthFrameArg::Nwu => quatflux::imu::EarthFrame::Nwu,
         EarthFrameArg::Ned => quatflux::imu::EarthFrame::Ned,
     };
-    let initial = ctx.order.to_xyzw(a.initial);
+    let initial = ctx.order.to_xyzw(args.initial);
     let base = quatflux::imu::ImuConfig {
-        dt: a.dt.unwrap_or(1.0),
+        dt: args.dt.unwrap_or(1.0),
         initial: DQuat::from_array(initial),
-        v0: DVec3::from_array(a.v0),
-        p0: DVec3::from_array(a.p0),
-        gravity: a.gravity,
+        v0: DVec3::from_array(args.v0),
+        p0: DVec3::from_array(args.p0),
+        gravity: args.gravity,
         frame,
     };
-    if !(a.gravity.is_finite()) {
-        bail!("--gravity {}: not a finite number", a.gravity);
+    if !(args.gravity.is_finite()) {
+        bail!("--gravity {}: not a finite number", args.gravity);
     }
     check_lengths(&inputs)?;
     let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
@@ -138,16 +140,21 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
         names.extend(["mx", "my", "mz"].map(String::from));
     }
     let width = names.len();
-    let mut sink = Sink::create(&a.out, &names, &[width], dtype(p))?;
+    let mut sink = Sink::create(&args.out, &names, &[width], dtype(p))?;
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
     let progress = Progress::new(ctx, total);
     let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
     let mut bufs = vec![Vec::new(); inputs.len()];
     let mut carry: Option<ImuCarry> = None;
     let mut cpu_track = quatflux::imu::ImuTrack::default();
-    let filter_kind = match a.orientation {
-        OrientationArg::Madgwick => Some(quatflux::filter::FilterKind::Madgwick { beta: a.beta }),
-        OrientationArg::Mahony => Some(quatflux::filter::FilterKind::Mahony { kp: a.kp, ki: a.ki }),
+    let filter_kind = match args.orientation {
+        OrientationArg::Madgwick => {
+            Some(quatflux::filter::FilterKind::Madgwick { beta: args.beta })
+        }
+        OrientationArg::Mahony => Some(quatflux::filter::FilterKind::Mahony {
+            kp: args.kp,
+            ki: args.ki,
+        }),
         _ => None,
     };
     let mut filtering = filter_kind.map(|_| match p {
@@ -160,7 +167,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
             ),
         ),
     });
-    let mut dt = a.dt;
+    let mut dt = args.dt;
     let mut last_t: Option<f64> = None;
     let mut rows = 0u64;
     let mut out = Vec::new();
@@ -168,7 +175,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
         check_interrupt()?;
         let start = inputs[0].source.rows_read();
         // At least two rows, so that the first chunk gives the time step of a `t` column.
-        let n = read_lockstep(ctx.chunk.max(2), &mut inputs, &mut bufs)?;
+        let n = read_lockstep(ctx.chunk_rows.max(2), &mut inputs, &mut bufs)?;
         if n == 0 {
             break;
         }
@@ -181,7 +188,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
             if dt.is_none() && n >= 2 {
                 dt = Some((t[n - 1] - t[0]) / (n - 1) as f64);
             }
-            if a.dt.is_none()
+            if args.dt.is_none()
                 && let Some(step) = dt
             {
                 let mut prev = last_t;
@@ -208,7 +215,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
         // This chunk's samples, the previous chunk's last one first.
         let skip = usize::from(carry.is_some());
         let m = n + skip;
-        let pick = |idx: usize, cols: &[usize]| -> Vec<Vec<f64>> {
+        let columns_with_overlap = |idx: usize, cols: &[usize]| -> Vec<Vec<f64>> {
             let mut v = Vec::with_capacity(m);
             if let Some(c) = &carry {
                 v.push(cols.iter().map(|&k| c.rows[idx][k]).collect());
@@ -220,9 +227,9 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
             );
             v
         };
-        let gyro = layout.gyro.map(|(i, c)| pick(i, &c));
-        let accel = pick(layout.accel.0, &layout.accel.1);
-        let mag = layout.mag.map(|(i, c)| pick(i, &c));
+        let gyro = layout.gyro.map(|(i, c)| columns_with_overlap(i, &c));
+        let accel = columns_with_overlap(layout.accel.0, &layout.accel.1);
+        let mag = layout.mag.map(|(i, c)| columns_with_overlap(i, &c));
         let quats = match (filter_kind, &mut filtering) {
             (Some(kind), Some(state)) => {
                 // The filtered orientation of this chunk's samples, the overlap's carried first.
@@ -242,12 +249,12 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                 );
                 let offsets = [0, n];
                 let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
-                let place_filter = |e: quatflux::Error| {
+                let locate_filter_error = |e: quatflux::Error| {
                     let e = match e {
                         quatflux::Error::InRecording { source, .. } => *source,
                         e => e,
                     };
-                    place(e, &sources, &fields, start)
+                    locate_error(e, &sources, &fields, start)
                 };
                 let filtered: Vec<[f64; 4]> = match state {
                     Filtering::F64(s) => {
@@ -264,7 +271,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                             std::slice::from_mut(s),
                             &mut out,
                         )
-                        .map_err(place_filter)?;
+                        .map_err(locate_filter_error)?;
                         out.iter().map(|q| q.to_array()).collect()
                     }
                     Filtering::F32(s) => {
@@ -282,7 +289,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                             Some(gpu) => gpu.filter(&fcfg, &batch, states, &mut out),
                             None => quatflux::filter::f32::run(&fcfg, &batch, states, &mut out),
                         }
-                        .map_err(place_filter)?;
+                        .map_err(locate_filter_error)?;
                         out.iter().map(|q| q.to_array().map(|x| x as f64)).collect()
                     }
                 };
@@ -293,7 +300,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                 q.extend(filtered.iter().map(|r| r.to_vec()));
                 Some(q)
             }
-            _ => layout.quats.map(|(i, c)| pick(i, &c)),
+            _ => layout.quats.map(|(i, c)| columns_with_overlap(i, &c)),
         };
 
         let mut cfg = base;
@@ -306,7 +313,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
         let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
         // Library rows count from the overlap; the file's from `start`.
         let origin = start - skip as u64;
-        let place_imu = |e: quatflux::Error| {
+        let locate_imu_error = |e: quatflux::Error| {
             let field = match e.field() {
                 Some("gyro") => layout.gyro.map(|g| g.0),
                 Some("accel") => Some(layout.accel.0),
@@ -321,7 +328,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                     None,
                     format!("{} {}", e.field().unwrap_or("value"), e.detail()),
                 )),
-                None => place(e, &sources, &fields, origin),
+                None => locate_error(e, &sources, &fields, origin),
             }
         };
         // Results as rows of f64: q (x, y, z, w), a, v, p, [m].
@@ -349,7 +356,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                 let mg = mag.as_ref().map(v3);
                 let t =
                     quatflux::imu::process_f64(orientation, &g, &v3(&accel), mg.as_deref(), &cfg)
-                        .map_err(place_imu)?;
+                        .map_err(locate_imu_error)?;
                 track_rows(&t, |q: DQuat| q.to_array(), |v: DVec3| v.to_array())
             }
             Precision::F32 => {
@@ -386,7 +393,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                     Some(gpu) => {
                         gpu_track = gpu
                             .imu(orientation, &g, &acc, mg.as_deref(), &cfg)
-                            .map_err(place_imu)?;
+                            .map_err(locate_imu_error)?;
                         &gpu_track
                     }
                     None => {
@@ -399,7 +406,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
                             &cfg,
                             &mut cpu_track,
                         )
-                        .map_err(place_imu)?;
+                        .map_err(locate_imu_error)?;
                         &cpu_track
                     }
                 };
@@ -452,7 +459,7 @@ pub fn imu(ctx: &Ctx, a: ImuArgs) -> Result<()> {
     ctx.note(format!(
         "reprocessed {rows} samples ({frame:?} frame, dt {} s) into {}",
         dt.unwrap_or(f64::NAN),
-        a.out.display()
+        args.out.display()
     ));
     Ok(())
 }
