@@ -1,8 +1,8 @@
 //! `quatflux imu`: an IMU log reprocessed into orientation, earth-frame acceleration, velocity,
 //! position and magnetic field, chunk by chunk with the state carried across.
 
+mod chunk;
 mod inputs;
-mod track;
 
 use std::path::{Path, PathBuf};
 
@@ -14,9 +14,9 @@ use super::Precision;
 use super::context::{Context, Progress, check_interrupt, dtype};
 use super::stream::{check_lengths, locate_error, read_lockstep};
 use super::values::{List, parse_columns, parse_initial, parse_p0, parse_v0};
+use chunk::{Filtering, ImuCarry, Samples, TimeStep, chunk_track, filter_chunk};
 use inputs::imu_inputs;
 use quatflux::io::{self, Sink, Source};
-use track::{Filtering, ImuCarry, track_rows};
 
 /// Where the IMU orientation comes from.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -167,8 +167,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             ),
         ),
     });
-    let mut dt = args.dt;
-    let mut last_t: Option<f64> = None;
+    let mut time_step = TimeStep::new(args.dt);
     let mut rows = 0u64;
     let mut out = Vec::new();
     loop {
@@ -185,31 +184,9 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             .time
             .map(|(i, c)| bufs[i].chunks_exact(widths[i]).map(|r| r[c]).collect());
         if let Some(t) = &times {
-            if dt.is_none() && n >= 2 {
-                dt = Some((t[n - 1] - t[0]) / (n - 1) as f64);
-            }
-            if args.dt.is_none()
-                && let Some(step) = dt
-            {
-                let mut prev = last_t;
-                for (k, &tk) in t.iter().enumerate() {
-                    if let Some(tp) = prev {
-                        let d = tk - tp;
-                        if !step.is_finite() || step <= 0.0 || !(d - step).abs().le(&(0.01 * step))
-                        {
-                            bail!(
-                                "{}: line {}: the time step {d} differs from the first steps' mean {step} by more than 1%; the pipeline needs a constant rate (give --dt to use one anyway)",
-                                inputs[0].source.path().display(),
-                                start + k as u64 + 2
-                            );
-                        }
-                    }
-                    prev = Some(tk);
-                }
-            }
-            last_t = t.last().copied();
+            time_step.observe(t, inputs[0].source.path(), start)?;
         }
-        let Some(dt) = dt else {
+        let Some(dt) = time_step.step() else {
             bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
         };
         // This chunk's samples, the previous chunk's last one first.
@@ -232,9 +209,10 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         let mag = layout.mag.map(|(i, c)| columns_with_overlap(i, &c));
         let quats = match (filter_kind, &mut filtering) {
             (Some(kind), Some(state)) => {
-                // The filtered orientation of this chunk's samples, the overlap's carried first.
+                // The filter sees each sample once: the new rows only, the overlap's orientation
+                // is the one carried.
                 let fcfg = quatflux::filter::FilterConfig::new(kind, dt, frame);
-                let rows = |layout: Option<(usize, [usize; 3])>| -> Vec<DVec3> {
+                let new_rows = |layout: Option<(usize, [usize; 3])>| -> Vec<DVec3> {
                     layout.map_or_else(Vec::new, |(i, c)| {
                         bufs[i]
                             .chunks_exact(widths[i])
@@ -242,12 +220,6 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                             .collect()
                     })
                 };
-                let (g, acc, mg) = (
-                    rows(layout.gyro),
-                    rows(Some(layout.accel)),
-                    rows(layout.mag),
-                );
-                let offsets = [0, n];
                 let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
                 let locate_filter_error = |e: quatflux::Error| {
                     let e = match e {
@@ -256,43 +228,16 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                     };
                     locate_error(e, &sources, &fields, start)
                 };
-                let filtered: Vec<[f64; 4]> = match state {
-                    Filtering::F64(s) => {
-                        let batch = quatflux::filter::Batch {
-                            offsets: &offsets,
-                            gyro: &g,
-                            accel: &acc,
-                            mag: layout.mag.map(|_| &mg[..]),
-                        };
-                        let mut out = vec![DQuat::IDENTITY; n];
-                        quatflux::filter::f64::run(
-                            &fcfg,
-                            &batch,
-                            std::slice::from_mut(s),
-                            &mut out,
-                        )
-                        .map_err(locate_filter_error)?;
-                        out.iter().map(|q| q.to_array()).collect()
-                    }
-                    Filtering::F32(s) => {
-                        let v32 = |v: &[DVec3]| v.iter().map(|x| x.as_vec3()).collect::<Vec<_>>();
-                        let (g, acc, mg) = (v32(&g), v32(&acc), v32(&mg));
-                        let batch = quatflux::filter::Batch {
-                            offsets: &offsets,
-                            gyro: &g,
-                            accel: &acc,
-                            mag: layout.mag.map(|_| &mg[..]),
-                        };
-                        let mut out = vec![glam::Quat::IDENTITY; n];
-                        let states = std::slice::from_mut(s);
-                        match ctx.engine()?.gpu() {
-                            Some(gpu) => gpu.filter(&fcfg, &batch, states, &mut out),
-                            None => quatflux::filter::f32::run(&fcfg, &batch, states, &mut out),
-                        }
-                        .map_err(locate_filter_error)?;
-                        out.iter().map(|q| q.to_array().map(|x| x as f64)).collect()
-                    }
-                };
+                let mag = layout.mag.map(|m| new_rows(Some(m)));
+                let filtered = filter_chunk(
+                    ctx,
+                    state,
+                    &fcfg,
+                    &new_rows(layout.gyro),
+                    &new_rows(Some(layout.accel)),
+                    mag.as_deref(),
+                    &locate_filter_error,
+                )?;
                 let mut q: Vec<Vec<f64>> = Vec::with_capacity(m);
                 if let Some(c) = &carry {
                     q.push(c.q.to_vec());
@@ -331,92 +276,13 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                 None => locate_error(e, &sources, &fields, origin),
             }
         };
-        // Results as rows of f64: q (x, y, z, w), a, v, p, [m].
-        let track: Vec<[f64; 17]> = match p {
-            Precision::F64 => {
-                let v3 = |v: &Vec<Vec<f64>>| {
-                    v.iter()
-                        .map(|r| DVec3::new(r[0], r[1], r[2]))
-                        .collect::<Vec<_>>()
-                };
-                let q: Option<Vec<DQuat>> = quats.as_ref().map(|q| {
-                    q.iter()
-                        .map(|r| DQuat::from_xyzw(r[0], r[1], r[2], r[3]))
-                        .collect()
-                });
-                let orientation = match &q {
-                    Some(q) => quatflux::imu::Orientation::Given(&q[..]),
-                    None => quatflux::imu::Orientation::Gyro,
-                };
-                let g = if quats.is_some() {
-                    Vec::new()
-                } else {
-                    gyro.as_ref().map(v3).unwrap_or_default()
-                };
-                let mg = mag.as_ref().map(v3);
-                let t =
-                    quatflux::imu::process_f64(orientation, &g, &v3(&accel), mg.as_deref(), &cfg)
-                        .map_err(locate_imu_error)?;
-                track_rows(&t, |q: DQuat| q.to_array(), |v: DVec3| v.to_array())
-            }
-            Precision::F32 => {
-                let v3 = |v: &Vec<Vec<f64>>| {
-                    v.iter()
-                        .map(|r| glam::Vec3::new(r[0] as f32, r[1] as f32, r[2] as f32))
-                        .collect::<Vec<_>>()
-                };
-                let q: Option<Vec<glam::Quat>> = quats.as_ref().map(|q| {
-                    q.iter()
-                        .map(|r| {
-                            glam::Quat::from_xyzw(
-                                r[0] as f32,
-                                r[1] as f32,
-                                r[2] as f32,
-                                r[3] as f32,
-                            )
-                        })
-                        .collect()
-                });
-                let orientation = match &q {
-                    Some(q) => quatflux::imu::Orientation::Given(&q[..]),
-                    None => quatflux::imu::Orientation::Gyro,
-                };
-                let g = if quats.is_some() {
-                    Vec::new()
-                } else {
-                    gyro.as_ref().map(v3).unwrap_or_default()
-                };
-                let mg = mag.as_ref().map(v3);
-                let acc = v3(&accel);
-                let gpu_track;
-                let t = match ctx.engine()?.gpu() {
-                    Some(gpu) => {
-                        gpu_track = gpu
-                            .imu(orientation, &g, &acc, mg.as_deref(), &cfg)
-                            .map_err(locate_imu_error)?;
-                        &gpu_track
-                    }
-                    None => {
-                        // The CPU path reuses one track's buffers from chunk to chunk.
-                        quatflux::imu::process_into(
-                            orientation,
-                            &g,
-                            &acc,
-                            mg.as_deref(),
-                            &cfg,
-                            &mut cpu_track,
-                        )
-                        .map_err(locate_imu_error)?;
-                        &cpu_track
-                    }
-                };
-                track_rows(
-                    t,
-                    |q: glam::Quat| q.to_array().map(|x| x as f64),
-                    |v: glam::Vec3| v.to_array().map(|x| x as f64),
-                )
-            }
+        let samples = Samples {
+            gyro,
+            accel,
+            mag,
+            quats,
         };
+        let track = chunk_track(ctx, p, &samples, &cfg, &mut cpu_track, &locate_imu_error)?;
         out.clear();
         for (k, r) in track.iter().enumerate().skip(skip) {
             let row = k - skip;
@@ -458,7 +324,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     sink.finish()?;
     ctx.note(format!(
         "reprocessed {rows} samples ({frame:?} frame, dt {} s) into {}",
-        dt.unwrap_or(f64::NAN),
+        time_step.step().unwrap_or(f64::NAN),
         args.out.display()
     ));
     Ok(())
