@@ -5,6 +5,7 @@
 
 mod ops;
 mod plot;
+mod report;
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -12,12 +13,12 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::Args;
 use rayon::prelude::*;
-use serde::Serialize;
 
 use super::values::{InvalidValue, List};
-use ops::{Operation, max_diff, prepare, random_inputs};
+use ops::{Op, Operation, max_diff, prepare, random_inputs};
 use plot::plot;
 use quatflux::gpu::Gpu;
+use report::{Record, print_header, print_row, write_json};
 
 /// The options of `quatflux bench`.
 #[derive(Args, Debug)]
@@ -109,29 +110,6 @@ fn parse_sizes(text: &str) -> Result<List<usize>, InvalidValue> {
     Ok(List(sizes))
 }
 
-/// One operation × backend × size.
-#[derive(Serialize, Debug)]
-pub struct Record {
-    pub op: String,
-    pub backend: String,
-    pub adapter: String,
-    pub n: usize,
-    pub median_s: f64,
-    pub elements_per_s: f64,
-    pub bytes_per_element: usize,
-    pub gb_per_s: f64,
-    pub copy_gb_per_s: f64,
-    /// What `fraction_of_ceiling` divides by: host copy bandwidth (CPU rows) or the host↔device
-    /// transfer rate (GPU rows, which move every byte across).
-    pub ceiling: &'static str,
-    pub fraction_of_ceiling: f64,
-    pub upload_s: Option<f64>,
-    pub kernel_s: Option<f64>,
-    pub readback_s: Option<f64>,
-    pub device_copy_gb_per_s: Option<f64>,
-    pub transfer_gb_per_s: Option<f64>,
-}
-
 /// The CPU's model name (from /proc/cpuinfo), else the architecture.
 fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
@@ -169,6 +147,30 @@ fn median(mut xs: Vec<f64>) -> f64 {
     xs[xs.len() / 2]
 }
 
+/// The GPU time split of an operation at `n` rows, each part measured alone in this run: the
+/// upload of the inputs, the kernel with its data resident (`None` where no resident kernel
+/// time is measured), the readback; in seconds.
+fn gpu_time_split(
+    g: &Gpu,
+    op: &Op,
+    operation: Operation,
+    n: usize,
+) -> Result<(f64, Option<f64>, f64)> {
+    // The multi-pass ones resident too (at most one chunk, scaled to n rows).
+    let scaled = |m: quatflux::gpu::Measured, row_bytes: u64| {
+        m.seconds * n as f64 / (m.bytes / row_bytes).max(1) as f64
+    };
+    let kernel = match (op.kernel, operation) {
+        (Some((kernel, k)), _) => Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds),
+        (None, Operation::Integrate) => Some(scaled(g.measure_scan_resident(n, 10)?, 40)),
+        (None, Operation::Imu) => Some(scaled(g.measure_imu_resident(n, false, 10)?, 76)),
+        (None, _) => None,
+    };
+    let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
+    let down = g.measure_readback((n * op.bytes.1) as u64, 3)?.seconds;
+    Ok((up, kernel, down))
+}
+
 /// Runs `quatflux bench`: the table on stdout, then the plot and the JSON records if asked.
 pub fn bench(args: &BenchArgs) -> Result<()> {
     let cpu_name = format!("{} ({} threads)", cpu_model(), rayon::current_num_threads());
@@ -199,10 +201,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         }
         None => None,
     };
-    println!(
-        "\n{:<15} {:>9} {:<4} {:>11} {:>12} {:>9} {:>9}  check",
-        "op", "n", "on", "median", "elements/s", "GB/s", "ceiling"
-    );
+    print_header();
     let mut records = Vec::new();
     for &n in args.sizes.iter() {
         let input = random_inputs(n);
@@ -246,28 +245,9 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                     }
                     _ => ("host copy", copy),
                 };
-                // The GPU time split, each part measured alone in this run: the upload of the
-                // inputs, the kernel with its data resident (elementwise kernels), the readback.
                 let (upload_s, kernel_s, readback_s) = match device {
                     Some(g) => {
-                        // The multi-pass ones resident too (at most one chunk, scaled to n rows).
-                        let scaled = |m: quatflux::gpu::Measured, row_bytes: u64| {
-                            m.seconds * n as f64 / (m.bytes / row_bytes).max(1) as f64
-                        };
-                        let kernel = match (op.kernel, operation) {
-                            (Some((kernel, k)), _) => {
-                                Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds)
-                            }
-                            (None, Operation::Integrate) => {
-                                Some(scaled(g.measure_scan_resident(n, 10)?, 40))
-                            }
-                            (None, Operation::Imu) => {
-                                Some(scaled(g.measure_imu_resident(n, false, 10)?, 76))
-                            }
-                            (None, _) => None,
-                        };
-                        let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
-                        let down = g.measure_readback((n * op.bytes.1) as u64, 3)?.seconds;
+                        let (up, kernel, down) = gpu_time_split(g, &op, operation, n)?;
                         (Some(up), kernel, Some(down))
                     }
                     None => (None, None, None),
@@ -290,25 +270,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
                     device_copy_gb_per_s: device.and(ceilings.map(|c| c.0)),
                     transfer_gb_per_s: device.and(ceilings.map(|c| c.1)),
                 };
-                println!(
-                    "{:<15} {:>9} {:<4} {:>9.3}ms {:>12.3e} {:>9.2} {:>8.0}%  max err {worst:.1e}{}",
-                    name,
-                    n,
-                    backend,
-                    median_s * 1e3,
-                    record.elements_per_s,
-                    gb,
-                    100.0 * record.fraction_of_ceiling,
-                    match (upload_s, readback_s) {
-                        (Some(u), Some(r)) => format!(
-                            "; upload {:.3} ms, kernel {}, readback {:.3} ms",
-                            u * 1e3,
-                            kernel_s.map_or("n/a".to_string(), |k| format!("{:.3} ms", k * 1e3)),
-                            r * 1e3
-                        ),
-                        _ => String::new(),
-                    }
-                );
+                print_row(&record, worst);
                 records.push(record);
             }
         }
@@ -332,9 +294,7 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         println!("plotted to {}", path.display());
     }
     if let Some(path) = &args.json {
-        let text = serde_json::to_string_pretty(&records)?;
-        std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
-        println!("\nwrote {} records to {}", records.len(), path.display());
+        write_json(path, &records)?;
     }
     Ok(())
 }
