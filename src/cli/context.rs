@@ -37,7 +37,18 @@ macro_rules! by_precision {
 pub(crate) use by_precision;
 
 /// Set by Ctrl-C; the streams stop at the next chunk and write nothing.
-pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Lets Ctrl-C stop the run: the first stops the streams at the next chunk (the temporary output
+/// is removed), a second one ends the process at once.
+pub fn catch_interrupts() {
+    // Without a handler (one already set) Ctrl-C still ends the process, only less tidily.
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+}
 
 /// The error of an interrupted run (exit status 130).
 #[derive(Debug, thiserror::Error)]

@@ -1,4 +1,8 @@
-//! The `quatflux` command: options parsed once by clap, then one handler per subcommand.
+//! The `quatflux` command: options parsed once by clap (the global ones here, each subcommand's
+//! beside its handler, lists typed by the parsers of `values`), gathered into a `Context`, then
+//! one handler per subcommand, one file each. The handlers share `context` (settings, engine,
+//! Ctrl-C, progress) and `stream` (row-by-row streaming in chunks); `engine_shim` holds the
+//! stand-ins for what the library does not offer yet.
 
 mod bench;
 mod chain;
@@ -15,7 +19,6 @@ mod values;
 
 use std::cell::OnceCell;
 use std::process::ExitCode;
-use std::sync::atomic::Ordering;
 
 use anyhow::{Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -23,7 +26,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use bench::BenchArgs;
 use chain::ChainArgs;
 use compose::ComposeArgs;
-use context::{Context, INTERRUPTED};
+use context::{Context, catch_interrupts};
 use convert::ConvertArgs;
 use imu::ImuArgs;
 use integrate::IntegrateArgs;
@@ -148,8 +151,8 @@ pub enum Command {
     Info,
 }
 
-/// Parses the command line, runs it, and turns an error into a message and exit status 1
-/// (130 when interrupted).
+/// Runs the parsed command line; `main` prints an error as `quatflux: error: …` (exit status 1,
+/// 130 when interrupted).
 pub fn run(cli: Cli) -> Result<ExitCode> {
     let backend = match cli.backend {
         BackendArg::Auto => quatflux::Backend::Auto,
@@ -174,22 +177,16 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         engine: OnceCell::new(),
     };
     if !matches!(cli.command, Command::Info | Command::Bench(_)) {
-        // The first Ctrl-C stops at the next chunk (the temporary output is removed); a second
-        // one ends the process at once.
-        let _ = ctrlc::set_handler(|| {
-            if INTERRUPTED.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
+        catch_interrupts();
     }
     match cli.command {
-        Command::Rotate(a) => rotate::rotate(&ctx, a)?,
-        Command::Compose(a) => compose::compose(&ctx, a)?,
-        Command::Chain(a) => chain::chain(&ctx, a)?,
-        Command::Integrate(a) => integrate::integrate(&ctx, a)?,
-        Command::Imu(a) => imu::imu(&ctx, a)?,
-        Command::Bench(a) => bench::bench(&a)?,
-        Command::Convert(a) => convert::convert(&ctx, a)?,
+        Command::Rotate(args) => rotate::rotate(&ctx, args)?,
+        Command::Compose(args) => compose::compose(&ctx, args)?,
+        Command::Chain(args) => chain::chain(&ctx, args)?,
+        Command::Integrate(args) => integrate::integrate(&ctx, args)?,
+        Command::Imu(args) => imu::imu(&ctx, args)?,
+        Command::Bench(args) => bench::bench(&args)?,
+        Command::Convert(args) => convert::convert(&ctx, args)?,
         Command::Info => info::info(),
     }
     Ok(ExitCode::SUCCESS)
