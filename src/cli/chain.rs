@@ -31,12 +31,12 @@ pub fn chain(ctx: &Context, args: ChainArgs) -> Result<()> {
         dims: vec![None, Some(4)],
         single: false,
     };
-    let t = ctx.open(&args.quats, &expect)?;
-    let k = t.dims()[0];
-    let p = ctx.precision(&[&t])?;
+    let source = ctx.open(&args.quats, &expect)?;
+    let k = source.dims()[0];
+    let p = ctx.precision(&[&source])?;
     let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [Input {
-        source: t,
+        source,
         kind: RowKind::Values,
         field: "quats",
     }];

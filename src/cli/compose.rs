@@ -29,31 +29,31 @@ pub struct ComposeArgs {
 /// Runs `quatflux compose`.
 pub fn compose(ctx: &Context, args: ComposeArgs) -> Result<()> {
     io::check_output(&args.out, &[&args.left, &args.right])?;
-    let l = ctx.open(&args.left, &quats_expect())?;
-    let r = ctx.open(&args.right, &quats_expect())?;
-    let p = ctx.precision(&[&l, &r])?;
+    let left = ctx.open(&args.left, &quats_expect())?;
+    let right = ctx.open(&args.right, &quats_expect())?;
+    let p = ctx.precision(&[&left, &right])?;
     let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [
         Input {
-            source: l,
+            source: left,
             kind: RowKind::Quat,
             field: "left",
         },
         Input {
-            source: r,
+            source: right,
             kind: RowKind::Quat,
             field: "right",
         },
     ];
     let done = by_precision!(ctx, p, m, engine => {
-        let (mut lq, mut rq) = (Vec::new(), Vec::new());
+        let (mut left_quats, mut right_quats) = (Vec::new(), Vec::new());
         stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
-            for (q, buf) in [(&mut lq, &bufs[0]), (&mut rq, &bufs[1])] {
+            for (q, buf) in [(&mut left_quats, &bufs[0]), (&mut right_quats, &bufs[1])] {
                 q.clear();
                 q.extend(buf.chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
             }
             let mut res = vec![m::Quat::IDENTITY; n];
-            engine.compose_each(&lq, &rq, &mut res)?;
+            engine.compose_each(&left_quats, &right_quats, &mut res)?;
             out.extend(res.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
             Ok(())
         })?

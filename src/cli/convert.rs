@@ -121,12 +121,12 @@ pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
         dims: from.dims().into_iter().map(Some).collect(),
         single: false,
     };
-    let t = ctx.open(&args.input, &expect)?;
-    let p = ctx.precision(&[&t])?;
+    let source = ctx.open(&args.input, &expect)?;
+    let p = ctx.precision(&[&source])?;
     let mut sink = Sink::create(&args.out, &to.header(ctx), &to.dims(), dtype(p))?;
     let width: usize = to.dims().iter().product();
     let mut inputs = [Input {
-        source: t,
+        source,
         kind: if matches!(from, Form::Quat) {
             RowKind::Quat
         } else {

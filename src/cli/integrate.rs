@@ -53,15 +53,15 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         bail!("invalid dt: {} is not a finite number above 0", args.dt);
     }
     let initial = ctx.order.to_xyzw(args.initial);
-    let g = ctx.open(&args.gyro, &Expect::rows("angular rates", 3))?;
+    let gyro = ctx.open(&args.gyro, &Expect::rows("angular rates", 3))?;
     let frame = match args.frame {
         FrameArg::Body => Frame::Body,
         FrameArg::World => Frame::World,
     };
-    let p = ctx.precision(&[&g])?;
+    let p = ctx.precision(&[&gyro])?;
     let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [Input {
-        source: g,
+        source: gyro,
         kind: RowKind::Values,
         field: "gyro",
     }];

@@ -34,23 +34,23 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
     io::check_output(&args.out, &[&args.quats, &args.vectors])?;
     let mut single = quats_expect();
     single.single = true;
-    let mut q = ctx.open(&args.quats, &single)?;
-    let v = ctx.open(&args.vectors, &Expect::rows("vectors", 3))?;
+    let mut quat_file = ctx.open(&args.quats, &single)?;
+    let vector_file = ctx.open(&args.vectors, &Expect::rows("vectors", 3))?;
     // One quaternion for all vectors, or one per vector.
     let mut first = Vec::new();
-    let broadcast = match q.rows() {
+    let broadcast = match quat_file.rows() {
         Some(n) => n == 1,
-        None => q.read(2, &mut first)? == 1,
+        None => quat_file.read(2, &mut first)? == 1,
     };
-    let p = ctx.precision(&[&q, &v])?;
+    let p = ctx.precision(&[&quat_file, &vector_file])?;
     let mut sink = Sink::create(&args.out, &header(&["x", "y", "z"]), &[3], dtype(p))?;
     let done = if broadcast {
         if first.is_empty() {
-            q.read(1, &mut first)?;
+            quat_file.read(1, &mut first)?;
         }
         let quat = ctx.quat_xyzw(&first);
         let mut inputs = [Input {
-            source: v,
+            source: vector_file,
             kind: RowKind::Values,
             field: "vectors",
         }];
@@ -67,20 +67,21 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
             })
             .map_err(|err| match err.downcast_ref::<FileError>() {
                 // The one quaternion is at fault: say so in its own file.
-                Some(fe) if fe.msg.starts_with("quat ") => anyhow::Error::new(q.error_at(0, None, fe.msg.clone())),
+                Some(fe) if fe.msg.starts_with("quat ") => anyhow::Error::new(quat_file.error_at(0, None, fe.msg.clone())),
                 _ => err,
             })?
         })
     } else {
-        let q = ctx.open(&args.quats, &quats_expect())?;
+        // Opened again: the look above may have read its first rows.
+        let quat_file = ctx.open(&args.quats, &quats_expect())?;
         let mut inputs = [
             Input {
-                source: q,
+                source: quat_file,
                 kind: RowKind::Quat,
                 field: "quats",
             },
             Input {
-                source: v,
+                source: vector_file,
                 kind: RowKind::Values,
                 field: "vectors",
             },
