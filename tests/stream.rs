@@ -117,7 +117,7 @@ fn imu_stream_f64_in_chunks_equals_one_call() {
                     let given = matches!(source, StreamOrientation::Given);
                     let rows = stream
                         .push(
-                            &engine,
+                            engine.f64(),
                             if given { &[] } else { &gyro[start..end] },
                             &accel[start..end],
                             with_mag.then(|| &mag[start..end]),
@@ -167,7 +167,7 @@ fn imu_stream_f32_in_chunks_follows_one_call() {
     let mut stream = imu::f32::ImuStream::new(cfg(), StreamOrientation::Gyro).unwrap();
     let mut positions = Vec::new();
     for (g, a) in gyro.chunks(97).zip(accel.chunks(97)) {
-        let rows = stream.push(&engine, g, a, None, None).unwrap();
+        let rows = stream.push(engine.f32(), g, a, None, None).unwrap();
         positions.extend_from_slice(rows.position);
     }
     // f32 scans of different lengths round differently: the bound is f32's, over 10 s.
@@ -193,7 +193,7 @@ fn gyro_stream_in_chunks_equals_one_call() {
             let mut stream = imu::f64::GyroStream::new(cfg().initial, 0.01, frame).unwrap();
             let mut got = vec![DQuat::NAN; N];
             for (g, o) in gyro.chunks(chunk).zip(got.chunks_mut(chunk)) {
-                stream.push(&engine, g, o).unwrap();
+                stream.push(engine.f64(), g, o).unwrap();
             }
             let worst = worst_quat(&got, &want);
             assert!(worst < 1e-9, "{frame:?}, chunks of {chunk}: {worst}");
@@ -216,7 +216,7 @@ fn stream_errors_name_the_row_from_the_start_and_refuse_a_changing_layout() {
         let mut err = None;
         for start in (0..N).step_by(100) {
             let r = stream.push(
-                &engine,
+                engine.f64(),
                 &gyro[start..start + 100],
                 &bad[start..start + 100],
                 None,
@@ -233,10 +233,16 @@ fn stream_errors_name_the_row_from_the_start_and_refuse_a_changing_layout() {
     }
     let mut stream = imu::f64::ImuStream::new(cfg(), StreamOrientation::Gyro).unwrap();
     stream
-        .push(&engine, &gyro[..10], &accel[..10], Some(&mag[..10]), None)
+        .push(
+            engine.f64(),
+            &gyro[..10],
+            &accel[..10],
+            Some(&mag[..10]),
+            None,
+        )
         .unwrap();
     let e = stream
-        .push(&engine, &gyro[10..20], &accel[10..20], None, None)
+        .push(engine.f64(), &gyro[10..20], &accel[10..20], None, None)
         .unwrap_err();
     assert!(
         matches!(e, Error::InvalidParameter { name: "mag", .. }),
@@ -244,7 +250,7 @@ fn stream_errors_name_the_row_from_the_start_and_refuse_a_changing_layout() {
     );
     let mut given = imu::f64::ImuStream::new(cfg(), StreamOrientation::Given).unwrap();
     let e = given
-        .push(&engine, &[], &accel[..10], None, None)
+        .push(engine.f64(), &[], &accel[..10], None, None)
         .unwrap_err();
     assert!(
         matches!(e, Error::InvalidParameter { name: "quats", .. }),

@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::context::{Context, by_precision, dtype};
-use super::stream::{Input, RowKind, stream_rows};
+use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
 use quatflux::io::{self, Expect, Sink};
 
 /// The options of `quatflux chain`.
@@ -37,25 +37,17 @@ pub fn chain(ctx: &Context, args: ChainArgs) -> Result<()> {
     let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
     let mut inputs = [Input {
         source,
-        kind: RowKind::Values,
+        kind: RowKind::Quats,
         field: "quats",
     }];
-    let order = ctx.order;
     let done = by_precision!(ctx, p, m, engine => {
-        let mut quats = Vec::new();
-        stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
-            quats.clear();
-            quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
-            let mut res = vec![m::Quat::IDENTITY; n];
+        let (mut qs, mut os) = (Vec::new(), Vec::new());
+        stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
+            let quats: &[m::Quat] = rows_of(&bufs[0], &mut qs);
             // The library counts quaternions; the file counts rows of k.
-            engine.chain(&quats, k, &mut res).map_err(|err| match err {
-                quatflux::Error::NonFinite { row, .. } => quatflux::Error::NonFinite { field: "quats", row: row / k },
-                quatflux::Error::ZeroNorm { row, .. } => quatflux::Error::ZeroNorm { field: "quats", row: row / k },
-                quatflux::Error::NormOverflow { row, .. } => quatflux::Error::NormOverflow { field: "quats", row: row / k },
-                other => other,
-            })?;
-            out.extend(res.iter().flat_map(|q| order.from_xyzw(q.to_array())).map(|x| x as f64));
-            Ok(())
+            fill_rows(out, n, &mut os, |res| {
+                engine.chain(quats, k, res).map_err(|err| err.map_row(|row| row / k).with_field("quats"))
+            })
         })?
     });
     sink.finish()?;

@@ -9,7 +9,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::context::{Context, by_precision, dtype, quats_expect};
-use super::stream::{Input, RowKind, stream_rows};
+use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
 use quatflux::io::{self, Sink};
 
 /// The options of `quatflux compose`.
@@ -46,16 +46,11 @@ pub fn compose(ctx: &Context, args: ComposeArgs) -> Result<()> {
         },
     ];
     let done = by_precision!(ctx, p, m, engine => {
-        let (mut left_quats, mut right_quats) = (Vec::new(), Vec::new());
-        stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
-            for (q, buf) in [(&mut left_quats, &bufs[0]), (&mut right_quats, &bufs[1])] {
-                q.clear();
-                q.extend(buf.chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
-            }
-            let mut res = vec![m::Quat::IDENTITY; n];
-            engine.compose_each(&left_quats, &right_quats, &mut res)?;
-            out.extend(res.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
-            Ok(())
+        let (mut ls, mut rs, mut os) = (Vec::new(), Vec::new(), Vec::new());
+        stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
+            let left: &[m::Quat] = rows_of(&bufs[0], &mut ls);
+            let right: &[m::Quat] = rows_of(&bufs[1], &mut rs);
+            fill_rows(out, n, &mut os, |res| engine.compose_each(left, right, res))
         })?
     });
     sink.finish()?;

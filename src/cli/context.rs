@@ -12,22 +12,31 @@ use super::{OnInvalid, Precision};
 use quatflux::QuatOrder;
 use quatflux::io::{self, Dtype, Expect, Source};
 
-/// Runs the body once with `$m` naming the module of the precision's types and CPU functions
-/// (`cpu::f32` or `cpu::f64`) and `$e` the engine that runs the operations: in f32 the `Engine`
-/// chosen by `--backend`, in f64 the CPU engine; so each handler is written once for both.
+/// Runs the body once with `$m` naming the module of the precision's types (`cpu::f32` or
+/// `cpu::f64`: `Real`, `Quat`, `Vec3`, …) and `$e` the library's facade of that precision: in
+/// f32 the engine chosen by `--backend` (GPU or CPU), in f64 the CPU engine; so each handler is
+/// written once for both.
+/// With a fifth name, `$i` names the precision's `imu` module (its streams).
 macro_rules! by_precision {
     ($ctx:expr, $p:expr, $m:ident, $e:ident => $body:block) => {
+        by_precision!($ctx, $p, $m, imu_of_precision, $e => $body)
+    };
+    ($ctx:expr, $p:expr, $m:ident, $i:ident, $e:ident => $body:block) => {
         match $p {
             $crate::cli::Precision::F32 => {
                 #[allow(unused_imports)]
                 use quatflux::cpu::f32 as $m;
-                let $e = $ctx.engine()?;
+                #[allow(unused_imports)]
+                use quatflux::imu::f32 as $i;
+                let $e = $ctx.engine()?.f32();
                 $body
             }
             $crate::cli::Precision::F64 => {
                 #[allow(unused_imports)]
                 use quatflux::cpu::f64 as $m;
-                let $e = &$crate::cli::engine_shim::Cpu64;
+                #[allow(unused_imports)]
+                use quatflux::imu::f64 as $i;
+                let $e = quatflux::F64;
                 $body
             }
         }
@@ -88,13 +97,16 @@ impl Context {
         }
     }
 
-    /// The f32 engine, made (and described in a note) on first use.
+    /// The engine of the f32 calls, made on first use; its notes (the engine chosen, and why
+    /// when a GPU was passed over) shown unless `--quiet`.
     pub fn engine(&self) -> Result<&quatflux::Engine> {
         if let Some(e) = self.engine.get() {
             return Ok(e);
         }
         let engine = quatflux::Engine::new(self.backend)?;
-        self.note(engine.describe());
+        for note in engine.notes() {
+            self.note(note);
+        }
         Ok(self.engine.get_or_init(|| engine))
     }
 

@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 use clap::Args;
 
 use super::context::{Context, by_precision, dtype, header};
-use super::stream::{Input, RowKind, stream_rows};
+use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::InvalidValue;
 use quatflux::io::{self, Expect, Sink};
 use quatflux::{AngleUnit, EulerSeq};
@@ -135,58 +135,46 @@ pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
         field: "input",
     }];
     let (mut projected, mut locked) = (0usize, 0usize);
+    let output = Output {
+        width,
+        quats: matches!(to, Form::Quat),
+    };
     let done = by_precision!(ctx, p, m, engine => {
-        stream_rows(ctx, p, &mut inputs, &mut sink, width, |bufs, n, out| {
+        // Every buffer reused from chunk to chunk.
+        let mut quats: Vec<m::Quat> = Vec::new();
+        let (mut qs, mut v3s, mut v4s, mut mats) = (Vec::new(), Vec::<m::Vec3>::new(), Vec::<m::Vec4>::new(), Vec::<m::Mat3>::new());
+        let (mut o3, mut o4) = (Vec::<m::Vec3>::new(), Vec::<m::Vec4>::new());
+        stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, output, |bufs, n, out| {
             let buf = &bufs[0];
-            let real = |i: usize| buf[i] as m::Real;
-            let mut quats = vec![m::Quat::IDENTITY; n];
+            quats.clear();
+            quats.resize(n, m::Quat::IDENTITY);
             match from {
-                Form::Quat => {
-                    for (q, c) in quats.iter_mut().zip(buf.chunks_exact(4)) {
-                        *q = m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real));
-                    }
-                }
+                Form::Quat => quats.copy_from_slice(rows_of(buf, &mut qs)),
                 Form::Matrix => {
-                    let mats: Vec<m::Mat3> = (0..n).map(|i| m::Mat3::from_cols_array(&std::array::from_fn(|k| real(9 * i + k))).transpose()).collect();
+                    // Files hold matrices row-major; glam's are column-major.
+                    mats.clear();
+                    mats.extend(buf.chunks_exact(9).map(|r| m::Mat3::from_cols_slice(r).transpose()));
                     projected += engine.matrix_to_quat(&mats, &mut quats)?;
                 }
-                Form::Rotvec => {
-                    let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(3 * i + k)))).collect();
-                    engine.rotvec_to_quat(&r, unit, &mut quats)?;
-                }
-                Form::AxisAngle => {
-                    let r: Vec<m::Vec4> = (0..n).map(|i| m::Vec4::from_array(std::array::from_fn(|k| real(4 * i + k)))).collect();
-                    engine.axis_angle_to_quat(&r, unit, &mut quats)?;
-                }
-                Form::Euler(seq) => {
-                    let r: Vec<m::Vec3> = (0..n).map(|i| m::Vec3::from_array(std::array::from_fn(|k| real(3 * i + k)))).collect();
-                    engine.euler_to_quat(&r, seq, unit, &mut quats)?;
-                }
+                Form::Rotvec => engine.rotvec_to_quat(rows_of(buf, &mut v3s), unit, &mut quats)?,
+                Form::AxisAngle => engine.axis_angle_to_quat(rows_of(buf, &mut v4s), unit, &mut quats)?,
+                Form::Euler(seq) => engine.euler_to_quat(rows_of(buf, &mut v3s), seq, unit, &mut quats)?,
             }
             match to {
                 Form::Quat => {
-                    engine.normalize(&quats.clone(), &mut quats)?;
-                    out.extend(quats.iter().flat_map(|q| ctx.order.from_xyzw(q.to_array())).map(|x| x as f64));
+                    fill_rows(out, n, &mut qs, |res| engine.normalize(&quats, res))?;
                 }
                 Form::Matrix => {
-                    let mut mats = vec![m::Mat3::IDENTITY; n];
+                    mats.clear();
+                    mats.resize(n, m::Mat3::IDENTITY);
                     engine.quat_to_matrix(&quats, &mut mats)?;
-                    out.extend(mats.iter().flat_map(|x| x.transpose().to_cols_array()).map(|x| x as f64));
+                    out.clear();
+                    out.extend(mats.iter().flat_map(|x| x.transpose().to_cols_array()));
                 }
-                Form::Rotvec => {
-                    let mut r = vec![m::Vec3::ZERO; n];
-                    engine.quat_to_rotvec(&quats, unit, &mut r)?;
-                    out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
-                }
-                Form::AxisAngle => {
-                    let mut r = vec![m::Vec4::ZERO; n];
-                    engine.quat_to_axis_angle(&quats, unit, &mut r)?;
-                    out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
-                }
+                Form::Rotvec => fill_rows(out, n, &mut o3, |res| engine.quat_to_rotvec(&quats, unit, res))?,
+                Form::AxisAngle => fill_rows(out, n, &mut o4, |res| engine.quat_to_axis_angle(&quats, unit, res))?,
                 Form::Euler(seq) => {
-                    let mut r = vec![m::Vec3::ZERO; n];
-                    locked += engine.quat_to_euler(&quats, seq, unit, &mut r, None)?;
-                    out.extend(r.iter().flat_map(|x| x.to_array()).map(|x| x as f64));
+                    locked += fill_rows(out, n, &mut o3, |res| engine.quat_to_euler(&quats, seq, unit, res, None))?;
                 }
             }
             Ok(())

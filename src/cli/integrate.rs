@@ -10,8 +10,7 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
 use super::context::{Context, by_precision, dtype};
-use super::engine_shim::Integrate;
-use super::stream::{Input, RowKind, stream_rows};
+use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::parse_initial;
 use quatflux::Frame;
 use quatflux::io::{self, Expect, Sink};
@@ -65,19 +64,14 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         kind: RowKind::Values,
         field: "gyro",
     }];
-    let order = ctx.order;
-    let done = by_precision!(ctx, p, m, engine => {
-        // The orientation carried from chunk to chunk: q_{−1}, then the last of each chunk.
-        let mut carry = m::Quat::from_array(initial.map(|x| x as m::Real));
-        let mut rates = Vec::new();
-        stream_rows(ctx, p, &mut inputs, &mut sink, 4, |bufs, n, out| {
-            rates.clear();
-            rates.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
-            let mut res = vec![m::Quat::IDENTITY; n];
-            engine.integrate_gyro(&rates, args.dt as m::Real, carry, frame, &mut res)?;
-            carry = res[n - 1];
-            out.extend(res.iter().flat_map(|q| order.from_xyzw(q.to_array())).map(|x| x as f64));
-            Ok(())
+    let done = by_precision!(ctx, p, m, imu, engine => {
+        // The orientation carried from chunk to chunk, in the library's stream.
+        let initial = m::Quat::from_array(initial.map(|x| x as m::Real));
+        let mut stream = imu::GyroStream::new(initial, args.dt as m::Real, frame)?;
+        let (mut rs, mut os) = (Vec::new(), Vec::new());
+        stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
+            let rates: &[m::Vec3] = rows_of(&bufs[0], &mut rs);
+            fill_rows(out, n, &mut os, |res| stream.push(engine, rates, res))
         })?
     });
     sink.finish()?;

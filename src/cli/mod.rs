@@ -1,15 +1,14 @@
 //! The `quatflux` command: options parsed once by clap (the global ones here, each subcommand's
 //! beside its handler, lists typed by the parsers of `values`), gathered into a `Context`, then
 //! one handler per subcommand, one file each. The handlers share `context` (settings, engine,
-//! Ctrl-C, progress) and `stream` (row-by-row streaming in chunks); `engine_shim` holds the
-//! stand-ins for what the library does not offer yet.
+//! Ctrl-C, progress) and `stream` (row-by-row streaming in chunks, in the engine's element
+//! type). The work itself is the library's: its engine facades and streaming states.
 
 mod bench;
 mod chain;
 mod compose;
 mod context;
 mod convert;
-mod engine_shim;
 mod imu;
 mod info;
 mod integrate;

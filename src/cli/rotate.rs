@@ -9,7 +9,13 @@ use anyhow::Result;
 use clap::Args;
 
 use super::context::{Context, by_precision, dtype, header, quats_expect};
-use super::stream::{Input, RowKind, stream_rows};
+use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
+
+/// Rows of rotated vectors.
+const VECTORS: Output = Output {
+    width: 3,
+    quats: false,
+};
 use quatflux::io::{self, Expect, FileError, Sink};
 
 /// The options of `quatflux rotate`.
@@ -56,14 +62,12 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
         }];
         by_precision!(ctx, p, m, engine => {
             let quat = m::Quat::from_array(quat.map(|x| x as m::Real));
-            let mut vecs = Vec::new();
-            stream_rows(ctx, p, &mut inputs, &mut sink, 3, |bufs, n, out| {
-                vecs.clear();
-                vecs.extend(bufs[0].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
-                let mut res = vec![m::Vec3::ZERO; n];
-                if args.inverse { engine.rotate_all_inverse(quat, &vecs, &mut res) } else { engine.rotate_all(quat, &vecs, &mut res) }?;
-                out.extend(res.iter().flat_map(|r| r.to_array()).map(|x| x as f64));
-                Ok(())
+            let (mut vs, mut os) = (Vec::new(), Vec::new());
+            stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, VECTORS, |bufs, n, out| {
+                let vecs: &[m::Vec3] = rows_of(&bufs[0], &mut vs);
+                fill_rows(out, n, &mut os, |res| {
+                    if args.inverse { engine.rotate_all_inverse(quat, vecs, res) } else { engine.rotate_all(quat, vecs, res) }
+                })
             })
             .map_err(|err| match err.downcast_ref::<FileError>() {
                 // The one quaternion is at fault: say so in its own file.
@@ -87,16 +91,13 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
             },
         ];
         by_precision!(ctx, p, m, engine => {
-            let (mut quats, mut vecs) = (Vec::new(), Vec::new());
-            stream_rows(ctx, p, &mut inputs, &mut sink, 3, |bufs, n, out| {
-                quats.clear();
-                quats.extend(bufs[0].chunks_exact(4).map(|c| m::Quat::from_array(ctx.quat_xyzw(c).map(|x| x as m::Real))));
-                vecs.clear();
-                vecs.extend(bufs[1].chunks_exact(3).map(|c| m::Vec3::new(c[0] as m::Real, c[1] as m::Real, c[2] as m::Real)));
-                let mut res = vec![m::Vec3::ZERO; n];
-                if args.inverse { engine.rotate_each_inverse(&quats, &vecs, &mut res) } else { engine.rotate_each(&quats, &vecs, &mut res) }?;
-                out.extend(res.iter().flat_map(|r| r.to_array()).map(|x| x as f64));
-                Ok(())
+            let (mut qs, mut vs, mut os) = (Vec::new(), Vec::new(), Vec::new());
+            stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, VECTORS, |bufs, n, out| {
+                let quats: &[m::Quat] = rows_of(&bufs[0], &mut qs);
+                let vecs: &[m::Vec3] = rows_of(&bufs[1], &mut vs);
+                fill_rows(out, n, &mut os, |res| {
+                    if args.inverse { engine.rotate_each_inverse(quats, vecs, res) } else { engine.rotate_each(quats, vecs, res) }
+                })
             })?
         })
     };

@@ -3,8 +3,8 @@
 
 use anyhow::{Result, bail};
 
+use super::OnInvalid;
 use super::context::{Context, Progress, check_interrupt};
-use super::{OnInvalid, Precision};
 use quatflux::QuatOrder;
 use quatflux::io::{Sink, Source};
 
@@ -35,36 +35,128 @@ pub fn locate_error(
 pub enum RowKind {
     /// A quaternion: finite, with a norm that the precision can normalize.
     Quat,
+    /// Rows of quaternions (a chain): finite (the engine checks the norms).
+    Quats,
     /// Other values (vectors, angles, matrices): finite.
     Values,
 }
 
-/// Whether a row of this kind can enter the engine in this precision: finite, and for a
+/// The element type of a run's rows, `f32` or `f64`: what the checks of invalid rows need.
+pub trait Real:
+    quatflux::io::Element + std::ops::Mul<Output = Self> + std::ops::Add<Output = Self> + PartialOrd
+{
+    /// The smallest positive normal value.
+    const MIN_POSITIVE: Self;
+    /// 0 and 1.
+    const ZERO: Self;
+    /// 1.
+    const ONE: Self;
+    /// Not a number.
+    const NAN: Self;
+    /// Neither NaN nor infinite.
+    fn is_finite(self) -> bool;
+}
+
+macro_rules! real {
+    ($($t:ty),*) => {$(
+        impl Real for $t {
+            const MIN_POSITIVE: $t = <$t>::MIN_POSITIVE;
+            const ZERO: $t = 0.0;
+            const ONE: $t = 1.0;
+            const NAN: $t = <$t>::NAN;
+            fn is_finite(self) -> bool {
+                <$t>::is_finite(self)
+            }
+        }
+    )*};
+}
+
+real!(f32, f64);
+
+/// Whether a row of this kind can enter the engine in its precision: finite, and for a
 /// quaternion a usable norm.
-pub fn row_ok(kind: RowKind, row: &[f64], p: Precision) -> bool {
+pub fn row_ok<T: Real>(kind: RowKind, row: &[T]) -> bool {
     if !row.iter().all(|x| x.is_finite()) {
         return false;
     }
-    match (kind, p) {
-        (RowKind::Values, _) => true,
-        (RowKind::Quat, Precision::F64) => {
-            let n2: f64 = row.iter().map(|x| x * x).sum();
-            n2.is_finite() && n2 >= f64::MIN_POSITIVE
-        }
-        (RowKind::Quat, Precision::F32) => {
-            let n2: f32 = row.iter().map(|&x| (x as f32) * (x as f32)).sum();
-            n2.is_finite() && n2 >= f32::MIN_POSITIVE
+    match kind {
+        RowKind::Values | RowKind::Quats => true,
+        RowKind::Quat => {
+            let n2 = row.iter().fold(T::ZERO, |s, &x| s + x * x);
+            n2.is_finite() && n2 >= T::MIN_POSITIVE
         }
     }
 }
 
-/// A harmless row that stands in for an invalid one while the chunk runs.
-pub fn stand_in_row(kind: RowKind, width: usize, order: QuatOrder) -> Vec<f64> {
+/// A harmless row that stands in for an invalid one while the chunk runs, in `order`.
+pub fn stand_in_row<T: Real>(kind: RowKind, width: usize, order: QuatOrder) -> Vec<T> {
+    let (o, l) = (T::ZERO, T::ONE);
     match kind {
-        RowKind::Quat => order.from_xyzw([0.0, 0.0, 0.0, 1.0]).to_vec(),
-        RowKind::Values if width == 9 => vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        RowKind::Values if width == 4 => vec![1.0, 0.0, 0.0, 0.0],
-        RowKind::Values => vec![0.0; width],
+        RowKind::Quat => order.from_xyzw([o, o, o, l]).to_vec(),
+        RowKind::Quats => (0..width / 4)
+            .flat_map(|_| order.from_xyzw([o, o, o, l]))
+            .collect(),
+        RowKind::Values if width == 9 => vec![l, o, o, o, l, o, o, o, l],
+        RowKind::Values if width == 4 => vec![l, o, o, o],
+        RowKind::Values => vec![o; width],
+    }
+}
+
+/// Quaternions in file order (`order`) turned into x, y, z, w in place.
+pub fn quats_to_xyzw<T: Copy>(order: QuatOrder, values: &mut [T]) {
+    if order == QuatOrder::Wxyz {
+        values.chunks_exact_mut(4).for_each(|q| q.rotate_left(1));
+    }
+}
+
+/// Quaternions x, y, z, w turned into file order (`order`) in place.
+pub fn quats_from_xyzw<T: Copy>(order: QuatOrder, values: &mut [T]) {
+    if order == QuatOrder::Wxyz {
+        values.chunks_exact_mut(4).for_each(|q| q.rotate_right(1));
+    }
+}
+
+/// `values` seen as rows of `R` (e.g. glam's `Quat` over `f32` values): the values themselves
+/// when their address suits `R`, else a copy in `scratch`. No copy in practice: allocations are
+/// 16-byte aligned.
+pub fn rows_of<'a, T: bytemuck::Pod, R: bytemuck::Pod>(
+    values: &'a [T],
+    scratch: &'a mut Vec<R>,
+) -> &'a [R] {
+    match bytemuck::try_cast_slice(values) {
+        Ok(rows) => rows,
+        Err(_) => {
+            let width = std::mem::size_of::<R>() / std::mem::size_of::<T>();
+            scratch.clear();
+            scratch.extend(
+                values
+                    .chunks_exact(width)
+                    .map(|c| bytemuck::pod_read_unaligned::<R>(bytemuck::cast_slice(c))),
+            );
+            scratch
+        }
+    }
+}
+
+/// `out` resized to `n` rows of `R` and filled by `f` (through `scratch` only when its address
+/// does not suit `R`).
+pub fn fill_rows<T: bytemuck::Pod, R: bytemuck::Pod, X>(
+    out: &mut Vec<T>,
+    n: usize,
+    scratch: &mut Vec<R>,
+    f: impl FnOnce(&mut [R]) -> quatflux::Result<X>,
+) -> quatflux::Result<X> {
+    let width = std::mem::size_of::<R>() / std::mem::size_of::<T>();
+    out.resize(n * width, T::zeroed());
+    match bytemuck::try_cast_slice_mut(&mut out[..]) {
+        Ok(rows) => f(rows),
+        Err(_) => {
+            scratch.clear();
+            scratch.resize(n, R::zeroed());
+            let x = f(scratch)?;
+            out.copy_from_slice(bytemuck::cast_slice(scratch));
+            Ok(x)
+        }
     }
 }
 
@@ -77,10 +169,14 @@ pub struct Input {
 
 /// Reads the next chunk of every input in lockstep; 0 at the end. Inputs of different lengths
 /// are an error naming both files and their row counts.
-pub fn read_lockstep(rows: usize, inputs: &mut [Input], bufs: &mut [Vec<f64>]) -> Result<usize> {
+pub fn read_lockstep<T: Real>(
+    rows: usize,
+    inputs: &mut [Input],
+    bufs: &mut [Vec<T>],
+) -> Result<usize> {
     let mut n = None;
     for i in 0..inputs.len() {
-        let got = inputs[i].source.read(rows, &mut bufs[i])?;
+        let got = inputs[i].source.read_as(rows, &mut bufs[i])?;
         match n {
             None => n = Some(got),
             Some(m) if m != got => return Err(length_mismatch(inputs)),
@@ -135,28 +231,45 @@ pub struct Done {
     pub first_invalid: Option<String>,
 }
 
-/// Streams row-by-row work: each chunk of the inputs goes through `compute` (input buffers, row
-/// count, output values) and into the sink. Invalid rows follow `--on-invalid`: the first is an
-/// error naming its locate_error, or each is skipped, or its output row is NaN.
-pub fn stream_rows(
+/// What a row-by-row run writes per row: its width, and whether it is quaternions (written in
+/// the `--scalar-first` order).
+#[derive(Clone, Copy)]
+pub struct Output {
+    pub width: usize,
+    pub quats: bool,
+}
+
+/// Rows of quaternions.
+pub const QUATS: Output = Output {
+    width: 4,
+    quats: true,
+};
+
+/// Streams row-by-row work in the run's element type `T`: each chunk of the inputs (read
+/// straight into `T`, quaternions turned x, y, z, w) goes through `compute` (input buffers, row
+/// count, output values, quaternions x, y, z, w) and into the sink. Every buffer is reused from
+/// chunk to chunk. Invalid rows follow `--on-invalid`: the first is an error naming its place,
+/// or each is skipped, or its output row is NaN.
+pub fn stream_rows<T: Real>(
     ctx: &Context,
-    p: Precision,
     inputs: &mut [Input],
     sink: &mut Sink,
-    out_width: usize,
-    mut compute: impl FnMut(&[Vec<f64>], usize, &mut Vec<f64>) -> quatflux::Result<()>,
+    output: Output,
+    mut compute: impl FnMut(&[Vec<T>], usize, &mut Vec<T>) -> quatflux::Result<()>,
 ) -> Result<Done> {
     check_lengths(inputs)?;
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
     let progress = Progress::new(ctx, total);
-    let mut bufs = vec![Vec::new(); inputs.len()];
-    let mut out = Vec::new();
+    let mut bufs: Vec<Vec<T>> = vec![Vec::new(); inputs.len()];
+    let mut out: Vec<T> = Vec::new();
+    let mut bad: Vec<bool> = Vec::new();
     let mut done = Done {
         rows: 0,
         invalid: 0,
         first_invalid: None,
     };
     let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
+    let out_width = output.width;
     loop {
         check_interrupt()?;
         let start = inputs[0].source.rows_read();
@@ -164,17 +277,23 @@ pub fn stream_rows(
         if n == 0 {
             break;
         }
-        let mut bad = vec![false; n];
+        bad.clear();
+        bad.resize(n, false);
         if ctx.on_invalid != OnInvalid::Error {
             for (input, buf) in inputs.iter().zip(&mut bufs) {
                 let w = input.source.width();
                 let stand_in = stand_in_row(input.kind, w, ctx.order);
                 for (r, row) in buf.chunks_exact_mut(w).enumerate() {
-                    if !row_ok(input.kind, row, p) {
+                    if !row_ok(input.kind, row) {
                         bad[r] = true;
                         row.copy_from_slice(&stand_in);
                     }
                 }
+            }
+        }
+        for (input, buf) in inputs.iter().zip(&mut bufs) {
+            if matches!(input.kind, RowKind::Quat | RowKind::Quats) {
+                quats_to_xyzw(ctx.order, buf);
             }
         }
         loop {
@@ -195,11 +314,17 @@ pub fn stream_rows(
                     bad[row] = true;
                     for (input, buf) in inputs.iter().zip(&mut bufs) {
                         let w = input.source.width();
-                        buf[row * w..(row + 1) * w]
-                            .copy_from_slice(&stand_in_row(input.kind, w, ctx.order));
+                        buf[row * w..(row + 1) * w].copy_from_slice(&stand_in_row(
+                            input.kind,
+                            w,
+                            QuatOrder::Xyzw,
+                        ));
                     }
                 }
             }
+        }
+        if output.quats {
+            quats_from_xyzw(ctx.order, &mut out);
         }
         let invalid = bad.iter().filter(|b| **b).count();
         if invalid > 0 {
@@ -211,21 +336,20 @@ pub fn stream_rows(
             match ctx.on_invalid {
                 OnInvalid::Nan => {
                     for (r, _) in bad.iter().enumerate().filter(|(_, b)| **b) {
-                        out[r * out_width..(r + 1) * out_width].fill(f64::NAN);
+                        out[r * out_width..(r + 1) * out_width].fill(T::NAN);
                     }
                 }
                 _ => {
-                    let kept: Vec<f64> = out
-                        .chunks_exact(out_width)
-                        .zip(&bad)
-                        .filter(|(_, b)| !**b)
-                        .flat_map(|(row, _)| row.iter().copied())
-                        .collect();
-                    out = kept;
+                    let mut kept = 0;
+                    for (r, _) in bad.iter().enumerate().filter(|(_, b)| !**b) {
+                        out.copy_within(r * out_width..(r + 1) * out_width, kept * out_width);
+                        kept += 1;
+                    }
+                    out.truncate(kept * out_width);
                 }
             }
         }
-        sink.write(&out)?;
+        sink.write_as(&out)?;
         done.rows += n as u64;
         let pos: u64 = inputs.iter().map(|i| i.source.position()).sum();
         progress.update(pos, done.rows);

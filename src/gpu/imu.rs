@@ -304,13 +304,13 @@ impl Gpu {
                     .copy_from_slice(data);
             };
             let range = start..start + rows;
-            upload(&accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
+            upload(accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
             if let Some(m) = mag {
-                upload(&mag_buf, bytemuck::cast_slice(&m[range.clone()]));
+                upload(mag_buf, bytemuck::cast_slice(&m[range.clone()]));
             }
             match &given {
-                Some(q) => upload(&q_buf, bytemuck::cast_slice(&q[range.clone()])),
-                None => upload(&gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
+                Some(q) => upload(q_buf, bytemuck::cast_slice(&q[range.clone()])),
+                None => upload(gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
             }
             let first = (start == 0) as u32;
             let bank = (turn % 2) << 2;
@@ -341,16 +341,16 @@ impl Gpu {
             for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
                 upload(buffer, bytemuck::bytes_of(&p));
             }
-            upload(&status, bytemuck::bytes_of(&Status::INITIAL));
+            upload(status, bytemuck::bytes_of(&Status::INITIAL));
             if start == 0 {
                 upload(
-                    &carry_q,
+                    carry_q,
                     bytemuck::bytes_of(&cfg.initial.as_quat().normalize()),
                 );
                 let mut carries = [[0.0f32; 4]; 8];
                 carries[0] = col(cfg.v0.as_vec3());
                 carries[2] = col(cfg.p0.as_vec3());
-                upload(&carry_sum, bytemuck::cast_slice(&carries));
+                upload(carry_sum, bytemuck::cast_slice(&carries));
             }
             belt.finish();
             let mut passes: Vec<(Kernel, &wgpu::BindGroup, u32)> = Vec::new();
@@ -374,13 +374,13 @@ impl Gpu {
             }
             self.encode_passes(&mut encoder, &passes);
             let r = rows as u64;
-            encoder.copy_buffer_to_buffer(&status, 0, &readback, 0, 16);
-            encoder.copy_buffer_to_buffer(&q_buf, 0, &readback, 16, 16 * r);
+            encoder.copy_buffer_to_buffer(status, 0, readback, 0, 16);
+            encoder.copy_buffer_to_buffer(q_buf, 0, readback, 16, 16 * r);
             for (i, b) in [&a_buf, &v_buf, &p_buf, &m_buf].into_iter().enumerate() {
                 encoder.copy_buffer_to_buffer(
                     b,
                     0,
-                    &readback,
+                    readback,
                     16 + 16 * r + 12 * r * i as u64,
                     12 * r,
                 );

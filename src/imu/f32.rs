@@ -27,10 +27,8 @@ fn widen_quat(q: Quat) -> DQuat {
     q.as_dquat()
 }
 
-/// The engine facade of this precision.
-fn facade(engine: &crate::Engine) -> crate::engine::F32<'_> {
-    engine.f32()
-}
+/// The engine facade of this precision (the GPU or the CPU engine).
+pub type Facade<'a> = crate::engine::F32<'a>;
 
 // The pipeline, loaded here and in `f64.rs` (clippy's `duplicate_mod` is about loading one file
 // twice by mistake; here it is the point).

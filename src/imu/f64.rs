@@ -27,10 +27,8 @@ fn widen_quat(q: Quat) -> glam::DQuat {
     q
 }
 
-/// The engine facade of this precision.
-fn facade(engine: &crate::Engine) -> crate::engine::F64 {
-    engine.f64()
-}
+/// The engine facade of this precision (the CPU engine).
+pub type Facade<'a> = crate::engine::F64;
 
 // The pipeline, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one file
 // twice by mistake; here it is the point).

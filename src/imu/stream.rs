@@ -6,9 +6,8 @@
 //! the trapezoid terms that straddle the seam are the ones a single call would have used.
 //! [`GyroStream`] carries the integrated orientation.
 
-use super::{Quat, Real, Vec3, facade, narrow_quat, widen, widen_quat};
+use super::{Facade, Quat, Real, Vec3, narrow_quat, widen, widen_quat};
 use crate::convention::Frame;
-use crate::engine::Engine;
 use crate::error::{Error, Result, check_len, check_positive};
 use crate::filter::{Batch, FilterConfig, FilterState};
 use crate::imu::{ImuConfig, ImuRows, ImuTrack, Orientation, StreamOrientation};
@@ -80,7 +79,7 @@ impl ImuStream {
         self.samples
     }
 
-    /// Runs the next chunk: `accel` (m/s², sensor frame) and, as the source needs them, `gyro`
+    /// Runs the next chunk on `engine` (`Engine::f32()` or `Engine::f64()`): `accel` (m/s², sensor frame) and, as the source needs them, `gyro`
     /// (rad/s; not with [`StreamOrientation::Given`]), `quats` (only with `Given`) and `mag`
     /// (in every chunk or in none). Returns one row per sample of this chunk. Error rows count
     /// from the start of the recording.
@@ -90,7 +89,7 @@ impl ImuStream {
     /// chunks only; a bad sample as the pipeline and the filters report it; [`Error::Gpu`].
     pub fn push(
         &mut self,
-        engine: &Engine,
+        engine: Facade<'_>,
         gyro: &[Vec3],
         accel: &[Vec3],
         mag: Option<&[Vec3]>,
@@ -120,7 +119,7 @@ impl ImuStream {
             return Ok(ImuRows::empty());
         }
         let base = self.samples;
-        let e = facade(engine);
+        let e = engine;
         // The filtered orientation of this chunk's samples, the filter's state carried.
         if let Some((fc, state)) = &mut self.filter {
             self.filtered.clear();
@@ -262,9 +261,9 @@ impl GyroStream {
     ///
     /// # Errors
     /// Mismatched lengths, a non-finite rate, a zero-norm initial orientation; [`Error::Gpu`].
-    pub fn push(&mut self, engine: &Engine, omega: &[Vec3], out: &mut [Quat]) -> Result<()> {
+    pub fn push(&mut self, engine: Facade<'_>, omega: &[Vec3], out: &mut [Quat]) -> Result<()> {
         let base = self.samples;
-        facade(engine)
+        engine
             .integrate_gyro(omega, self.dt, self.q, self.frame, out)
             .map_err(|e| e.map_row(|r| r + base))?;
         if let Some(last) = out.last() {

@@ -12,9 +12,7 @@ fn one_api_over_both_engines_and_a_clear_error_without_an_adapter() {
         adapter_name: Some("no-such-adapter".into()),
         ..Default::default()
     };
-    let err = Engine::with_options(Backend::Gpu, none.clone())
-        .err()
-        .expect("no adapter matches");
+    let err = Engine::with_options(Backend::Gpu, none.clone()).expect_err("no adapter matches");
     assert!(matches!(err, Error::NoAdapter(_)));
     assert!(
         err.to_string()

@@ -1,8 +1,8 @@
 //! `quatflux imu`: an IMU log reprocessed into orientation, earth-frame acceleration, velocity,
 //! position and magnetic field, chunk by chunk with the state carried across.
 
-mod chunk;
 mod inputs;
+mod time_step;
 
 use std::path::{Path, PathBuf};
 
@@ -10,13 +10,14 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use glam::{DQuat, DVec3};
 
-use super::Precision;
-use super::context::{Context, Progress, check_interrupt, dtype};
-use super::stream::{check_lengths, locate_error, read_lockstep};
+use super::context::{Context, Progress, by_precision, check_interrupt, dtype};
+use super::stream::{Input, Real, check_lengths, length_mismatch};
 use super::values::{List, parse_columns, parse_initial, parse_p0, parse_v0};
-use chunk::{Filtering, ImuCarry, Samples, TimeStep, chunk_track, filter_chunk};
-use inputs::imu_inputs;
-use quatflux::io::{self, Sink, Source};
+use inputs::{ImuLayout, imu_inputs};
+use quatflux::filter::FilterKind;
+use quatflux::imu::{ImuConfig, StreamOrientation};
+use quatflux::io::{self, Element, Sink, Source};
+use time_step::TimeStep;
 
 /// Where the IMU orientation comes from.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -143,183 +144,91 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     let mut sink = Sink::create(&args.out, &names, &[width], dtype(p))?;
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
     let progress = Progress::new(ctx, total);
-    let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
-    let mut bufs = vec![Vec::new(); inputs.len()];
-    let mut carry: Option<ImuCarry> = None;
-    let mut cpu_track = quatflux::imu::ImuTrack::default();
-    let filter_kind = match args.orientation {
+    let source = match args.orientation {
+        OrientationArg::Gyro => StreamOrientation::Gyro,
+        OrientationArg::Given => StreamOrientation::Given,
         OrientationArg::Madgwick => {
-            Some(quatflux::filter::FilterKind::Madgwick { beta: args.beta })
+            StreamOrientation::Filter(FilterKind::Madgwick { beta: args.beta })
         }
-        OrientationArg::Mahony => Some(quatflux::filter::FilterKind::Mahony {
+        OrientationArg::Mahony => StreamOrientation::Filter(FilterKind::Mahony {
             kp: args.kp,
             ki: args.ki,
         }),
-        _ => None,
     };
-    let mut filtering = filter_kind.map(|_| match p {
-        Precision::F64 => Filtering::F64(quatflux::filter::FilterState::<DQuat, DVec3>::new(
-            DQuat::from_array(initial),
-        )),
-        Precision::F32 => Filtering::F32(
-            quatflux::filter::FilterState::<glam::Quat, glam::Vec3>::new(
-                DQuat::from_array(initial).as_quat(),
-            ),
-        ),
-    });
+    let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
     let mut time_step = TimeStep::new(args.dt);
     let mut rows = 0u64;
-    let mut out = Vec::new();
-    loop {
-        check_interrupt()?;
-        let start = inputs[0].source.rows_read();
-        // At least two rows, so that the first chunk gives the time step of a `t` column.
-        let n = read_lockstep(ctx.chunk_rows.max(2), &mut inputs, &mut bufs)?;
-        if n == 0 {
-            break;
-        }
-        let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
-        // The time column: the step from the first chunk, every step checked against it.
-        let times: Option<Vec<f64>> = layout
-            .time
-            .map(|(i, c)| bufs[i].chunks_exact(widths[i]).map(|r| r[c]).collect());
-        if let Some(t) = &times {
-            time_step.observe(t, inputs[0].source.path(), start)?;
-        }
-        let Some(dt) = time_step.step() else {
-            bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
-        };
-        // This chunk's samples, the previous chunk's last one first.
-        let skip = usize::from(carry.is_some());
-        let m = n + skip;
-        let columns_with_overlap = |idx: usize, cols: &[usize]| -> Vec<Vec<f64>> {
-            let mut v = Vec::with_capacity(m);
-            if let Some(c) = &carry {
-                v.push(cols.iter().map(|&k| c.rows[idx][k]).collect());
+    by_precision!(ctx, p, m, imu_p, engine => {
+        // The library's stream carries the pipeline (and the filter) across chunks; it is made
+        // once the first chunk has given the time step. Every buffer is reused.
+        let mut stream: Option<imu_p::ImuStream> = None;
+        let mut bufs: Vec<Vec<m::Real>> = vec![Vec::new(); inputs.len()];
+        let (mut times, mut time_rows) = (Vec::<f64>::new(), Vec::<f64>::new());
+        let (mut gyro, mut accel, mut mag) = (Vec::<m::Vec3>::new(), Vec::<m::Vec3>::new(), Vec::<m::Vec3>::new());
+        let mut quats = Vec::<m::Quat>::new();
+        let mut out = Vec::<m::Real>::new();
+        loop {
+            check_interrupt()?;
+            let start = inputs[0].source.rows_read();
+            // At least two rows, so that the first chunk gives the time step of a `t` column.
+            let time_input = layout.time.map(|(i, _)| i);
+            let n = read_chunk(&mut inputs, time_input, ctx.chunk_rows.max(2), &mut bufs, &mut time_rows)?;
+            if n == 0 {
+                break;
             }
-            v.extend(
-                bufs[idx]
-                    .chunks_exact(widths[idx])
-                    .map(|r| cols.iter().map(|&k| r[k]).collect()),
-            );
-            v
-        };
-        let gyro = layout.gyro.map(|(i, c)| columns_with_overlap(i, &c));
-        let accel = columns_with_overlap(layout.accel.0, &layout.accel.1);
-        let mag = layout.mag.map(|(i, c)| columns_with_overlap(i, &c));
-        let quats = match (filter_kind, &mut filtering) {
-            (Some(kind), Some(state)) => {
-                // The filter sees each sample once: the new rows only, the overlap's orientation
-                // is the one carried.
-                let fcfg = quatflux::filter::FilterConfig::new(kind, dt, frame);
-                let new_rows = |layout: Option<(usize, [usize; 3])>| -> Vec<DVec3> {
-                    layout.map_or_else(Vec::new, |(i, c)| {
-                        bufs[i]
-                            .chunks_exact(widths[i])
-                            .map(|r| DVec3::new(r[c[0]], r[c[1]], r[c[2]]))
-                            .collect()
-                    })
+            times.clear();
+            if let Some((i, c)) = layout.time {
+                times.extend(time_rows.chunks_exact(widths[i]).map(|r| r[c]));
+                time_step.observe(&times, inputs[0].source.path(), start)?;
+            }
+            let Some(dt) = time_step.step() else {
+                bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
+            };
+            if stream.is_none() {
+                let cfg = ImuConfig { dt, ..base };
+                stream = Some(imu_p::ImuStream::new(cfg, source).map_err(|e| anyhow::anyhow!("{e}"))?);
+            }
+            let stream = stream.as_mut().expect("made above");
+            if let Some((i, c)) = layout.gyro {
+                gather(&bufs[i], widths[i], c, &mut gyro);
+            }
+            gather(&bufs[layout.accel.0], widths[layout.accel.0], layout.accel.1, &mut accel);
+            if let Some((i, c)) = layout.mag {
+                gather(&bufs[i], widths[i], c, &mut mag);
+            }
+            if let Some((i, c)) = layout.quats {
+                gather(&bufs[i], widths[i], c, &mut quats);
+            }
+            let track = stream
+                .push(
+                    engine,
+                    &gyro,
+                    &accel,
+                    layout.mag.map(|_| &mag[..]),
+                    layout.quats.map(|_| &quats[..]),
+                )
+                .map_err(|e| locate_imu_error(e, &inputs, &layout))?;
+            out.clear();
+            for k in 0..n {
+                let t = match layout.time {
+                    Some(_) => times[k],
+                    None => (start + k as u64) as f64 * dt,
                 };
-                let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
-                let locate_filter_error = |e: quatflux::Error| {
-                    let e = match e {
-                        quatflux::Error::InRecording { source, .. } => *source,
-                        e => e,
-                    };
-                    locate_error(e, &sources, &fields, start)
-                };
-                let mag = layout.mag.map(|m| new_rows(Some(m)));
-                let filtered = filter_chunk(
-                    ctx,
-                    state,
-                    &fcfg,
-                    &new_rows(layout.gyro),
-                    &new_rows(Some(layout.accel)),
-                    mag.as_deref(),
-                    &locate_filter_error,
-                )?;
-                let mut q: Vec<Vec<f64>> = Vec::with_capacity(m);
-                if let Some(c) = &carry {
-                    q.push(c.q.to_vec());
+                out.push(<m::Real as Element>::from_f64(t));
+                out.extend(ctx.order.from_xyzw(track.orientation[k].to_array()));
+                out.extend(track.accel[k].to_array());
+                out.extend(track.velocity[k].to_array());
+                out.extend(track.position[k].to_array());
+                if let Some(m) = track.mag {
+                    out.extend(m[k].to_array());
                 }
-                q.extend(filtered.iter().map(|r| r.to_vec()));
-                Some(q)
             }
-            _ => layout.quats.map(|(i, c)| columns_with_overlap(i, &c)),
-        };
-
-        let mut cfg = base;
-        cfg.dt = dt;
-        if let Some(c) = &carry {
-            cfg.initial = DQuat::from_array(c.q_before);
-            cfg.v0 = DVec3::from_array(c.v);
-            cfg.p0 = DVec3::from_array(c.p);
+            sink.write_as(&out)?;
+            rows += n as u64;
+            let pos: u64 = inputs.iter().map(|i| i.source.position()).sum();
+            progress.update(pos, rows);
         }
-        let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
-        // Library rows count from the overlap; the file's from `start`.
-        let origin = start - skip as u64;
-        let locate_imu_error = |e: quatflux::Error| {
-            let field = match e.field() {
-                Some("gyro") => layout.gyro.map(|g| g.0),
-                Some("accel") => Some(layout.accel.0),
-                Some("mag") => layout.mag.map(|g| g.0),
-                Some("orientation") | Some("quats") => layout.quats.map(|g| g.0),
-                _ => None,
-            }
-            .unwrap_or(0);
-            match e.row() {
-                Some(r) => anyhow::Error::new(sources[field].error_at(
-                    origin + r as u64,
-                    None,
-                    format!("{} {}", e.field().unwrap_or("value"), e.detail()),
-                )),
-                None => locate_error(e, &sources, &fields, origin),
-            }
-        };
-        let samples = Samples {
-            gyro,
-            accel,
-            mag,
-            quats,
-        };
-        let track = chunk_track(ctx, p, &samples, &cfg, &mut cpu_track, &locate_imu_error)?;
-        out.clear();
-        for (k, r) in track.iter().enumerate().skip(skip) {
-            let row = k - skip;
-            out.push(match &times {
-                Some(t) => t[row],
-                None => (start + row as u64) as f64 * dt,
-            });
-            let q: [f64; 4] = [r[0], r[1], r[2], r[3]];
-            out.extend(ctx.order.from_xyzw(q));
-            out.extend_from_slice(&r[4..13]);
-            if layout.mag.is_some() {
-                out.extend_from_slice(&r[13..16]);
-            }
-        }
-        sink.write(&out)?;
-        let last = &track[m - 1];
-        let q_before = if m >= 2 {
-            let b = &track[m - 2];
-            [b[0], b[1], b[2], b[3]]
-        } else {
-            cfg.initial.to_array()
-        };
-        carry = Some(ImuCarry {
-            rows: bufs
-                .iter()
-                .zip(&widths)
-                .map(|(b, &w)| b[(n - 1) * w..n * w].to_vec())
-                .collect(),
-            q_before,
-            q: [last[0], last[1], last[2], last[3]],
-            v: [last[7], last[8], last[9]],
-            p: [last[10], last[11], last[12]],
-        });
-        rows += n as u64;
-        let pos: u64 = inputs.iter().map(|i| i.source.position()).sum();
-        progress.update(pos, rows);
-    }
+    });
     progress.finish();
     sink.finish()?;
     ctx.note(format!(
@@ -328,4 +237,70 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         args.out.display()
     ));
     Ok(())
+}
+
+/// Reads the next chunk of every input in lockstep, in the run's element type; the input holding
+/// the `t` column in f64 (kept in `time_rows`), so that timestamps lose nothing. 0 at the end.
+fn read_chunk<T: Real>(
+    inputs: &mut [Input],
+    time_input: Option<usize>,
+    rows: usize,
+    bufs: &mut [Vec<T>],
+    time_rows: &mut Vec<f64>,
+) -> Result<usize> {
+    let mut n = None;
+    for i in 0..inputs.len() {
+        let got = if time_input == Some(i) {
+            let got = inputs[i].source.read_as(rows, time_rows)?;
+            bufs[i].clear();
+            bufs[i].extend(time_rows.iter().map(|&x| T::from_f64(x)));
+            got
+        } else {
+            inputs[i].source.read_as(rows, &mut bufs[i])?
+        };
+        match n {
+            None => n = Some(got),
+            Some(m) if m != got => return Err(length_mismatch(inputs)),
+            Some(_) => {}
+        }
+    }
+    Ok(n.unwrap_or(0))
+}
+
+/// Rows of `R` (a vector or quaternion of `N` values `T`) gathered from columns `cols` of rows
+/// of `width` values, into `out` (reused).
+fn gather<T: Real, R: bytemuck::Pod, const N: usize>(
+    values: &[T],
+    width: usize,
+    cols: [usize; N],
+    out: &mut Vec<R>,
+) {
+    out.clear();
+    out.extend(
+        values
+            .chunks_exact(width)
+            .map(|r| bytemuck::cast::<[T; N], R>(cols.map(|c| r[c]))),
+    );
+}
+
+/// A library error of the stream placed in the input its field names, at its row (stream rows
+/// count from the start of the recording, as the files' data rows do).
+fn locate_imu_error(e: quatflux::Error, inputs: &[Input], layout: &ImuLayout) -> anyhow::Error {
+    let input = match e.field() {
+        Some("gyro") => layout.gyro.map(|g| g.0),
+        Some("accel") => Some(layout.accel.0),
+        Some("mag") => layout.mag.map(|g| g.0),
+        Some("orientation") | Some("quats") => layout.quats.map(|g| g.0),
+        _ => None,
+    }
+    .unwrap_or(0);
+    let source = &inputs[input].source;
+    match e.row() {
+        Some(r) => anyhow::Error::new(source.error_at(
+            r as u64,
+            None,
+            format!("{} {}", e.field().unwrap_or("value"), e.detail()),
+        )),
+        None => anyhow::anyhow!("{}: {e}", source.path().display()),
+    }
 }
