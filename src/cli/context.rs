@@ -132,13 +132,20 @@ impl Context {
         Ok(p)
     }
 
-    /// Opens an input, with `--shape` if it is a raw file.
+    /// Opens an input, with `--shape` if it is a raw file (whose shape errors then name the
+    /// option, which the library does not know).
     pub fn open(&self, path: &Path, expect: &Expect) -> Result<Source> {
-        let shape = match io::Format::of(path)? {
-            io::Format::Raw(_) => self.shape.as_deref(),
-            _ => None,
-        };
-        Ok(Source::open(path, expect, shape)?)
+        let raw = matches!(io::Format::of(path)?, io::Format::Raw(_));
+        let shape = if raw { self.shape.as_deref() } else { None };
+        Source::open(path, expect, shape).map_err(|mut e| {
+            if raw {
+                if e.msg.contains("its shape must be given") {
+                    e.msg.push_str(" (--shape)");
+                }
+                e.msg = e.msg.replace("the given shape says", "--shape says");
+            }
+            e.into()
+        })
     }
 
     /// The header of quaternion columns, in the order of `--scalar-first`.

@@ -46,8 +46,7 @@ pub(super) fn open(
         })?,
         None => match expect.dims.iter().copied().collect::<Option<Vec<usize>>>() {
             Some(d) => d,
-            // The command's flag is named because tests/cli_files.rs asserts it until the
-            // command adds its own context to this error.
+            // The command adds the name of its option to this error.
             None => {
                 let example: Vec<String> = expect
                     .dims
@@ -56,7 +55,7 @@ pub(super) fn open(
                     .collect();
                 return Err(err(format!(
                     "a raw file has no header: its shape must be given, rows first, e.g. -1,{} \
-                     for {} {} (--shape)",
+                     for {} {}",
                     example.join(","),
                     expect.what,
                     expect.shape_text()
@@ -79,9 +78,8 @@ pub(super) fn open(
         && n >= 0
         && n as u64 != rows
     {
-        // As above: tests/cli_files.rs asserts the flag's name in this text.
         return Err(err(format!(
-            "truncated or too long: --shape says {n} rows, the file holds {rows}"
+            "truncated or too long: the given shape says {n} rows, the file holds {rows}"
         )));
     }
     Ok((BinaryRows::new(reader, dtype, false, 0), dims, rows))
