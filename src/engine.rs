@@ -1,9 +1,8 @@
 //! One API over both engines, chosen once: [`Engine::f32`] runs on the GPU or the CPU engine,
 //! [`Engine::f64`] on the CPU engine, with the same method names and contracts.
 //!
-//! The facades are generated from one list of operations (`facade_ops!` below), so the f32 and
-//! f64 APIs cannot drift apart, and adding an elementwise operation to the engine is one line
-//! here. The library never prints: what a front-end may want to show (the engine chosen, why a
+//! The facades are generated from the operation table (`src/ops.rs`), so the f32 and f64 APIs
+//! cannot drift apart, and an operation added to the table is on both. The library never prints: what a front-end may want to show (the engine chosen, why a
 //! software adapter was passed over) is in [`Engine::notes`] and goes to the `log` facade.
 
 use crate::error::{Error, Result};
@@ -137,90 +136,35 @@ impl std::fmt::Debug for Engine {
     }
 }
 
-/// The elementwise operations of both facades, in one list: each line names an operation of
-/// [`crate::cpu::f32`] / [`crate::cpu::f64`] and of [`Gpu`] with the same signature, written with
-/// the precision's type names (`Quat`, `Vec3`, `Vec4`, `Mat3`, `Real`). `$emit` receives the list.
-macro_rules! facade_ops {
-    ($emit:ident) => {
-        $emit! {
-            /// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
-            fn rotate_each(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> ();
-            /// Rotates each vector by the inverse of its quaternion: `out[i] = q[i]* ⊗ v[i] ⊗ q[i]`.
-            fn rotate_each_inverse(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> ();
-            /// Rotates every vector by one quaternion (turned once into a matrix).
-            fn rotate_all(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> ();
-            /// Rotates every vector by the inverse of one quaternion.
-            fn rotate_all_inverse(quat: Quat, vectors: &[Vec3], out: &mut [Vec3]) -> ();
-            /// Change of basis B → B_R (`v_BR = r* ⊗ v_B ⊗ r`): `orientation[i]` is r_BR→B.
-            fn to_rotated_basis(orientation: &[Quat], v_fixed: &[Vec3], out: &mut [Vec3]) -> ();
-            /// Change of basis B_R → B (`v_B = r ⊗ v_BR ⊗ r*`): `orientation[i]` is r_BR→B.
-            fn to_fixed_basis(orientation: &[Quat], v_rotated: &[Vec3], out: &mut [Vec3]) -> ();
-            /// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
-            fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> ();
-            /// Chains each row of `k` quaternions, the first applied first.
-            fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> ();
-            /// Turns angular rates (rad/s) into increments: the rotation of |ω|·dt about ω.
-            fn gyro_to_delta(omega: &[Vec3], dt: Real, out: &mut [Quat]) -> ();
-            /// Normalizes each quaternion; returns the largest |‖q‖ − 1| corrected.
-            fn normalize(quats: &[Quat], out: &mut [Quat]) -> Real;
-            /// Converts quaternions to rotation matrices (glam's column-major `Mat3`).
-            fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> ();
-            /// Converts matrices to quaternions (projecting non-orthogonal ones); returns how many
-            /// were projected.
-            fn matrix_to_quat(matrices: &[Mat3], out: &mut [Quat]) -> usize;
-            /// Converts quaternions to rotation vectors (angle in [0, π]).
-            fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> ();
-            /// Converts rotation vectors to unit quaternions.
-            fn rotvec_to_quat(rotvecs: &[Vec3], unit: AngleUnit, out: &mut [Quat]) -> ();
-            /// Converts quaternions to axis–angle rows `(ux, uy, uz, angle)`.
-            fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> ();
-            /// Converts axis–angle rows `(ux, uy, uz, angle)` to unit quaternions.
-            fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]) -> ();
-            /// Converts Euler angles (sequence order) to unit quaternions.
-            fn euler_to_quat(angles: &[Vec3], seq: EulerSeq, unit: AngleUnit, out: &mut [Quat]) -> ();
-            /// Converts quaternions to Euler angles in scipy's ranges; returns the rows at gimbal
-            /// lock (flagged per row in `locked`, when given).
-            fn quat_to_euler(quats: &[Quat], seq: EulerSeq, unit: AngleUnit, out: &mut [Vec3], locked: Option<&mut [bool]>) -> usize;
-            /// Orientations from increments: `q_k = q_{k−1} ⊗ dq_k` (body) or `dq_k ⊗ q_{k−1}`
-            /// (world) from `q_{−1} = initial`, renormalized; row k is the orientation after sample k.
-            fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame, out: &mut [Quat]) -> ();
-        }
-    };
-}
-
 /// Emits the f32 facade's methods: the GPU's when there is one, else the CPU engine's.
 macro_rules! emit_f32 {
-    ($($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty $(=> $($gpu:tt)*)?) => {
         impl F32<'_> {
-            $(
-                $(#[$doc])*
-                ///
-                /// # Errors
-                /// As [`crate::cpu::f32`]'s function of the same name, plus [`Error::Gpu`] on the GPU.
-                pub fn $name(&self, $($arg: $ty),*) -> Result<$ret> {
-                    match self.gpu {
-                        Some(gpu) => gpu.$name($($arg),*),
-                        None => crate::cpu::f32::$name($($arg),*),
-                    }
+            $(#[$doc])*
+            ///
+            /// # Errors
+            /// As [`crate::cpu::f32`]'s function of the same name, plus [`Error::Gpu`] on the GPU.
+            pub fn $name(&self, $($arg: $ty,)* $($out: $oty),+) -> Result<$ret> {
+                match self.gpu {
+                    Some(gpu) => gpu.$name($($arg,)* $($out),+),
+                    None => crate::cpu::f32::$name($($arg,)* $($out),+),
                 }
-            )*
+            }
         }
     };
 }
 
 /// Emits the f64 facade's methods: the CPU engine's.
 macro_rules! emit_f64 {
-    ($($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),*) -> $ret:ty;)*) => {
+    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty $(=> $($gpu:tt)*)?) => {
         impl F64 {
-            $(
-                $(#[$doc])*
-                ///
-                /// # Errors
-                /// As [`crate::cpu::f64`]'s function of the same name.
-                pub fn $name(&self, $($arg: $ty),*) -> Result<$ret> {
-                    crate::cpu::f64::$name($($arg),*)
-                }
-            )*
+            $(#[$doc])*
+            ///
+            /// # Errors
+            /// As [`crate::cpu::f64`]'s function of the same name.
+            pub fn $name(&self, $($arg: $ty,)* $($out: $oty),+) -> Result<$ret> {
+                crate::cpu::f64::$name($($arg,)* $($out),+)
+            }
         }
     };
 }
@@ -229,14 +173,14 @@ mod f32_facade {
     use super::*;
     use glam::{Mat3, Quat, Vec3, Vec4};
     type Real = f32;
-    facade_ops!(emit_f32);
+    crate::ops::elementwise_ops!(emit_f32);
 }
 
 mod f64_facade {
     use super::*;
     use glam::{DMat3 as Mat3, DQuat as Quat, DVec3 as Vec3, DVec4 as Vec4};
     type Real = f64;
-    facade_ops!(emit_f64);
+    crate::ops::elementwise_ops!(emit_f64);
 }
 
 impl F32<'_> {

@@ -208,6 +208,21 @@ pub(crate) fn check_positive<T: Into<f64> + std::fmt::Display + Copy>(
     }
 }
 
+/// Fails with [`Error::InvalidParameter`] unless `value` is finite (an angle).
+pub(crate) fn check_finite<T: Into<f64> + std::fmt::Display + Copy>(
+    name: &'static str,
+    value: T,
+) -> Result<()> {
+    if value.into().is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            reason: format!("{value} is not a finite number"),
+        })
+    }
+}
+
 /// Fails with [`Error::InvalidParameter`] unless `value` is finite and at or above 0 (a gain that
 /// may be zero).
 pub(crate) fn check_non_negative<T: Into<f64> + std::fmt::Display + Copy>(

@@ -27,6 +27,7 @@ pub mod filter;
 pub mod gpu;
 pub mod imu;
 pub mod io;
+mod ops;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
 pub use engine::{Backend, Engine, F32, F64};

@@ -1,5 +1,7 @@
 //! The kernel table: every WGSL kernel with its source, and the structs shared with WGSL.
 
+pub(crate) use crate::ops::Kernel;
+
 /// Kernel parameters, one uniform block per dispatch. Keep in sync with `Params` in
 /// shaders/common.wgsl.
 #[repr(C)]
@@ -185,7 +187,7 @@ pub enum Prelude {
     Sum,
 }
 
-const fn read(slot: u32, name: &'static str, row: Row) -> Binding {
+pub(crate) const fn read(slot: u32, name: &'static str, row: Row) -> Binding {
     Binding {
         slot,
         name,
@@ -194,7 +196,7 @@ const fn read(slot: u32, name: &'static str, row: Row) -> Binding {
     }
 }
 
-const fn write(slot: u32, name: &'static str, row: Row) -> Binding {
+pub(crate) const fn write(slot: u32, name: &'static str, row: Row) -> Binding {
     Binding {
         slot,
         name,
@@ -204,7 +206,7 @@ const fn write(slot: u32, name: &'static str, row: Row) -> Binding {
 }
 
 /// The bindings of `scan_common.wgsl`, shared by the three prefix-product passes.
-const SCAN_BINDINGS: &[Binding] = &[
+pub(crate) const SCAN_BINDINGS: &[Binding] = &[
     read(1, "input", Row::Opaque("f32")),
     write(2, "partials", Row::Opaque("vec4<f32>")),
     write(3, "out", Row::Opaque("vec4<f32>")),
@@ -212,7 +214,7 @@ const SCAN_BINDINGS: &[Binding] = &[
 ];
 
 /// The bindings of `sum_common.wgsl`, shared by the three trapezoid-sum passes.
-const SUM_BINDINGS: &[Binding] = &[
+pub(crate) const SUM_BINDINGS: &[Binding] = &[
     read(1, "input", Row::Opaque("f32")),
     write(2, "partials", Row::Opaque("vec4<f32>")),
     write(3, "out", Row::Opaque("f32")),
@@ -220,13 +222,14 @@ const SUM_BINDINGS: &[Binding] = &[
 ];
 
 /// The bindings of the one-recording-per-thread kernels (filters, batched IMU).
-const RECORD_BINDINGS: &[Binding] = &[
+pub(crate) const RECORD_BINDINGS: &[Binding] = &[
     read(1, "samples", Row::Opaque("f32")),
     write(2, "offsets", Row::Opaque("u32")),
     write(3, "out", Row::Opaque("vec4<f32>")),
     write(5, "states", Row::Opaque("vec4<f32>")),
 ];
 
+/// Defines [`Kernel`] from the table in `src/ops.rs`.
 macro_rules! kernels {
     ($($name:ident => $file:literal, $layout:ident, $prelude:ident, $bindings:expr;)*) => {
         /// Every WGSL kernel: one per data-parallel operation of the CPU engine, plus the passes
@@ -246,7 +249,7 @@ macro_rules! kernels {
             /// The kernel's own WGSL (without the shared helpers).
             pub fn source(self) -> &'static str {
                 match self {
-                    $(Kernel::$name => include_str!(concat!("../../shaders/", $file)),)*
+                    $(Kernel::$name => include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/", $file)),)*
                 }
             }
 
@@ -285,55 +288,7 @@ macro_rules! kernels {
     };
 }
 
-// The operation table of the GPU engine: kernel, file, layout, prelude, bindings (the row types
-// say how many bytes a row takes on each side; `Gpu::elementwise` checks the Rust slices
-// against them). The CPU twin of each elementwise kernel is the `cpu::f32` function of the same
-// name as the file.
-kernels! {
-    RotateEach => "rotate_each.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quat), read(2, "vectors", Row::Vec3), write(3, "out", Row::Vec3)];
-    RotateAll => "rotate_all.wgsl", Elementwise, Common,
-        &[read(1, "vectors", Row::Vec3), write(3, "out", Row::Vec3)];
-    ComposeEach => "compose_each.wgsl", Elementwise, Common,
-        &[read(1, "left", Row::Quat), read(2, "right", Row::Quat), write(3, "out", Row::Quat)];
-    Chain => "chain.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quats), write(3, "out", Row::Quat)];
-    GyroToDelta => "gyro_to_delta.wgsl", Elementwise, Common,
-        &[read(1, "rates", Row::Vec3), write(3, "out", Row::Quat)];
-    Normalize => "normalize.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quat), write(3, "out", Row::Quat)];
-    QuatToMatrix => "quat_to_matrix.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quat), write(3, "out", Row::Mat3)];
-    MatrixToQuat => "matrix_to_quat.wgsl", Elementwise, Common,
-        &[read(1, "matrices", Row::Mat3), write(3, "out", Row::Quat)];
-    QuatToRotvec => "quat_to_rotvec.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec3)];
-    RotvecToQuat => "rotvec_to_quat.wgsl", Elementwise, Common,
-        &[read(1, "rotvecs", Row::Vec3), write(3, "out", Row::Quat)];
-    QuatToAxisAngle => "quat_to_axis_angle.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
-    AxisAngleToQuat => "axis_angle_to_quat.wgsl", Elementwise, Common,
-        &[read(1, "axis_angle", Row::Vec4), write(3, "out", Row::Quat)];
-    EulerToQuat => "euler_to_quat.wgsl", Elementwise, Common,
-        &[read(1, "angles", Row::Vec3), write(3, "out", Row::Quat)];
-    QuatToEuler => "quat_to_euler.wgsl", Elementwise, Common,
-        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
-    ScanReduce => "scan_reduce.wgsl", Scan, Scan, SCAN_BINDINGS;
-    ScanPartials => "scan_partials.wgsl", Scan, Scan, SCAN_BINDINGS;
-    ScanDownsweep => "scan_downsweep.wgsl", Scan, Scan, SCAN_BINDINGS;
-    ImuEarth => "imu_earth.wgsl", Elementwise, Common,
-        &[read(1, "vectors", Row::Vec3), read(2, "orientations", Row::Quat), write(3, "out", Row::Vec3)];
-    SumReduce => "sum_reduce.wgsl", Scan, Sum, SUM_BINDINGS;
-    SumPartials => "sum_partials.wgsl", Scan, Sum, SUM_BINDINGS;
-    SumDownsweep => "sum_downsweep.wgsl", Scan, Sum, SUM_BINDINGS;
-    Filter => "filter.wgsl", Scan, Common, RECORD_BINDINGS;
-    ImuBatch => "imu_batch.wgsl", Scan, Common, &[
-        read(1, "samples", Row::Opaque("f32")),
-        write(2, "offsets", Row::Opaque("u32")),
-        write(3, "out", Row::Opaque("f32")),
-        write(5, "states", Row::Opaque("vec4<f32>")),
-    ];
-}
+pub(crate) use kernels;
 
 impl Kernel {
     /// The complete WGSL module: the shared helpers, then the kernel.

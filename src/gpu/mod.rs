@@ -10,7 +10,7 @@
 
 mod filter;
 mod imu;
-mod kernels;
+pub(crate) mod kernels;
 #[cfg(feature = "measure")]
 mod measure;
 mod ops;
@@ -19,8 +19,9 @@ mod scan;
 
 use std::sync::{Arc, Mutex};
 
+pub use crate::ops::Kernel;
 pub use imu::BATCH_MAX;
-pub use kernels::{Binding, Kernel, Layout, Prelude, Row};
+pub use kernels::{Binding, Layout, Prelude, Row};
 use kernels::{Params, Status};
 #[cfg(feature = "measure")]
 pub use measure::Measured;

@@ -124,56 +124,86 @@ impl Gpu {
 /// No second input.
 const NONE: Option<&[u8]> = None;
 
+/// An argument of an operation narrowed to one row, for the CPU engine's verdict on a row a
+/// kernel flagged: a slice to its row, a parameter unchanged.
+trait AtRow: Copy {
+    fn at_row(self, row: usize) -> Self;
+}
+
+impl<T> AtRow for &[T] {
+    fn at_row(self, row: usize) -> Self {
+        &self[row..=row]
+    }
+}
+
+macro_rules! parameter_at_row {
+    ($($t:ty),*) => {$(
+        impl AtRow for $t {
+            fn at_row(self, _: usize) -> Self {
+                self
+            }
+        }
+    )*};
+}
+
+parameter_at_row!(f32, AngleUnit, EulerSeq);
+
+/// `Some(b)`, or [`NONE`] without a second input.
+macro_rules! second_input {
+    () => {
+        NONE
+    };
+    ($b:ident) => {
+        Some($b)
+    };
+}
+
+/// The CPU engine's length checks, in its order and with its names: the inputs, then the output.
+macro_rules! check_lengths {
+    ($out:ident; $a:ident) => {
+        check_len(stringify!($a), $a.len(), "out", $out.len())?;
+    };
+    ($out:ident; $a:ident, $b:ident) => {
+        check_len(stringify!($a), $a.len(), stringify!($b), $b.len())?;
+        check_len(stringify!($b), $b.len(), "out", $out.len())?;
+    };
+}
+
+/// The GPU method of an operation of the table that is one kernel over one or two inputs:
+/// checks, the kernel over every row, the CPU engine's verdict on a flagged row. Operations
+/// without a kernel in the table have their GPU method written below.
+macro_rules! emit_gpu {
+    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty) => {};
+    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; out: $oty:ty) -> $ret:ty
+        => $kernel:ident($a:ident $(, $b:ident)?), $params:expr $(, checking $check:expr)?) => {
+        impl Gpu {
+            $(#[$doc])*
+            ///
+            /// # Errors
+            #[doc = concat!("As [`cpu::f32::", stringify!($name), "`](crate::cpu::f32::", stringify!($name), "), plus [`Error::Gpu`](crate::Error::Gpu).")]
+            pub fn $name(&self, $($arg: $ty,)* out: $oty) -> Result<$ret> {
+                $($check?;)?
+                check_lengths!(out; $a $(, $b)?);
+                let report =
+                    self.elementwise(Kernel::$kernel, $params, $a, second_input!($($b)?), out)?;
+                confirm(
+                    report.first_bad,
+                    |r| cpu::$name($($arg.at_row(r),)* &mut [bytemuck::Zeroable::zeroed()]),
+                    || cpu::$name($($arg,)* out),
+                )
+            }
+        }
+    };
+}
+
+mod generated {
+    use super::*;
+    /// The GPU engine's scalar type.
+    type Real = f32;
+    crate::ops::elementwise_ops!(emit_gpu);
+}
+
 impl Gpu {
-    fn rotate_each_impl(
-        &self,
-        quats: &[Quat],
-        vectors: &[Vec3],
-        out: &mut [Vec3],
-        inverse: bool,
-    ) -> Result<()> {
-        check_len("quats", quats.len(), "vectors", vectors.len())?;
-        check_len("vectors", vectors.len(), "out", out.len())?;
-        let report = self.elementwise(
-            Kernel::RotateEach,
-            Params::rotate_each(inverse),
-            quats,
-            Some(vectors),
-            out,
-        )?;
-        let cpu_fn = if inverse {
-            cpu::rotate_each_inverse
-        } else {
-            cpu::rotate_each
-        };
-        confirm(
-            report.first_bad,
-            |r| cpu_fn(&quats[r..=r], &vectors[r..=r], &mut [Vec3::ZERO]),
-            || cpu_fn(quats, vectors, out),
-        )
-    }
-
-    /// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
-    ///
-    /// # Errors
-    /// As [`cpu::f32::rotate_each`](crate::cpu::f32::rotate_each), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn rotate_each(&self, quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> Result<()> {
-        self.rotate_each_impl(quats, vectors, out, false)
-    }
-
-    /// Rotates each vector by the inverse of its quaternion: `out[i] = q[i]* ⊗ v[i] ⊗ q[i]`.
-    ///
-    /// # Errors
-    /// As [`Gpu::rotate_each`].
-    pub fn rotate_each_inverse(
-        &self,
-        quats: &[Quat],
-        vectors: &[Vec3],
-        out: &mut [Vec3],
-    ) -> Result<()> {
-        self.rotate_each_impl(quats, vectors, out, true)
-    }
-
     fn rotate_all_impl(
         &self,
         quat: Quat,
@@ -242,21 +272,6 @@ impl Gpu {
         self.rotate_each(orientation, v_rotated, out)
     }
 
-    /// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
-    ///
-    /// # Errors
-    /// As [`cpu::f32::compose_each`](crate::cpu::f32::compose_each), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn compose_each(&self, a: &[Quat], b: &[Quat], out: &mut [Quat]) -> Result<()> {
-        check_len("left", a.len(), "right", b.len())?;
-        check_len("right", b.len(), "out", out.len())?;
-        let report = self.elementwise(Kernel::ComposeEach, Params::default(), a, Some(b), out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::compose_each(&a[r..=r], &b[r..=r], &mut [Quat::IDENTITY]),
-            || cpu::compose_each(a, b, out),
-        )
-    }
-
     /// Chains each row of `k` quaternions, the first applied first (raw product).
     ///
     /// # Errors
@@ -278,27 +293,6 @@ impl Gpu {
         )
     }
 
-    /// Turns angular rates ω (rad/s) into increments: the rotation of |ω|·dt about ω.
-    ///
-    /// # Errors
-    /// As [`cpu::f32::gyro_to_delta`](crate::cpu::f32::gyro_to_delta), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn gyro_to_delta(&self, omega: &[Vec3], dt: f32, out: &mut [Quat]) -> Result<()> {
-        check_positive("dt", dt)?;
-        check_len("gyro", omega.len(), "out", out.len())?;
-        let report = self.elementwise(
-            Kernel::GyroToDelta,
-            Params::gyro_to_delta(dt),
-            omega,
-            NONE,
-            out,
-        )?;
-        confirm(
-            report.first_bad,
-            |r| cpu::gyro_to_delta(&omega[r..=r], dt, &mut [Quat::IDENTITY]),
-            || cpu::gyro_to_delta(omega, dt, out),
-        )
-    }
-
     /// Normalizes each quaternion, and returns the largest |‖q‖ − 1| it corrected.
     ///
     /// # Errors
@@ -313,20 +307,6 @@ impl Gpu {
             || cpu::normalize(quats, out).map(|w| worst = w),
         )?;
         Ok(worst)
-    }
-
-    /// Converts quaternions to rotation matrices (glam's column-major `Mat3`).
-    ///
-    /// # Errors
-    /// As [`cpu::f32::quat_to_matrix`](crate::cpu::f32::quat_to_matrix), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn quat_to_matrix(&self, quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
-        check_len("quats", quats.len(), "out", out.len())?;
-        let report = self.elementwise(Kernel::QuatToMatrix, Params::default(), quats, NONE, out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::quat_to_matrix(&quats[r..=r], &mut [Mat3::IDENTITY]),
-            || cpu::quat_to_matrix(quats, out),
-        )
     }
 
     /// Converts matrices to quaternions, and returns how many rows had to be projected onto the
@@ -349,102 +329,6 @@ impl Gpu {
             }
         }
         Ok(projected)
-    }
-
-    /// Converts quaternions to rotation vectors (angle in [0, π]).
-    ///
-    /// # Errors
-    /// As [`cpu::f32::quat_to_rotvec`](crate::cpu::f32::quat_to_rotvec), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn quat_to_rotvec(&self, quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> Result<()> {
-        check_len("quats", quats.len(), "out", out.len())?;
-        let params = Params::angle_factor(from_radians_factor(unit));
-        let report = self.elementwise(Kernel::QuatToRotvec, params, quats, NONE, out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::quat_to_rotvec(&quats[r..=r], unit, &mut [Vec3::ZERO]),
-            || cpu::quat_to_rotvec(quats, unit, out),
-        )
-    }
-
-    /// Converts rotation vectors to unit quaternions, exact for tiny angles.
-    ///
-    /// # Errors
-    /// As [`cpu::f32::rotvec_to_quat`](crate::cpu::f32::rotvec_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn rotvec_to_quat(
-        &self,
-        rotvecs: &[Vec3],
-        unit: AngleUnit,
-        out: &mut [Quat],
-    ) -> Result<()> {
-        check_len("rotvecs", rotvecs.len(), "out", out.len())?;
-        let params = Params::angle_factor(to_radians_factor(unit));
-        let report = self.elementwise(Kernel::RotvecToQuat, params, rotvecs, NONE, out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::rotvec_to_quat(&rotvecs[r..=r], unit, &mut [Quat::IDENTITY]),
-            || cpu::rotvec_to_quat(rotvecs, unit, out),
-        )
-    }
-
-    /// Converts quaternions to axis–angle rows `(ux, uy, uz, angle)`.
-    ///
-    /// # Errors
-    /// As [`cpu::f32::quat_to_axis_angle`](crate::cpu::f32::quat_to_axis_angle), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn quat_to_axis_angle(
-        &self,
-        quats: &[Quat],
-        unit: AngleUnit,
-        out: &mut [Vec4],
-    ) -> Result<()> {
-        check_len("quats", quats.len(), "out", out.len())?;
-        let params = Params::angle_factor(from_radians_factor(unit));
-        let report = self.elementwise(Kernel::QuatToAxisAngle, params, quats, NONE, out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::quat_to_axis_angle(&quats[r..=r], unit, &mut [Vec4::ZERO]),
-            || cpu::quat_to_axis_angle(quats, unit, out),
-        )
-    }
-
-    /// Converts axis–angle rows `(ux, uy, uz, angle)` to unit quaternions.
-    ///
-    /// # Errors
-    /// As [`cpu::f32::axis_angle_to_quat`](crate::cpu::f32::axis_angle_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn axis_angle_to_quat(
-        &self,
-        axis_angle: &[Vec4],
-        unit: AngleUnit,
-        out: &mut [Quat],
-    ) -> Result<()> {
-        check_len("axis_angle", axis_angle.len(), "out", out.len())?;
-        let params = Params::angle_factor(to_radians_factor(unit));
-        let report = self.elementwise(Kernel::AxisAngleToQuat, params, axis_angle, NONE, out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::axis_angle_to_quat(&axis_angle[r..=r], unit, &mut [Quat::IDENTITY]),
-            || cpu::axis_angle_to_quat(axis_angle, unit, out),
-        )
-    }
-
-    /// Converts Euler angles (sequence order) to unit quaternions.
-    ///
-    /// # Errors
-    /// As [`cpu::f32::euler_to_quat`](crate::cpu::f32::euler_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
-    pub fn euler_to_quat(
-        &self,
-        angles: &[Vec3],
-        seq: EulerSeq,
-        unit: AngleUnit,
-        out: &mut [Quat],
-    ) -> Result<()> {
-        check_len("angles", angles.len(), "out", out.len())?;
-        let params = Params::euler(seq, to_radians_factor(unit), 0.0);
-        let report = self.elementwise(Kernel::EulerToQuat, params, angles, NONE, out)?;
-        confirm(
-            report.first_bad,
-            |r| cpu::euler_to_quat(&angles[r..=r], seq, unit, &mut [Quat::IDENTITY]),
-            || cpu::euler_to_quat(angles, seq, unit, out),
-        )
     }
 
     /// Converts quaternions to Euler angles in scipy's ranges, and returns how many rows are at

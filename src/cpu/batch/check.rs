@@ -48,21 +48,6 @@ pub(super) fn check_vec3(field: &'static str, row: usize, v: Vec3) -> Result<()>
     }
 }
 
-pub(super) fn check_real(name: &'static str, x: Real, positive: bool) -> Result<()> {
-    if !x.is_finite() || (positive && x <= 0.0) {
-        let want = if positive {
-            "a finite number above 0"
-        } else {
-            "a finite number"
-        };
-        return Err(Error::InvalidParameter {
-            name,
-            reason: format!("{x} is not {want}"),
-        });
-    }
-    Ok(())
-}
-
 pub(super) fn first_error(errors: impl ParallelIterator<Item = Error>) -> Result<()> {
     match errors.min_by_key(|e| e.row().unwrap_or(0)) {
         Some(e) => Err(e),

@@ -2,16 +2,15 @@
 
 use rayon::prelude::*;
 
-use super::check::check_real;
 use super::{Mat2, Real, Vec2};
-use crate::error::{Result, check_len};
+use crate::error::{Result, check_finite, check_len};
 
 /// Rotates 2D vectors by `angle` (counter-clockwise) with the matrix `R(φ) = [[cos φ, −sin φ], [sin φ, cos φ]]`.
 ///
 /// # Errors
 /// Mismatched lengths; a non-finite angle.
 pub fn rotate_2d_matrix(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Result<()> {
-    check_real("angle", angle, false)?;
+    check_finite("angle", angle)?;
     check_len("vectors", vectors.len(), "out", out.len())?;
     let m = Mat2::from_angle(angle);
     out.par_iter_mut()
@@ -26,7 +25,7 @@ pub fn rotate_2d_matrix(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Resu
 /// # Errors
 /// Mismatched lengths; a non-finite angle.
 pub fn rotate_2d_complex(angle: Real, vectors: &[Vec2], out: &mut [Vec2]) -> Result<()> {
-    check_real("angle", angle, false)?;
+    check_finite("angle", angle)?;
     check_len("vectors", vectors.len(), "out", out.len())?;
     let rotor = Vec2::from_angle(angle);
     out.par_iter_mut()

@@ -29,19 +29,20 @@ pub(super) fn renormalize(q: Quat) -> Quat {
     Quat::from_xyzw(q.x * inv, q.y * inv, q.z * inv, q.w * inv)
 }
 
-/// The raw Hamilton product of each pair: `out[i] = a[i] ⊗ b[i]` (`b[i]` applied first).
+/// The raw Hamilton product of each pair: `out[i] = left[i] ⊗ right[i]` (`right[i]` applied
+/// first).
 ///
 /// Not renormalized: `(1 − 2i + j + 2k) ⊗ (1 + i − 2j + k)` is
 /// exactly `3 + 4i + 3j + 6k`.
 ///
 /// # Errors
 /// Mismatched lengths; an input that is not finite or has zero norm.
-pub fn compose_each(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> Result<()> {
-    check_len("left", a.len(), "right", b.len())?;
-    check_len("right", b.len(), "out", out.len())?;
+pub fn compose_each(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<()> {
+    check_len("left", left.len(), "right", right.len())?;
+    check_len("right", right.len(), "out", out.len())?;
     par_map2(
-        a,
-        b,
+        left,
+        right,
         out,
         rows2(|a: Quat, b: Quat| {
             let value = hamilton(a, b);

@@ -3,11 +3,11 @@
 
 use rayon::prelude::*;
 
-use super::check::{check_quat, check_real, check_vec3, par_map1, rows};
+use super::check::{check_quat, check_vec3, par_map1, rows};
 use super::product::{hamilton, renormalize};
 use super::{Quat, Real, Vec3};
 use crate::convention::Frame;
-use crate::error::{Result, check_len};
+use crate::error::{Result, check_len, check_positive};
 
 /// Rows per scan block of [`prefix_product`]: fixed, so the result does not depend on the
 /// number of threads.
@@ -36,11 +36,11 @@ pub(crate) fn rotvec_to_quat_row(r: Vec3) -> Quat {
 ///
 /// # Errors
 /// Mismatched lengths; `dt` not finite and positive; a rate that is not finite.
-pub fn gyro_to_delta(omega: &[Vec3], dt: Real, out: &mut [Quat]) -> Result<()> {
-    check_real("dt", dt, true)?;
-    check_len("gyro", omega.len(), "out", out.len())?;
+pub fn gyro_to_delta(gyro: &[Vec3], dt: Real, out: &mut [Quat]) -> Result<()> {
+    check_positive("dt", dt)?;
+    check_len("gyro", gyro.len(), "out", out.len())?;
     par_map1(
-        omega,
+        gyro,
         out,
         rows(|w: Vec3| {
             let value = rotvec_to_quat_row(w * dt);
