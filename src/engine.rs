@@ -67,20 +67,21 @@ impl Engine {
         let (gpu, note) = match backend {
             Backend::Cpu => (None, None),
             Backend::Gpu => (Some(Gpu::new(options)?), None),
-            Backend::Auto => match Gpu::new(options) {
-                Ok(gpu) if gpu.adapter().device_type == wgpu::DeviceType::Cpu => {
+            // The adapter is looked at before a device is opened or a kernel built: a software
+            // one is passed over at the cost of the look alone.
+            Backend::Auto => match Gpu::choose_adapter(&options) {
+                Ok(adapter) if adapter.get_info().device_type == wgpu::DeviceType::Cpu => {
                     let note = format!(
                         "only a software GPU adapter ({}), using the CPU engine, which is faster on the same cores \
                          (Backend::Gpu, or --backend gpu in the command, forces the adapter)",
-                        gpu.adapter().name
+                        adapter.get_info().name
                     );
                     (None, Some(note))
                 }
-                Ok(gpu) => (Some(gpu), None),
-                Err(Error::NoAdapter(why)) => (
-                    None,
-                    Some(format!("no GPU adapter, using the CPU engine ({why})")),
-                ),
+                Ok(adapter) => (Some(Gpu::from_adapter(adapter, options)?), None),
+                Err(Error::NoAdapter(why)) => {
+                    (None, Some(format!("no GPU adapter, using the CPU engine ({why})")))
+                }
                 Err(e) => return Err(e),
             },
         };

@@ -8,9 +8,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Context, by_precision, dtype};
+use super::context::{Context, by_precision};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
-use quatflux::io::{self, Expect, Sink};
+use quatflux::io::{self, Expect};
 
 /// The options of `quatflux chain`.
 #[derive(Args, Debug)]
@@ -34,7 +34,7 @@ pub fn chain(ctx: &Context, args: ChainArgs) -> Result<()> {
     let source = ctx.open(&args.quats, &expect)?;
     let k = source.dims()[0];
     let p = ctx.precision(&[&source])?;
-    let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut sink = ctx.create(&args.out, &ctx.quat_header(), &[4], p)?;
     let mut inputs = [Input {
         source,
         kind: RowKind::Quats,

@@ -8,9 +8,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Context, by_precision, dtype, quats_expect};
+use super::context::{Context, by_precision, quats_expect};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
-use quatflux::io::{self, Sink};
+use quatflux::io::{self};
 
 /// The options of `quatflux compose`.
 #[derive(Args, Debug)]
@@ -32,7 +32,7 @@ pub fn compose(ctx: &Context, args: ComposeArgs) -> Result<()> {
     let left = ctx.open(&args.left, &quats_expect())?;
     let right = ctx.open(&args.right, &quats_expect())?;
     let p = ctx.precision(&[&left, &right])?;
-    let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut sink = ctx.create(&args.out, &ctx.quat_header(), &[4], p)?;
     let mut inputs = [
         Input {
             source: left,

@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 
 use super::{OnInvalid, Precision};
 use quatflux::QuatOrder;
-use quatflux::io::{self, Dtype, Expect, Source};
+use quatflux::io::{self, Dtype, Expect, Sink, Source};
 
 /// Runs the body once with `$m` naming the module of the precision's types (`cpu::f32` or
 /// `cpu::f64`: `Real`, `Quat`, `Vec3`, …) and `$e` the library's facade of that precision: in
@@ -85,6 +85,8 @@ pub struct Context {
     pub on_invalid: OnInvalid,
     /// `--shape`, for raw inputs.
     pub shape: Option<Vec<i64>>,
+    /// `--fsync`: outputs flushed to the device before they are renamed into place.
+    pub fsync: bool,
     /// The f32 engine (`--backend`), made on first use.
     pub engine: OnceCell<quatflux::Engine>,
 }
@@ -146,6 +148,19 @@ impl Context {
             }
             e.into()
         })
+    }
+
+    /// The output at `path` (see [`Sink::create`]), made durable with `--fsync`.
+    pub fn create(
+        &self,
+        path: &Path,
+        header: &[String],
+        dims: &[usize],
+        p: Precision,
+    ) -> Result<Sink> {
+        let mut sink = Sink::create(path, header, dims, dtype(p))?;
+        sink.set_durable(self.fsync);
+        Ok(sink)
     }
 
     /// The header of quaternion columns, in the order of `--scalar-first`.

@@ -9,10 +9,10 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use super::context::{Context, by_precision, dtype, header};
+use super::context::{Context, by_precision, header};
 use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::InvalidValue;
-use quatflux::io::{self, Expect, Sink};
+use quatflux::io::{self, Expect};
 use quatflux::{AngleUnit, EulerSeq};
 
 /// The options of `quatflux convert`.
@@ -123,7 +123,7 @@ pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
     };
     let source = ctx.open(&args.input, &expect)?;
     let p = ctx.precision(&[&source])?;
-    let mut sink = Sink::create(&args.out, &to.header(ctx), &to.dims(), dtype(p))?;
+    let mut sink = ctx.create(&args.out, &to.header(ctx), &to.dims(), p)?;
     let width: usize = to.dims().iter().product();
     let mut inputs = [Input {
         source,

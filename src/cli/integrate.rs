@@ -9,11 +9,11 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
-use super::context::{Context, by_precision, dtype};
+use super::context::{Context, by_precision};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::parse_initial;
 use quatflux::Frame;
-use quatflux::io::{self, Expect, Sink};
+use quatflux::io::{self, Expect};
 
 /// Frame of integration increments.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,7 +58,7 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         FrameArg::World => Frame::World,
     };
     let p = ctx.precision(&[&gyro])?;
-    let mut sink = Sink::create(&args.out, &ctx.quat_header(), &[4], dtype(p))?;
+    let mut sink = ctx.create(&args.out, &ctx.quat_header(), &[4], p)?;
     let mut inputs = [Input {
         source: gyro,
         kind: RowKind::Values,

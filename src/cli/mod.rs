@@ -69,6 +69,11 @@ pub struct Cli {
     /// 1000,8,4. Without it a raw input holds rows of the shape the command reads.
     #[arg(long, global = true, allow_hyphen_values = true, value_name = "SHAPE", value_parser = parse_shape)]
     pub shape: Option<List<i64>>,
+    /// Flush the output to the storage device (fsync) before renaming it into place, so that it
+    /// survives a power loss. Without it an output is still complete or absent for every reader
+    /// (written to a temporary file, renamed when done), as with cp, numpy and pandas.
+    #[arg(long, global = true)]
+    pub fsync: bool,
 }
 
 /// The policy for invalid rows.
@@ -172,6 +177,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         quiet: cli.quiet,
         chunk_rows: cli.chunk_rows,
         on_invalid: cli.on_invalid,
+        fsync: cli.fsync,
         shape: cli.shape.map(|s| s.0),
         engine: OnceCell::new(),
     };

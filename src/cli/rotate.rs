@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Context, by_precision, dtype, header, quats_expect};
+use super::context::{Context, by_precision, header, quats_expect};
 use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
 
 /// Rows of rotated vectors.
@@ -16,7 +16,7 @@ const VECTORS: Output = Output {
     width: 3,
     quats: false,
 };
-use quatflux::io::{self, Expect, FileError, Sink};
+use quatflux::io::{self, Expect, FileError};
 
 /// The options of `quatflux rotate`.
 #[derive(Args, Debug)]
@@ -49,7 +49,7 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
         None => quat_file.read(2, &mut first)? == 1,
     };
     let p = ctx.precision(&[&quat_file, &vector_file])?;
-    let mut sink = Sink::create(&args.out, &header(&["x", "y", "z"]), &[3], dtype(p))?;
+    let mut sink = ctx.create(&args.out, &header(&["x", "y", "z"]), &[3], p)?;
     let done = if broadcast {
         if first.is_empty() {
             quat_file.read(1, &mut first)?;

@@ -6,13 +6,13 @@ use anyhow::{Result, bail};
 use super::OnInvalid;
 use super::context::{Context, Progress, check_interrupt};
 use quatflux::QuatOrder;
-use quatflux::io::{Sink, Source};
+use quatflux::io::{Place, Sink, Source};
 
 /// Turns a library error into an error of the input its field names (the first input when it
 /// names none), at its row: `start` is the file row of the chunk's first row.
 pub fn locate_error(
     e: quatflux::Error,
-    sources: &[&Source],
+    sources: &[Place],
     fields: &[&str],
     start: u64,
 ) -> anyhow::Error {
@@ -245,11 +245,23 @@ pub const QUATS: Output = Output {
     quats: true,
 };
 
+/// One chunk of every input, read ahead by the reading thread.
+struct Chunk<T> {
+    /// The file row of its first row.
+    start: u64,
+    rows: usize,
+    bufs: Vec<Vec<T>>,
+    /// Bytes of the inputs consumed once it was read (for progress).
+    position: u64,
+}
+
 /// Streams row-by-row work in the run's element type `T`: each chunk of the inputs (read
 /// straight into `T`, quaternions turned x, y, z, w) goes through `compute` (input buffers, row
-/// count, output values, quaternions x, y, z, w) and into the sink. Every buffer is reused from
-/// chunk to chunk. Invalid rows follow `--on-invalid`: the first is an error naming its place,
-/// or each is skipped, or its output row is NaN.
+/// count, output values, quaternions x, y, z, w) and into the sink. Reading, computing and
+/// writing run on three threads with two buffer sets each, so the next chunk is read and the
+/// previous one written while this one is computed; every buffer is reused. Invalid rows follow
+/// `--on-invalid`: the first is an error naming its place, or each is skipped, or its output
+/// row is NaN.
 pub fn stream_rows<T: Real>(
     ctx: &Context,
     inputs: &mut [Input],
@@ -257,103 +269,160 @@ pub fn stream_rows<T: Real>(
     output: Output,
     mut compute: impl FnMut(&[Vec<T>], usize, &mut Vec<T>) -> quatflux::Result<()>,
 ) -> Result<Done> {
+    use std::sync::mpsc::{channel, sync_channel};
     check_lengths(inputs)?;
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
     let progress = Progress::new(ctx, total);
-    let mut bufs: Vec<Vec<T>> = vec![Vec::new(); inputs.len()];
-    let mut out: Vec<T> = Vec::new();
-    let mut bad: Vec<bool> = Vec::new();
+    let places: Vec<Place> = inputs.iter().map(|i| i.source.place()).collect();
+    let layout: Vec<(RowKind, usize)> = inputs.iter().map(|i| (i.kind, i.source.width())).collect();
+    let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
+    let out_width = output.width;
+    let chunk_rows = ctx.chunk_rows;
     let mut done = Done {
         rows: 0,
         invalid: 0,
         first_invalid: None,
     };
-    let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
-    let out_width = output.width;
-    loop {
-        check_interrupt()?;
-        let start = inputs[0].source.rows_read();
-        let n = read_lockstep(ctx.chunk_rows, inputs, &mut bufs)?;
-        if n == 0 {
-            break;
+    std::thread::scope(|scope| -> Result<()> {
+        // Reading thread: fills the buffer sets handed back to it, in order, until the end.
+        let (full_tx, full_rx) = sync_channel::<Result<Chunk<T>>>(1);
+        let (empty_tx, empty_rx) = channel::<Vec<Vec<T>>>();
+        for _ in 0..2 {
+            empty_tx
+                .send(vec![Vec::new(); inputs.len()])
+                .expect("the receiver is here");
         }
-        bad.clear();
-        bad.resize(n, false);
-        if ctx.on_invalid != OnInvalid::Error {
-            for (input, buf) in inputs.iter().zip(&mut bufs) {
-                let w = input.source.width();
-                let stand_in = stand_in_row(input.kind, w, ctx.order);
-                for (r, row) in buf.chunks_exact_mut(w).enumerate() {
-                    if !row_ok(input.kind, row) {
-                        bad[r] = true;
-                        row.copy_from_slice(&stand_in);
-                    }
+        scope.spawn(move || {
+            while let Ok(mut bufs) = empty_rx.recv() {
+                let start = inputs[0].source.rows_read();
+                let read = read_lockstep(chunk_rows, inputs, &mut bufs).map(|rows| Chunk {
+                    start,
+                    rows,
+                    bufs,
+                    position: inputs.iter().map(|i| i.source.position()).sum(),
+                });
+                let last = !matches!(read, Ok(Chunk { rows: 1.., .. }));
+                if full_tx.send(read).is_err() || last {
+                    return;
                 }
             }
-        }
-        for (input, buf) in inputs.iter().zip(&mut bufs) {
-            if matches!(input.kind, RowKind::Quat | RowKind::Quats) {
-                quats_to_xyzw(ctx.order, buf);
+        });
+        // Writing thread: writes the output buffers in order and hands them back.
+        let (write_tx, write_rx) = sync_channel::<Vec<T>>(1);
+        let (written_tx, written_rx) = channel::<Vec<T>>();
+        let writer = scope.spawn(move || -> Result<()> {
+            for out in write_rx {
+                sink.write_as(&out)?;
+                let _ = written_tx.send(out);
             }
-        }
+            Ok(())
+        });
+        let mut spare_outs = vec![Vec::new(), Vec::new()];
+        let mut bad: Vec<bool> = Vec::new();
         loop {
-            out.clear();
-            match compute(&bufs, n, &mut out) {
-                Ok(()) => break,
-                Err(e) => {
-                    let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
-                    let (Some(row), OnInvalid::Skip | OnInvalid::Nan) = (e.row(), ctx.on_invalid)
-                    else {
-                        return Err(locate_error(e, &sources, &fields, start));
-                    };
-                    // What the engine still refuses (a singular matrix, …): stand it in, rerun.
-                    let row = row.min(n - 1);
-                    if bad[row] {
-                        return Err(locate_error(e, &sources, &fields, start));
-                    }
-                    bad[row] = true;
-                    for (input, buf) in inputs.iter().zip(&mut bufs) {
-                        let w = input.source.width();
-                        buf[row * w..(row + 1) * w].copy_from_slice(&stand_in_row(
-                            input.kind,
-                            w,
-                            QuatOrder::Xyzw,
-                        ));
+            check_interrupt()?;
+            let Ok(chunk) = full_rx.recv() else {
+                break;
+            };
+            let Chunk {
+                start,
+                rows: n,
+                mut bufs,
+                position,
+            } = chunk?;
+            if n == 0 {
+                break;
+            }
+            bad.clear();
+            bad.resize(n, false);
+            if ctx.on_invalid != OnInvalid::Error {
+                for (&(kind, w), buf) in layout.iter().zip(&mut bufs) {
+                    let stand_in = stand_in_row(kind, w, ctx.order);
+                    for (r, row) in buf.chunks_exact_mut(w).enumerate() {
+                        if !row_ok(kind, row) {
+                            bad[r] = true;
+                            row.copy_from_slice(&stand_in);
+                        }
                     }
                 }
             }
-        }
-        if output.quats {
-            quats_from_xyzw(ctx.order, &mut out);
-        }
-        let invalid = bad.iter().filter(|b| **b).count();
-        if invalid > 0 {
-            if done.first_invalid.is_none() {
-                let r = bad.iter().position(|b| *b).expect("one is bad");
-                done.first_invalid = Some(inputs[0].source.at(start + r as u64, None));
-            }
-            done.invalid += invalid as u64;
-            match ctx.on_invalid {
-                OnInvalid::Nan => {
-                    for (r, _) in bad.iter().enumerate().filter(|(_, b)| **b) {
-                        out[r * out_width..(r + 1) * out_width].fill(T::NAN);
-                    }
-                }
-                _ => {
-                    let mut kept = 0;
-                    for (r, _) in bad.iter().enumerate().filter(|(_, b)| !**b) {
-                        out.copy_within(r * out_width..(r + 1) * out_width, kept * out_width);
-                        kept += 1;
-                    }
-                    out.truncate(kept * out_width);
+            for (&(kind, _), buf) in layout.iter().zip(&mut bufs) {
+                if matches!(kind, RowKind::Quat | RowKind::Quats) {
+                    quats_to_xyzw(ctx.order, buf);
                 }
             }
+            let mut out = match spare_outs.pop() {
+                Some(out) => out,
+                None => match written_rx.recv() {
+                    Ok(out) => out,
+                    Err(_) => break, // the writer failed: its error is reported below
+                },
+            };
+            loop {
+                out.clear();
+                match compute(&bufs, n, &mut out) {
+                    Ok(()) => break,
+                    Err(e) => {
+                        let (Some(row), OnInvalid::Skip | OnInvalid::Nan) =
+                            (e.row(), ctx.on_invalid)
+                        else {
+                            return Err(locate_error(e, &places, &fields, start));
+                        };
+                        // What the engine still refuses (a singular matrix, …): stand it in, rerun.
+                        let row = row.min(n - 1);
+                        if bad[row] {
+                            return Err(locate_error(e, &places, &fields, start));
+                        }
+                        bad[row] = true;
+                        for (&(kind, w), buf) in layout.iter().zip(&mut bufs) {
+                            buf[row * w..(row + 1) * w].copy_from_slice(&stand_in_row(
+                                kind,
+                                w,
+                                QuatOrder::Xyzw,
+                            ));
+                        }
+                    }
+                }
+            }
+            // The input buffers go back to be refilled while this chunk is written.
+            let _ = empty_tx.send(bufs);
+            if output.quats {
+                quats_from_xyzw(ctx.order, &mut out);
+            }
+            let invalid = bad.iter().filter(|b| **b).count();
+            if invalid > 0 {
+                if done.first_invalid.is_none() {
+                    let r = bad.iter().position(|b| *b).expect("one is bad");
+                    done.first_invalid = Some(places[0].at(start + r as u64, None));
+                }
+                done.invalid += invalid as u64;
+                match ctx.on_invalid {
+                    OnInvalid::Nan => {
+                        for (r, _) in bad.iter().enumerate().filter(|(_, b)| **b) {
+                            out[r * out_width..(r + 1) * out_width].fill(T::NAN);
+                        }
+                    }
+                    _ => {
+                        let mut kept = 0;
+                        for (r, _) in bad.iter().enumerate().filter(|(_, b)| !**b) {
+                            out.copy_within(r * out_width..(r + 1) * out_width, kept * out_width);
+                            kept += 1;
+                        }
+                        out.truncate(kept * out_width);
+                    }
+                }
+            }
+            if write_tx.send(out).is_err() {
+                break; // the writer failed: its error is reported below
+            }
+            done.rows += n as u64;
+            progress.update(position, done.rows);
         }
-        sink.write_as(&out)?;
-        done.rows += n as u64;
-        let pos: u64 = inputs.iter().map(|i| i.source.position()).sum();
-        progress.update(pos, done.rows);
-    }
+        drop(write_tx);
+        writer
+            .join()
+            .map_err(|_| anyhow::anyhow!("the writing thread panicked"))?
+    })?;
     progress.finish();
     if done.invalid > 0 {
         let what = match ctx.on_invalid {

@@ -169,6 +169,16 @@ impl Gpu {
     /// [`Error::NoAdapter`] when no adapter matches; [`Error::Gpu`] when the device or a pipeline
     /// cannot be created.
     pub fn new(options: GpuOptions) -> Result<Gpu> {
+        let adapter = Gpu::choose_adapter(&options)?;
+        Gpu::from_adapter(adapter, options)
+    }
+
+    /// The adapter [`Gpu::new`] would build on (a real GPU when present, else a software one),
+    /// without opening a device or building a kernel.
+    ///
+    /// # Errors
+    /// [`Error::NoAdapter`] when no adapter matches.
+    pub fn choose_adapter(options: &GpuOptions) -> Result<wgpu::Adapter> {
         let name = options
             .adapter_name
             .clone()
@@ -176,7 +186,7 @@ impl Gpu {
         let adapter = match name {
             Some(name) => {
                 let want = name.to_lowercase();
-                Gpu::adapters(&options)
+                Gpu::adapters(options)
                     .into_iter()
                     .find(|a| a.get_info().name.to_lowercase().contains(&want))
                     .ok_or_else(|| {
@@ -197,7 +207,7 @@ impl Gpu {
                     .map_err(|_| Error::NoAdapter(NO_ADAPTER_HINT.into()))?
             }
         };
-        Gpu::from_adapter(adapter, options)
+        Ok(adapter)
     }
 
     /// Builds the context on a given adapter (tests run on every adapter [`Gpu::adapters`] finds).

@@ -9,7 +9,7 @@ use super::{Dtype, Element, FileError};
 
 /// A CSV file after its header, read one record at a time into one reused record.
 pub(super) struct CsvRows {
-    reader: Box<csv::Reader<Box<dyn Read>>>,
+    reader: Box<csv::Reader<Box<dyn Read + Send>>>,
     record: csv::ByteRecord,
 }
 
@@ -20,7 +20,7 @@ pub(super) struct CsvRows {
 /// that does not fit.
 pub(super) fn open(
     path: &Path,
-    reader: Box<dyn Read>,
+    reader: Box<dyn Read + Send>,
     expect: &Expect,
     shape: Option<&[i64]>,
 ) -> Result<(CsvRows, Vec<String>, Vec<usize>), FileError> {

@@ -38,7 +38,7 @@ pub fn read_all_for_fuzzing(format: Format, data: &[u8]) -> Vec<Result<u64, File
     expects
         .iter()
         .map(|expect| {
-            let reader: Box<dyn Read> = Box::new(std::io::Cursor::new(data.to_vec()));
+            let reader: Box<dyn Read + Send> = Box::new(std::io::Cursor::new(data.to_vec()));
             let mut source = Source::from_reader(
                 path,
                 reader,

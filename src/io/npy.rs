@@ -20,7 +20,7 @@ const MAX_NPY_HEADER: usize = 1 << 20;
 /// for the shape it states.
 pub(super) fn open(
     path: &Path,
-    mut reader: Box<dyn Read>,
+    mut reader: Box<dyn Read + Send>,
     len: u64,
     expect: &Expect,
 ) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
@@ -58,7 +58,7 @@ pub(super) fn open(
 /// Reads and checks an NPY header: the dtype, its byte order, the shape and where data begins.
 fn read_header(
     path: &Path,
-    reader: &mut Box<dyn Read>,
+    reader: &mut Box<dyn Read + Send>,
     len: u64,
 ) -> Result<(Dtype, bool, Vec<u64>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);

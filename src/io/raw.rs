@@ -11,7 +11,7 @@ use super::{Dtype, Element, FileError};
 /// Binary rows of one dtype and byte order from `start` on, read straight into the caller's
 /// buffer when it is of that dtype.
 pub(super) struct BinaryRows {
-    reader: Box<dyn Read>,
+    reader: Box<dyn Read + Send>,
     dtype: Dtype,
     big_endian: bool,
     start: u64,
@@ -28,7 +28,7 @@ pub(super) struct BinaryRows {
 /// whole rows or not the stated row count.
 pub(super) fn open(
     path: &Path,
-    reader: Box<dyn Read>,
+    reader: Box<dyn Read + Send>,
     len: u64,
     dtype: Dtype,
     expect: &Expect,
@@ -87,7 +87,12 @@ pub(super) fn open(
 
 impl BinaryRows {
     /// Rows of `dtype` from `start` on, big-endian or little-endian.
-    pub(super) fn new(reader: Box<dyn Read>, dtype: Dtype, big_endian: bool, start: u64) -> Self {
+    pub(super) fn new(
+        reader: Box<dyn Read + Send>,
+        dtype: Dtype,
+        big_endian: bool,
+        start: u64,
+    ) -> Self {
         BinaryRows {
             reader,
             dtype,

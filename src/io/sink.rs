@@ -55,6 +55,8 @@ pub struct Sink {
     text: String,
     /// Values converted to the file's dtype, reused for every chunk.
     bytes: Vec<u8>,
+    /// Flush the file to the storage device before renaming it into place.
+    durable: bool,
 }
 
 /// Where the rows go: CSV records, binary values after an NPY header, or raw binary values.
@@ -129,7 +131,16 @@ impl Sink {
             rows_out,
             text: String::new(),
             bytes: Vec::new(),
+            durable: false,
         })
+    }
+
+    /// Whether [`Sink::finish`] flushes the file to the storage device (`fsync`) before renaming
+    /// it into place, so that it survives a power loss; off by default, as for `cp`, numpy and
+    /// pandas: a finished output is complete for every reader either way, and a failed or
+    /// interrupted run leaves nothing.
+    pub fn set_durable(&mut self, durable: bool) {
+        self.durable = durable;
     }
 
     /// The precision values are written in.
@@ -191,7 +202,9 @@ impl Sink {
                 file.write_all(&text).map_err(|e| fail(&e))?;
             }
         }
-        self.tmp.as_file().sync_all().map_err(|e| fail(&e))?;
+        if self.durable {
+            self.tmp.as_file().sync_all().map_err(|e| fail(&e))?;
+        }
         self.tmp
             .persist(&path)
             .map_err(|e| FileError::new(&path, format!("cannot create: {}", e.error)))?;

@@ -42,7 +42,7 @@ impl Source {
             .metadata()
             .map_err(|e| FileError::io(path, "cannot read", e))?
             .len();
-        let reader: Box<dyn Read> = Box::new(BufReader::with_capacity(1 << 20, file));
+        let reader: Box<dyn Read + Send> = Box::new(BufReader::with_capacity(1 << 20, file));
         Source::from_reader(path, reader, len, format, expect, shape)
     }
 
@@ -52,7 +52,7 @@ impl Source {
     /// As [`Source::open`].
     pub fn from_reader(
         path: &Path,
-        reader: Box<dyn Read>,
+        reader: Box<dyn Read + Send>,
         len: u64,
         format: Format,
         expect: &Expect,
@@ -150,23 +150,21 @@ impl Source {
 
     /// Where data row `row` (0-based) and column `column` are, in words.
     pub fn at(&self, row: u64, column: Option<usize>) -> String {
-        let col = column
-            .and_then(|c| self.header.get(c))
-            .map(|c| format!(", column {c}"))
-            .unwrap_or_default();
-        match self.format {
-            Format::Csv => format!("line {} (data row {}){col}", row + 2, row + 1),
-            _ => format!("row {row}{col}"),
-        }
+        self.place().at(row, column)
     }
 
     /// An error at data row `row`.
     pub fn error_at(&self, row: u64, column: Option<usize>, msg: impl Into<String>) -> FileError {
-        FileError {
+        self.place().error_at(row, column, msg)
+    }
+
+    /// What places a row in this file (its path, format and header), to keep where the source
+    /// itself has moved (e.g. to a reading thread).
+    pub fn place(&self) -> Place {
+        Place {
             path: self.path.clone(),
-            at: Some(self.at(row, column)),
-            row: Some(row),
-            msg: msg.into(),
+            format: self.format,
+            header: self.header.clone(),
         }
     }
 
@@ -213,5 +211,42 @@ impl Source {
         let mut buf = Vec::new();
         while self.read(1 << 16, &mut buf)? > 0 {}
         Ok(self.next_row)
+    }
+}
+
+/// Where rows of a [`Source`] are, in words: its path, format and column names.
+#[derive(Clone, Debug)]
+pub struct Place {
+    path: PathBuf,
+    format: Format,
+    header: Vec<String>,
+}
+
+impl Place {
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Where data row `row` (0-based) and column `column` are, in words.
+    pub fn at(&self, row: u64, column: Option<usize>) -> String {
+        let col = column
+            .and_then(|c| self.header.get(c))
+            .map(|c| format!(", column {c}"))
+            .unwrap_or_default();
+        match self.format {
+            Format::Csv => format!("line {} (data row {}){col}", row + 2, row + 1),
+            _ => format!("row {row}{col}"),
+        }
+    }
+
+    /// An error at data row `row`.
+    pub fn error_at(&self, row: u64, column: Option<usize>, msg: impl Into<String>) -> FileError {
+        FileError {
+            path: self.path.clone(),
+            at: Some(self.at(row, column)),
+            row: Some(row),
+            msg: msg.into(),
+        }
     }
 }

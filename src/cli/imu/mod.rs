@@ -10,13 +10,13 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 use glam::{DQuat, DVec3};
 
-use super::context::{Context, Progress, by_precision, check_interrupt, dtype};
+use super::context::{Context, Progress, by_precision, check_interrupt};
 use super::stream::{Input, Real, check_lengths, length_mismatch};
 use super::values::{List, parse_columns, parse_initial, parse_p0, parse_v0};
 use inputs::{ImuLayout, imu_inputs};
 use quatflux::filter::FilterKind;
 use quatflux::imu::{ImuConfig, StreamOrientation};
-use quatflux::io::{self, Element, Sink, Source};
+use quatflux::io::{self, Element, Source};
 use time_step::TimeStep;
 
 /// Where the IMU orientation comes from.
@@ -141,7 +141,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         names.extend(["mx", "my", "mz"].map(String::from));
     }
     let width = names.len();
-    let mut sink = Sink::create(&args.out, &names, &[width], dtype(p))?;
+    let mut sink = ctx.create(&args.out, &names, &[width], p)?;
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
     let progress = Progress::new(ctx, total);
     let source = match args.orientation {
