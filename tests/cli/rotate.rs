@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::{bin, close, dir, p, run, table, write};
+use crate::{bin, close, dir, only, p, run, table, write};
 
 /// The seed example's vectors, and what a quarter turn about (2, 1, 2)/3 makes of them:
 /// R·v = n × v + n (n · v) for a quarter turn about the unit axis n.
@@ -82,6 +82,34 @@ fn rotate_answers_the_seed_example_and_inverts() {
     let (_, rows) = table(&back);
     close(&rows[0], &[1.0, -1.0, 3.0], 1e-5);
     close(&rows[1], &[2.0, 0.0, 0.0], 1e-5);
+}
+
+#[test]
+fn fsync_writes_the_same_output_and_leaves_no_temporary_file() {
+    let d = dir("fsync");
+    let q = seed_quat(&d);
+    let v = write(&d.join("v.csv"), SEED_VECTORS);
+    let (plain, durable) = (d.join("plain.csv"), d.join("durable.csv"));
+    for (out, extra) in [(&plain, None), (&durable, Some("--fsync"))] {
+        let mut args = vec![
+            "rotate",
+            "--quats",
+            p(&q),
+            "--vectors",
+            p(&v),
+            "--out",
+            p(out),
+        ];
+        args.extend(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(
+        std::fs::read(&plain).unwrap(),
+        std::fs::read(&durable).unwrap()
+    );
+    assert_seed_rotated(&durable, 1e-14, "rotate --fsync");
+    only(&d, &["q.csv", "v.csv", "plain.csv", "durable.csv"]);
 }
 
 #[test]
