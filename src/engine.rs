@@ -79,9 +79,10 @@ impl Engine {
                     (None, Some(note))
                 }
                 Ok(adapter) => (Some(Gpu::from_adapter(adapter, options)?), None),
-                Err(Error::NoAdapter(why)) => {
-                    (None, Some(format!("no GPU adapter, using the CPU engine ({why})")))
-                }
+                Err(Error::NoAdapter(why)) => (
+                    None,
+                    Some(format!("no GPU adapter, using the CPU engine ({why})")),
+                ),
                 Err(e) => return Err(e),
             },
         };

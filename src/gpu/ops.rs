@@ -8,8 +8,9 @@
 use bytemuck::Pod;
 use glam::{Mat3, Quat, Vec3, Vec4};
 
+use super::Gpu;
+use super::dispatch::{Job, RunReport};
 use super::kernels::{Kernel, Params};
-use super::{Gpu, Job, RunReport};
 use crate::convention::{AngleUnit, EulerSeq};
 use crate::cpu::f32 as cpu;
 use crate::error::{Result, check_len, check_positive};

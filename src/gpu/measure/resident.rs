@@ -1,192 +1,19 @@
-//! Ceilings and kernel-only timings, measured by the same binary that runs the kernels: the
-//! device's copy bandwidth, the host↔device transfer rate, and `rotate_each` with its data
-//! resident on the device. Each runs many operations between two synchronizations, so the
-//! submission and wait overheads are amortized; times are wall-clock around submit + wait.
+//! Kernel-only timings with the data resident on the device: any elementwise kernel, and the
+//! scan and IMU pipelines with all their passes, each checked against the CPU engine first.
 
 use std::time::Instant;
 
 use glam::{Quat, Vec3};
 
-use super::kernels::{Kernel, Params, Status};
-use super::{Gpu, WORKGROUP, imu, scan};
+use super::Measured;
 use crate::convention::Frame;
 use crate::cpu::f32 as cpu;
 use crate::error::{Error, Result};
+use crate::gpu::kernels::{Kernel, Params, Status};
+use crate::gpu::{Gpu, WORKGROUP, imu, scan};
 use crate::imu::{ImuConfig, Orientation};
 
-/// One kernel-only or ceiling measurement.
-#[derive(Clone, Copy, Debug)]
-pub struct Measured {
-    /// Seconds per repetition.
-    pub seconds: f64,
-    /// Bytes read + written per repetition.
-    pub bytes: u64,
-}
-
-impl Measured {
-    /// Bytes read + written per second, in GB/s (10⁹).
-    pub fn gb_per_s(&self) -> f64 {
-        self.bytes as f64 / self.seconds / 1e9
-    }
-}
-
 impl Gpu {
-    fn buffer(&self, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
-        self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("measure"),
-            size,
-            usage,
-            mapped_at_creation: false,
-        })
-    }
-
-    /// Device copy bandwidth: `reps` buffer-to-buffer copies of `bytes` (capped at one binding),
-    /// counting bytes read + written.
-    ///
-    /// # Errors
-    /// [`Error::Gpu`] when the device fails.
-    pub fn measure_device_copy(&self, bytes: u64, reps: u32) -> Result<Measured> {
-        let bytes = bytes.min(self.report.max_binding).next_multiple_of(4);
-        let usage = wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
-        let (src, dst) = (self.buffer(bytes, usage), self.buffer(bytes, usage));
-        let run = |reps: u32| -> Result<f64> {
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            for _ in 0..reps {
-                encoder.copy_buffer_to_buffer(&src, 0, &dst, 0, bytes);
-            }
-            let start = Instant::now();
-            let index = self.queue.submit([encoder.finish()]);
-            self.wait(index)?;
-            Ok(start.elapsed().as_secs_f64())
-        };
-        run(1)?; // warm-up: first use of the buffers
-        Ok(Measured {
-            seconds: run(reps)? / reps as f64,
-            bytes: 2 * bytes,
-        })
-    }
-
-    /// Host↔device transfer rate: upload `bytes` with `queue.write_buffer`, copy them back into a
-    /// mapped readback buffer and read them out; counts bytes moved each way.
-    ///
-    /// # Errors
-    /// [`Error::Gpu`] when the device fails.
-    pub fn measure_transfer(&self, bytes: u64, reps: u32) -> Result<Measured> {
-        let bytes = bytes.min(self.report.max_binding).next_multiple_of(4);
-        let device_buf = self.buffer(
-            bytes,
-            wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-        );
-        let readback = self.buffer(
-            bytes,
-            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        );
-        let host = vec![0x3cu8; bytes as usize];
-        let mut back = vec![0u8; bytes as usize];
-        let mut once = || -> Result<f64> {
-            let start = Instant::now();
-            self.queue.write_buffer(&device_buf, 0, &host);
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            encoder.copy_buffer_to_buffer(&device_buf, 0, &readback, 0, bytes);
-            let index = self.queue.submit([encoder.finish()]);
-            let slice = readback.slice(..);
-            back.copy_from_slice(&self.map_read(slice, index)?);
-            readback.unmap();
-            Ok(start.elapsed().as_secs_f64())
-        };
-        once()?;
-        let mut total = 0.0;
-        for _ in 0..reps {
-            total += once()?;
-        }
-        if back != host {
-            return Err(Error::Gpu(
-                "transfer measurement read back different bytes".into(),
-            ));
-        }
-        Ok(Measured {
-            seconds: total / reps as f64,
-            bytes: 2 * bytes,
-        })
-    }
-
-    /// Upload alone: `bytes` written to a device buffer through the staging belt the engine uses,
-    /// from submit to completion. Bytes counted once (host → device).
-    ///
-    /// # Errors
-    /// [`Error::Gpu`] when the device fails.
-    pub fn measure_upload(&self, bytes: u64, reps: u32) -> Result<Measured> {
-        let bytes = bytes.clamp(4, self.report.max_binding).next_multiple_of(4);
-        let target = self.buffer(
-            bytes,
-            wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-        );
-        let host = vec![0x3cu8; bytes as usize];
-        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-        let mut once = || -> Result<f64> {
-            let start = Instant::now();
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            let size = wgpu::BufferSize::new(bytes).expect("at least 4 bytes");
-            pool.belt
-                .write_buffer(&mut encoder, &target, 0, size)
-                .copy_from_slice(&host);
-            pool.belt.finish();
-            let index = self.queue.submit([encoder.finish()]);
-            pool.belt.recall();
-            self.wait(index)?;
-            Ok(start.elapsed().as_secs_f64())
-        };
-        once()?;
-        let total: f64 = (0..reps.max(1)).map(|_| once()).sum::<Result<f64>>()?;
-        Ok(Measured {
-            seconds: total / reps.max(1) as f64,
-            bytes,
-        })
-    }
-
-    /// Readback alone: `bytes` copied from a device buffer into a mapped readback buffer and out
-    /// into host memory, as the engine reads its results. Bytes counted once (device → host).
-    ///
-    /// # Errors
-    /// [`Error::Gpu`] when the device fails.
-    pub fn measure_readback(&self, bytes: u64, reps: u32) -> Result<Measured> {
-        let bytes = bytes.clamp(4, self.report.max_binding).next_multiple_of(4);
-        let source = self.buffer(
-            bytes,
-            wgpu::BufferUsages::STORAGE
-                | wgpu::BufferUsages::COPY_SRC
-                | wgpu::BufferUsages::COPY_DST,
-        );
-        let readback = self.buffer(
-            bytes,
-            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        );
-        self.queue
-            .write_buffer(&source, 0, &vec![0x5au8; bytes as usize]);
-        let mut host = vec![0u8; bytes as usize];
-        let mut once = || -> Result<f64> {
-            let start = Instant::now();
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            encoder.copy_buffer_to_buffer(&source, 0, &readback, 0, bytes);
-            let index = self.queue.submit([encoder.finish()]);
-            let slice = readback.slice(..);
-            host.copy_from_slice(&self.map_read(slice, index)?);
-            readback.unmap();
-            Ok(start.elapsed().as_secs_f64())
-        };
-        once()?;
-        let total: f64 = (0..reps.max(1)).map(|_| once()).sum::<Result<f64>>()?;
-        if host.iter().any(|b| *b != 0x5a) {
-            return Err(Error::Gpu(
-                "readback measurement read different bytes".into(),
-            ));
-        }
-        Ok(Measured {
-            seconds: total / reps.max(1) as f64,
-            bytes,
-        })
-    }
-
     /// Any elementwise kernel with its data resident on the device: `rows` rows (capped to one
     /// binding) of valid inputs (every float 0.5: unit quaternions, small vectors and angles),
     /// `reps` dispatches in one submission; `k` is the chain length for [`Kernel::Chain`].

@@ -1,0 +1,353 @@
+//! The GPU context: the adapter chosen, the device and queue, every pipeline built once, and the
+//! waits and error reports every driver shares.
+
+use std::sync::{Arc, Mutex};
+
+use super::kernels::Layout;
+use super::pool::Pool;
+use super::{CHUNK_BYTES, Kernel, imu, scan};
+use crate::error::{Error, Result};
+
+/// How to choose and drive the adapter.
+#[derive(Clone, Debug, Default)]
+pub struct GpuOptions {
+    /// Backends to search; `None` reads `WGPU_BACKEND`, else Vulkan, Metal, DX12 and GL.
+    pub backends: Option<wgpu::Backends>,
+    /// Pick the first adapter whose name contains this (case-insensitive); `None` reads
+    /// `WGPU_ADAPTER_NAME`, else the high-performance adapter.
+    pub adapter_name: Option<String>,
+    /// Rows per chunk (tests use small chunks to cross chunk boundaries); `None`: as large as the
+    /// binding limit and 32 MiB allow.
+    pub chunk_rows: Option<usize>,
+    /// Fill output buffers with NaN before every dispatch, so an element a kernel fails to write
+    /// shows (for tests; costs an extra upload).
+    pub poison_outputs: bool,
+}
+
+/// Name, backend and kind of the adapter in use.
+#[derive(Clone, Debug)]
+pub struct AdapterReport {
+    /// The adapter's name, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)` or `NVIDIA H100`.
+    pub name: String,
+    /// Vulkan, GL, Metal, DX12.
+    pub backend: wgpu::Backend,
+    /// Discrete, integrated, CPU (software), …
+    pub device_type: wgpu::DeviceType,
+    /// Driver name and version, where the adapter says.
+    pub driver: String,
+    /// Largest storage buffer binding, bytes.
+    pub max_binding: u64,
+    /// Largest workgroup count per dispatch dimension.
+    pub max_workgroups: u32,
+    /// Whether timestamp queries are available.
+    pub timestamps: bool,
+}
+
+impl std::fmt::Display for AdapterReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({:?}, {:?}",
+            self.name, self.backend, self.device_type
+        )?;
+        if !self.driver.is_empty() {
+            write!(f, ", driver {}", self.driver)?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// How to get an adapter when there is none.
+const NO_ADAPTER_HINT: &str = "no GPU adapter found. On Debian/Ubuntu, Mesa's software Vulkan adapter \
+     installs with `apt-get install mesa-vulkan-drivers libvulkan1`; GL through EGL needs libegl1 and \
+     Mesa's llvmpipe (WGPU_BACKEND=gl). WGPU_BACKEND and WGPU_ADAPTER_NAME choose among several.";
+
+/// The GPU engine's context: created once, reused for every call.
+pub struct Gpu {
+    pub(super) device: wgpu::Device,
+    pub(super) queue: wgpu::Queue,
+    pub(super) report: AdapterReport,
+    pub(super) layout: wgpu::BindGroupLayout,
+    pub(super) scan_layout: wgpu::BindGroupLayout,
+    pub(super) scan: Mutex<Option<scan::ScanBuffers>>,
+    pub(super) imu_pool: Mutex<Option<imu::ImuBuffers>>,
+    pub(super) pipelines: Vec<(Kernel, wgpu::ComputePipeline)>,
+    pub(super) pool: Mutex<Pool>,
+    pub(super) options: GpuOptions,
+    pub(super) device_error: Arc<Mutex<Option<String>>>,
+}
+
+fn instance(backends: Option<wgpu::Backends>) -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = wgpu::Backends::from_env()
+        .or(backends)
+        .unwrap_or(wgpu::Backends::all());
+    wgpu::Instance::new(desc)
+}
+
+impl Gpu {
+    /// Every adapter the backends offer (`WGPU_BACKEND` and `options.backends` as in [`Gpu::new`]).
+    pub fn adapters(options: &GpuOptions) -> Vec<wgpu::Adapter> {
+        pollster::block_on(instance(options.backends).enumerate_adapters(wgpu::Backends::all()))
+    }
+
+    /// Chooses an adapter (a real GPU when present, else a software one) and builds the context.
+    ///
+    /// # Errors
+    /// [`Error::NoAdapter`] when no adapter matches; [`Error::Gpu`] when the device or a pipeline
+    /// cannot be created.
+    pub fn new(options: GpuOptions) -> Result<Gpu> {
+        let adapter = Gpu::choose_adapter(&options)?;
+        Gpu::from_adapter(adapter, options)
+    }
+
+    /// The adapter [`Gpu::new`] would build on (a real GPU when present, else a software one),
+    /// without opening a device or building a kernel.
+    ///
+    /// # Errors
+    /// [`Error::NoAdapter`] when no adapter matches.
+    pub fn choose_adapter(options: &GpuOptions) -> Result<wgpu::Adapter> {
+        let name = options
+            .adapter_name
+            .clone()
+            .or_else(|| std::env::var("WGPU_ADAPTER_NAME").ok());
+        let adapter = match name {
+            Some(name) => {
+                let want = name.to_lowercase();
+                Gpu::adapters(options)
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&want))
+                    .ok_or_else(|| {
+                        Error::NoAdapter(format!(
+                            "no adapter's name contains {name:?}; {NO_ADAPTER_HINT}"
+                        ))
+                    })?
+            }
+            None => {
+                let instance = instance(options.backends);
+                let request = wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: false,
+                    compatible_surface: None,
+                    ..Default::default()
+                };
+                pollster::block_on(instance.request_adapter(&request))
+                    .map_err(|_| Error::NoAdapter(NO_ADAPTER_HINT.into()))?
+            }
+        };
+        Ok(adapter)
+    }
+
+    /// Builds the context on a given adapter (tests run on every adapter [`Gpu::adapters`] finds).
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device or a pipeline cannot be created.
+    pub fn from_adapter(adapter: wgpu::Adapter, options: GpuOptions) -> Result<Gpu> {
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let wanted = wgpu::Features::TIMESTAMP_QUERY;
+        let features = adapter.features() & wanted;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("quatflux"),
+            required_features: features,
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Gpu(format!("cannot open a device on {}: {e}", info.name)))?;
+        let report = AdapterReport {
+            name: info.name.clone(),
+            backend: info.backend,
+            device_type: info.device_type,
+            driver: format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_string(),
+            max_binding: limits
+                .max_storage_buffer_binding_size
+                .min(limits.max_buffer_size),
+            max_workgroups: limits.max_compute_workgroups_per_dimension,
+            timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
+        };
+        let device_error = Arc::new(Mutex::new(None));
+        let sink = device_error.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            let mut slot = sink.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert_with(|| e.to_string());
+        }));
+
+        let storage = |binding, read_only| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let uniform = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quatflux elementwise"),
+            entries: &[
+                uniform(0),
+                storage(1, true),
+                storage(2, true),
+                storage(3, false),
+                storage(4, false),
+            ],
+        });
+        let scan_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quatflux scan"),
+            entries: &[
+                uniform(0),
+                storage(1, true),
+                storage(2, false),
+                storage(3, false),
+                storage(4, false),
+                storage(5, false),
+            ],
+        });
+        let pipeline_layout = |layout: &wgpu::BindGroupLayout| {
+            device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("quatflux"),
+                bind_group_layouts: &[Some(layout)],
+                ..Default::default()
+            })
+        };
+        let (elementwise_layout, scan_pipeline_layout) =
+            (pipeline_layout(&layout), pipeline_layout(&scan_layout));
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let pipelines = Kernel::ALL
+            .iter()
+            .map(|&kernel| {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(kernel.file()),
+                    source: wgpu::ShaderSource::Wgsl(kernel.module_source().into()),
+                });
+                let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(kernel.file()),
+                    layout: Some(if kernel.layout() == Layout::Scan {
+                        &scan_pipeline_layout
+                    } else {
+                        &elementwise_layout
+                    }),
+                    module: &module,
+                    entry_point: Some("main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                });
+                (kernel, pipeline)
+            })
+            .collect();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!(
+                "building the kernels on {}: {e}",
+                info.name
+            )));
+        }
+        let pool = Pool {
+            sets: [None, None],
+            belt: wgpu::util::StagingBelt::new(device.clone(), CHUNK_BYTES),
+        };
+        Ok(Gpu {
+            device,
+            queue,
+            report,
+            layout,
+            scan_layout,
+            scan: Mutex::new(None),
+            imu_pool: Mutex::new(None),
+            pipelines,
+            pool: Mutex::new(pool),
+            options,
+            device_error,
+        })
+    }
+
+    /// The adapter in use and its limits.
+    pub fn adapter(&self) -> &AdapterReport {
+        &self.report
+    }
+
+    /// Records one compute pass per (kernel, bind group, workgroups), in order.
+    pub(super) fn encode_passes(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        passes: &[(Kernel, &wgpu::BindGroup, u32)],
+    ) {
+        for &(kernel, bind_group, workgroups) in passes {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some(kernel.file()),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(self.pipeline(kernel));
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(workgroups, 1, 1);
+        }
+    }
+
+    pub(super) fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {
+        &self
+            .pipelines
+            .iter()
+            .find(|(k, _)| *k == kernel)
+            .expect("every kernel has a pipeline")
+            .1
+    }
+
+    /// Maps `slice` for reading once submission `index` has completed, and returns its view.
+    pub(super) fn map_read(
+        &self,
+        slice: wgpu::BufferSlice<'_>,
+        index: wgpu::SubmissionIndex,
+    ) -> Result<wgpu::BufferView> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+        rx.recv()
+            .map_err(|_| Error::Gpu("readback callback never ran".into()))?
+            .map_err(|e| Error::Gpu(format!("mapping the readback buffer: {e}")))?;
+        self.device_error()?;
+        slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading back: {e}")))
+    }
+
+    /// Blocks until submission `index` has run, then reports any device error.
+    pub(super) fn wait(&self, index: wgpu::SubmissionIndex) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+        self.device_error()
+    }
+
+    pub(super) fn device_error(&self) -> Result<()> {
+        match self
+            .device_error
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+        {
+            Some(e) => Err(Error::Gpu(format!("{}: {e}", self.report.name))),
+            None => Ok(()),
+        }
+    }
+}

@@ -1,0 +1,165 @@
+//! The elementwise dispatch: a job's rows in chunks through two alternating buffer sets, the
+//! upload and dispatch of one chunk overlapping the readback of the previous one.
+
+use super::kernels::{Kernel, Params, Status};
+use super::pool::{BufferSet, Pool};
+use super::{Gpu, WORKGROUP};
+use crate::error::Result;
+
+/// What one call's dispatches reported, over all its chunks.
+pub(crate) struct RunReport {
+    /// The first row (of the whole call) a kernel flagged.
+    pub first_bad: Option<usize>,
+    /// The largest `max_bits` of all chunks, as f32.
+    pub max_value: f32,
+    /// The sum of `count` over all chunks.
+    pub count: u64,
+}
+
+/// One call of an elementwise kernel over `n` rows.
+pub(crate) struct Job<'a> {
+    pub kernel: Kernel,
+    pub params: Params,
+    pub n: usize,
+    /// First input: bytes, and bytes per row.
+    pub a: (&'a [u8], usize),
+    /// Second input, if the kernel has one.
+    pub b: Option<(&'a [u8], usize)>,
+    /// Bytes per output row.
+    pub out_row: usize,
+}
+
+impl Gpu {
+    /// Runs `job` over all its rows in chunks, handing each chunk's output bytes to `sink`
+    /// (first row of the chunk, bytes) in order.
+    pub(crate) fn run(
+        &self,
+        job: &Job<'_>,
+        mut sink: impl FnMut(usize, &[u8]),
+    ) -> Result<RunReport> {
+        let mut report = RunReport {
+            first_bad: None,
+            max_value: 0.0,
+            count: 0,
+        };
+        if job.n == 0 {
+            return Ok(report);
+        }
+        let b_row = job.b.map_or(0, |b| b.1);
+        let chunk = self.chunk_rows(job.a.1.max(b_row).max(job.out_row));
+        let need = |row: usize| ((chunk * row) as u64).max(16).next_multiple_of(4);
+        let capacity = [need(job.a.1), need(b_row), need(job.out_row)];
+        let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        let Pool { sets, belt } = &mut *pool;
+        for slot in sets.iter_mut() {
+            let fits = slot.as_ref().is_some_and(|s| {
+                s.capacity
+                    .iter()
+                    .zip(&capacity)
+                    .all(|(have, want)| have >= want)
+            });
+            if !fits {
+                let grown = match slot.as_ref() {
+                    Some(s) => std::array::from_fn(|i| s.capacity[i].max(capacity[i])),
+                    None => capacity,
+                };
+                *slot = Some(self.new_set(grown));
+            }
+        }
+        let poison = if self.options.poison_outputs {
+            vec![0xffu8; chunk * job.out_row]
+        } else {
+            Vec::new()
+        };
+        let groups_cap = self.report.max_workgroups.clamp(1, 65_535);
+        let mut finish = |set: &mut BufferSet, report: &mut RunReport| -> Result<()> {
+            let Some((index, first, rows)) = set.pending.take() else {
+                return Ok(());
+            };
+            let bytes = (rows * job.out_row) as u64;
+            let slice = set.readback.slice(..16 + bytes);
+            {
+                let view = self.map_read(slice, index)?;
+                let status: Status = bytemuck::pod_read_unaligned(&view[..16]);
+                if status.first_bad != u32::MAX && report.first_bad.is_none() {
+                    report.first_bad = Some(first + status.first_bad as usize);
+                }
+                report.max_value = report.max_value.max(f32::from_bits(status.max_bits));
+                report.count += status.count as u64;
+                sink(first, &view[16..]);
+            }
+            set.readback.unmap();
+            Ok(())
+        };
+        let mut start = 0;
+        let mut turn = 0;
+        while start < job.n {
+            let rows = chunk.min(job.n - start);
+            let [first_set, second_set] = &mut *sets;
+            let (set, other) = if turn % 2 == 0 {
+                (first_set, second_set)
+            } else {
+                (second_set, first_set)
+            };
+            let set = set.as_mut().expect("allocated above");
+            finish(set, &mut report)?; // the chunk this set held two turns ago
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some(job.kernel.file()),
+                });
+            let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
+                let size =
+                    wgpu::BufferSize::new(data.len() as u64).expect("a chunk has at least one row");
+                belt.write_buffer(&mut encoder, target, 0, size)
+                    .copy_from_slice(data);
+            };
+            upload(&set.a, &job.a.0[start * job.a.1..(start + rows) * job.a.1]);
+            if let Some((b, row)) = job.b {
+                upload(&set.b, &b[start * row..(start + rows) * row]);
+            }
+            if self.options.poison_outputs {
+                upload(&set.out, &poison[..rows * job.out_row]);
+            }
+            let params = Params {
+                n: rows as u32,
+                ..job.params
+            };
+            upload(&set.params, bytemuck::bytes_of(&params));
+            upload(&set.status, bytemuck::bytes_of(&Status::INITIAL));
+            belt.finish();
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some(job.kernel.file()),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(self.pipeline(job.kernel));
+                pass.set_bind_group(0, &set.bind_group, &[]);
+                let groups = (rows as u32).div_ceil(WORKGROUP).clamp(1, groups_cap);
+                pass.dispatch_workgroups(groups, 1, 1);
+            }
+            encoder.copy_buffer_to_buffer(&set.status, 0, &set.readback, 0, 16);
+            encoder.copy_buffer_to_buffer(
+                &set.out,
+                0,
+                &set.readback,
+                16,
+                (rows * job.out_row) as u64,
+            );
+            let index = self.queue.submit([encoder.finish()]);
+            belt.recall();
+            set.pending = Some((index, start, rows));
+            // While this chunk runs, read back the previous one.
+            if let Some(other) = other.as_mut() {
+                finish(other, &mut report)?;
+            }
+            start += rows;
+            turn += 1;
+        }
+        for set in sets.iter_mut().flatten() {
+            finish(set, &mut report)?;
+        }
+        self.device_error()?;
+        Ok(report)
+    }
+}

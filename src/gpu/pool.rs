@@ -1,0 +1,96 @@
+//! The buffers the elementwise dispatch reuses across calls: two chunk sets and the staging belt
+//! that uploads into them.
+
+use super::kernels::Params;
+use super::{CHUNK_BYTES, Gpu};
+
+/// One set of pooled buffers: a chunk's inputs, output, status and readback, and their bind group.
+pub(super) struct BufferSet {
+    pub(super) capacity: [u64; 3], // bytes of a, b, out
+    pub(super) a: wgpu::Buffer,
+    pub(super) b: wgpu::Buffer,
+    pub(super) out: wgpu::Buffer,
+    pub(super) params: wgpu::Buffer,
+    pub(super) status: wgpu::Buffer,
+    pub(super) readback: wgpu::Buffer,
+    pub(super) bind_group: wgpu::BindGroup,
+    /// Submission of the chunk in flight in this set.
+    pub(super) pending: Option<(wgpu::SubmissionIndex, usize, usize)>, // (index, first row, rows)
+}
+
+/// The buffers reused across calls: two chunk sets and the staging belt that uploads into them
+/// (`queue.write_buffer` would allocate a staging buffer per call).
+pub(super) struct Pool {
+    pub(super) sets: [Option<BufferSet>; 2],
+    pub(super) belt: wgpu::util::StagingBelt,
+}
+
+impl Gpu {
+    /// Rows per chunk for rows of these sizes: within one binding and CHUNK_BYTES.
+    pub(super) fn chunk_rows(&self, row_bytes: usize) -> usize {
+        let limit = self.report.max_binding.min(CHUNK_BYTES) / row_bytes as u64;
+        let rows = self
+            .options
+            .chunk_rows
+            .map_or(limit, |r| (r as u64).min(limit));
+        rows.max(1) as usize
+    }
+
+    pub(super) fn new_set(&self, capacity: [u64; 3]) -> BufferSet {
+        let storage = |label, size| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
+        };
+        let a = storage("a", capacity[0]);
+        let b = storage("b", capacity[1]);
+        let out = storage("out", capacity[2]);
+        let status = storage("status", 16);
+        let params = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        // Never MAP_WRITE on a readback buffer: it would land in memory the CPU reads slowly.
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: 16 + capacity[2],
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: buffer.as_entire_binding(),
+            }
+        }
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quatflux elementwise"),
+            layout: &self.layout,
+            entries: &[
+                entry(0, &params),
+                entry(1, &a),
+                entry(2, &b),
+                entry(3, &out),
+                entry(4, &status),
+            ],
+        });
+        BufferSet {
+            capacity,
+            a,
+            b,
+            out,
+            params,
+            status,
+            readback,
+            bind_group,
+            pending: None,
+        }
+    }
+}
