@@ -96,8 +96,8 @@ fn an_analytic_motion_is_recovered_by_both_paths() {
 
 #[test]
 fn integrating_in_the_sensor_frame_would_be_a_small_catastrophe() {
-    // The seed's warning, as a check that the earth-frame step matters: the same accelerometer
-    // integrated without rotation ends metres away.
+    // Integrating sensor-frame accelerations is "a small catastrophe": the same accelerometer
+    // integrated without the earth-frame rotation ends metres away.
     let m = Motion {
         q0: DQuat::IDENTITY,
         omega: DVec3::new(0.0, 0.0, 1.0),
