@@ -23,7 +23,7 @@ impl Gpu {
     /// run in f32 on the device (a tree per chunk).
     ///
     /// # Errors
-    /// As [`crate::imu::process`], plus [`Error::Gpu`].
+    /// As [`crate::imu::process`], plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn imu(
         &self,
         orientation: Orientation<'_, Quat>,

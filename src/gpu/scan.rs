@@ -134,7 +134,7 @@ impl Gpu {
     /// output on the same adapter.
     ///
     /// # Errors
-    /// As [`cpu::f32::prefix_product`](crate::cpu::f32::prefix_product), plus [`Error::Gpu`].
+    /// As [`cpu::f32::prefix_product`](crate::cpu::f32::prefix_product), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn prefix_product(
         &self,
         dq: &[Quat],
@@ -152,7 +152,7 @@ impl Gpu {
     ///
     /// # Errors
     /// As [`cpu::f32::gyro_to_delta`](crate::cpu::f32::gyro_to_delta) and
-    /// [`cpu::f32::prefix_product`](crate::cpu::f32::prefix_product), plus [`Error::Gpu`].
+    /// [`cpu::f32::prefix_product`](crate::cpu::f32::prefix_product), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn integrate_gyro(
         &self,
         omega: &[Vec3],
