@@ -59,6 +59,17 @@ impl Engine {
         }
     }
 
+    /// An engine whose f32 calls run on `gpu`, a context the caller built (on an adapter of its
+    /// choice, e.g. from [`Gpu::adapters`]).
+    pub fn from_gpu(gpu: Gpu) -> Engine {
+        let mut engine = Engine {
+            gpu: Some(gpu),
+            notes: Vec::new(),
+        };
+        engine.notes.push(engine.describe());
+        engine
+    }
+
     /// An engine on `backend`, choosing the adapter with `options`.
     ///
     /// # Errors

@@ -259,3 +259,47 @@ fn stream_errors_name_the_row_from_the_start_and_refuse_a_changing_layout() {
     let bad_dt = ImuConfig { dt: 0.0, ..cfg() };
     assert!(imu::f64::ImuStream::new(bad_dt, StreamOrientation::Gyro).is_err());
 }
+
+#[test]
+fn a_failed_chunk_changes_nothing_and_the_stream_goes_on() {
+    let (gyro, accel, mag, _) = signals();
+    let mut bad = accel.clone();
+    bad[450] = DVec3::new(0.0, f64::INFINITY, 0.0);
+    let engine = Engine::cpu();
+    for source in [
+        StreamOrientation::Gyro,
+        StreamOrientation::Filter(FilterKind::MADGWICK),
+    ] {
+        let want = one_call(source, true);
+        let mut stream = imu::f64::ImuStream::new(cfg(), source).unwrap();
+        let mut positions = Vec::new();
+        for start in (0..N).step_by(250) {
+            let end = start + 250;
+            if start == 250 {
+                // The same chunk with a bad sample first: refused, leaving no trace.
+                let e = stream
+                    .push(
+                        engine.f64(),
+                        &gyro[start..end],
+                        &bad[start..end],
+                        Some(&mag[start..end]),
+                        None,
+                    )
+                    .unwrap_err();
+                assert_eq!(e.row(), Some(450), "{source:?}: {e}");
+                assert_eq!(stream.samples(), 250, "{source:?}");
+            }
+            let rows = stream
+                .push(
+                    engine.f64(),
+                    &gyro[start..end],
+                    &accel[start..end],
+                    Some(&mag[start..end]),
+                    None,
+                )
+                .unwrap();
+            positions.extend_from_slice(rows.position);
+        }
+        assert!(worst_vec(&positions, &want.position) < 1e-9, "{source:?}");
+    }
+}

@@ -73,18 +73,20 @@ macro_rules! real {
 
 real!(f32, f64);
 
-/// Whether a row of this kind can enter the engine in its precision: finite, and for a
-/// quaternion a usable norm.
+/// Whether a row of this kind can enter the engine in its precision: finite, and for
+/// quaternions a usable norm each.
 pub fn row_ok<T: Real>(kind: RowKind, row: &[T]) -> bool {
     if !row.iter().all(|x| x.is_finite()) {
         return false;
     }
+    let norm_ok = |q: &[T]| {
+        let n2 = q.iter().fold(T::ZERO, |s, &x| s + x * x);
+        n2.is_finite() && n2 >= T::MIN_POSITIVE
+    };
     match kind {
-        RowKind::Values | RowKind::Quats => true,
-        RowKind::Quat => {
-            let n2 = row.iter().fold(T::ZERO, |s, &x| s + x * x);
-            n2.is_finite() && n2 >= T::MIN_POSITIVE
-        }
+        RowKind::Values => true,
+        RowKind::Quat => norm_ok(row),
+        RowKind::Quats => row.chunks_exact(4).all(norm_ok),
     }
 }
 
@@ -123,10 +125,11 @@ pub fn rows_of<'a, T: bytemuck::Pod, R: bytemuck::Pod>(
     values: &'a [T],
     scratch: &'a mut Vec<R>,
 ) -> &'a [R] {
+    let width = std::mem::size_of::<R>() / std::mem::size_of::<T>();
+    assert_eq!(values.len() % width, 0, "rows_of: not whole rows");
     match bytemuck::try_cast_slice(values) {
         Ok(rows) => rows,
         Err(_) => {
-            let width = std::mem::size_of::<R>() / std::mem::size_of::<T>();
             scratch.clear();
             scratch.extend(
                 values

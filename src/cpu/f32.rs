@@ -61,6 +61,8 @@ mod rotvec;
 #[path = "batch/scan.rs"]
 mod scan;
 
+/// The row check of a quaternion (finite, a norm the precision can normalize), shared with the GPU.
+pub(crate) use check::check_quat;
 pub use euler::*;
 pub use matrix::*;
 pub use plane::*;

@@ -46,7 +46,7 @@ mod sse2 {
         v: &[Vec3],
         out: &mut [Vec3],
     ) -> bool {
-        debug_assert!(q.len() == v.len() && v.len() == out.len() && q.len() % 4 == 0);
+        debug_assert!(q.len() == v.len() && v.len() == out.len() && q.len().is_multiple_of(4));
         let qp = q.as_ptr() as *const f32;
         let vp = v.as_ptr() as *const f32;
         let op = out.as_mut_ptr() as *mut f32;

@@ -58,7 +58,10 @@ impl Gpu {
                     .zip(&capacity)
                     .all(|(have, want)| have >= want)
             });
-            if !fits {
+            // A set still holding a chunk of an earlier call that failed (its readback may be
+            // mid-map) is rebuilt rather than drained into this call.
+            let stale = slot.as_ref().is_some_and(|s| s.pending.is_some());
+            if !fits || stale {
                 let grown = match slot.as_ref() {
                     Some(s) => std::array::from_fn(|i| s.capacity[i].max(capacity[i])),
                     None => capacity,

@@ -37,24 +37,24 @@ impl Gpu {
                 return Err(crate::filter::bad_sample(batch.offsets, field, i));
             }
         }
-        let (flags, gain, ki) = match cfg.kind {
-            FilterKind::Madgwick { beta } => (0u32, beta, 0.0),
-            FilterKind::Mahony { kp, ki } => (1u32, kp, ki),
+        let (mahony, gain, ki) = match cfg.kind {
+            FilterKind::Madgwick { beta } => (false, beta, 0.0),
+            FilterKind::Mahony { kp, ki } => (true, kp, ki),
         };
         let up = cfg.frame.gravity_reading(1.0).as_vec3();
         let north = match cfg.frame {
             crate::imu::EarthFrame::Enu => Vec3::Y,
             _ => Vec3::X,
         };
-        let mut params = Params {
-            flags: flags | if batch.mag.is_some() { 2 } else { 0 },
-            s0: cfg.dt as f32,
-            s1: gain as f32,
-            ..Default::default()
-        };
-        params.m[0] = [ki as f32, 0.0, 0.0, 0.0];
-        params.m[1] = [up.x, up.y, up.z, 0.0];
-        params.m[2] = [north.x, north.y, north.z, 0.0];
+        let params = Params::filter(
+            mahony,
+            batch.mag.is_some(),
+            cfg.dt as f32,
+            gain as f32,
+            ki as f32,
+            up,
+            north,
+        );
         let job = PerRecording {
             kernel: Kernel::Filter,
             params,

@@ -162,32 +162,13 @@ impl Gpu {
                 Some(q) => upload(q_buf, bytemuck::cast_slice(&q[range.clone()])),
                 None => upload(gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
             }
-            let first = (start == 0) as u32;
-            let bank = (turn % 2) << 2;
-            let scan = Params {
-                n: rows as u32,
-                flags: 1,
-                k: blocks,
-                s0: dt,
-                ..Default::default()
-            };
+            let (first, bank) = (start == 0, turn % 2);
+            let b = blocks as usize;
+            let scan = Params::scan(rows, b, Some(dt), false);
+            let earth_a = Params::imu_earth(rows, g);
+            let earth_m = Params::imu_earth(rows, Vec3::ZERO);
+            let sum = |stage: u32| Params::sum(rows, b, 0.5 * dt, first, stage, bank);
             let col = |v: Vec3| [v.x, v.y, v.z, 0.0];
-            let earth_a = Params {
-                n: rows as u32,
-                m: [col(g), [0.0; 4], [0.0; 4]],
-                ..Default::default()
-            };
-            let earth_m = Params {
-                n: rows as u32,
-                ..Default::default()
-            };
-            let sum = |stage: u32| Params {
-                n: rows as u32,
-                flags: first | (stage << 1) | bank,
-                k: blocks,
-                s0: 0.5 * dt,
-                ..Default::default()
-            };
             for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
                 upload(buffer, bytemuck::bytes_of(&p));
             }

@@ -69,6 +69,74 @@ impl Params {
         }
     }
 
+    /// The prefix-product passes (`scan_*`): `n` rows in `blocks` blocks; `flags` bit 0 = the
+    /// input is angular rates turned into increments with time step `dt` (`s0`) as they are
+    /// read (`None`: increments), bit 1 = world frame.
+    pub fn scan(rows: usize, blocks: usize, rates_dt: Option<f32>, world: bool) -> Params {
+        Params {
+            n: rows as u32,
+            flags: rates_dt.is_some() as u32 | (world as u32) << 1,
+            k: blocks as u32,
+            s0: rates_dt.unwrap_or(0.0),
+            ..Default::default()
+        }
+    }
+
+    /// `imu_earth`: `n` rows rotated into the earth frame, `offset` (`m0`) subtracted (the gravity
+    /// reading for the accelerometer, zero for the magnetometer).
+    pub fn imu_earth(rows: usize, offset: glam::Vec3) -> Params {
+        Params {
+            n: rows as u32,
+            m: [[offset.x, offset.y, offset.z, 0.0], [0.0; 4], [0.0; 4]],
+            ..Default::default()
+        }
+    }
+
+    /// The trapezoid-sum passes (`sum_*`): `n` rows in `blocks` blocks, `s0` = dt/2; `flags` bit 0
+    /// = the chunk starts the recording, bit 1 = `stage` (0 velocity from acceleration, 1
+    /// position from velocity), bit 2 = the bank of carries read.
+    pub fn sum(
+        rows: usize,
+        blocks: usize,
+        half_dt: f32,
+        first: bool,
+        stage: u32,
+        bank: u32,
+    ) -> Params {
+        Params {
+            n: rows as u32,
+            flags: first as u32 | (stage << 1) | (bank << 2),
+            k: blocks as u32,
+            s0: half_dt,
+            ..Default::default()
+        }
+    }
+
+    /// `filter`: `flags` bit 0 = Mahony (else Madgwick), bit 1 = use the magnetometer; `s0` = dt,
+    /// `s1` = β (Madgwick) or Kp (Mahony), `m0.x` = Ki, `m1` = what a level accelerometer reads
+    /// (unit), `m2` = north (unit); `n` (the recordings of a window) is set per dispatch.
+    pub fn filter(
+        mahony: bool,
+        with_mag: bool,
+        dt: f32,
+        gain: f32,
+        ki: f32,
+        up: glam::Vec3,
+        north: glam::Vec3,
+    ) -> Params {
+        Params {
+            flags: mahony as u32 | (with_mag as u32) << 1,
+            s0: dt,
+            s1: gain,
+            m: [
+                [ki, 0.0, 0.0, 0.0],
+                [up.x, up.y, up.z, 0.0],
+                [north.x, north.y, north.z, 0.0],
+            ],
+            ..Default::default()
+        }
+    }
+
     /// The Euler conversions: `flags` = the sequence (bits 0–1, 2–3, 4–5 the axes, bit 6
     /// intrinsic), `s0` = the angle-unit factor, `s1` = the gimbal-lock half-width (rad).
     pub fn euler(seq: crate::EulerSeq, factor: f32, gimbal_eps: f32) -> Params {

@@ -212,10 +212,11 @@ impl Gpu {
         out: &mut [Vec3],
         inverse: bool,
     ) -> Result<()> {
-        check_len("vectors", vectors.len(), "out", out.len())?;
-        // The matrix is computed once, by the CPU engine (which also validates the quaternion).
+        // The matrix is computed once, by the CPU engine (which also validates the quaternion,
+        // first, as the CPU's rotate_all does).
         let mut m = [Mat3::IDENTITY];
         cpu::quat_to_matrix(&[quat], &mut m).map_err(|e| e.with_field("quat"))?;
+        check_len("vectors", vectors.len(), "out", out.len())?;
         let m = if inverse { m[0].transpose() } else { m[0] };
         let report =
             self.elementwise(Kernel::RotateAll, Params::rotate_all(m), vectors, NONE, out)?;
@@ -278,7 +279,7 @@ impl Gpu {
     /// # Errors
     /// As [`cpu::f32::chain`](crate::cpu::f32::chain), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn chain(&self, quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
-        if k == 0 || quats.len() % k != 0 {
+        if k == 0 || !quats.len().is_multiple_of(k) {
             // The CPU engine words these parameter errors.
             return cpu::chain(quats, k, out);
         }

@@ -173,7 +173,7 @@ impl Gpu {
         frame: Frame,
         out: &mut [Quat],
     ) -> Result<()> {
-        cpu::prefix_product_sequential(&[], initial, frame, &mut [])?; // the CPU's verdict on `initial`
+        cpu::check_quat("initial", 0, initial)?;
         let n = source.len();
         let limit = (self.report.max_binding / 16) as usize;
         let chunk = (MAX_BLOCKS * BLOCK)
@@ -185,14 +185,11 @@ impl Gpu {
             *slot = Some(self.scan_buffers(chunk.min(n.max(1))));
         }
         let bufs = slot.as_mut().expect("allocated above");
-        let mut flags = matches!(frame, Frame::World) as u32 * 2;
-        let dt = match source {
-            ScanInput::Rates(_, dt) => {
-                flags |= 1;
-                dt
-            }
-            ScanInput::Increments(_) => 0.0,
+        let rates_dt = match source {
+            ScanInput::Rates(_, dt) => Some(dt),
+            ScanInput::Increments(_) => None,
         };
+        let world = matches!(frame, Frame::World);
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
         let belt = &mut pool.belt;
         let mut start = 0;
@@ -210,13 +207,7 @@ impl Gpu {
                     .copy_from_slice(data);
             };
             upload(&bufs.input, source.bytes(start, rows));
-            let params = Params {
-                n: rows as u32,
-                flags,
-                k: blocks as u32,
-                s0: dt,
-                ..Default::default()
-            };
+            let params = Params::scan(rows, blocks, rates_dt, world);
             upload(&bufs.params, bytemuck::bytes_of(&params));
             upload(&bufs.status, bytemuck::bytes_of(&Status::INITIAL));
             if start == 0 {

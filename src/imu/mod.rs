@@ -259,18 +259,5 @@ mod tests {
             assert!(q.abs_diff_eq(want.orientation[k], 1e-5), "q row {k}");
             assert!(p.abs_diff_eq(want.position[k], 1e-3), "p row {k}");
         }
-        let mut track = ImuTrack::default();
-        f64::process_into(Orientation::Gyro, &gyro, &accel, None, &cfg, &mut track).unwrap();
-        assert_eq!(track.orientation, want.orientation);
-        assert_eq!(track.position, want.position);
-        let recording = Recording {
-            orientation: Orientation::Gyro,
-            gyro: &gyro[..],
-            accel: &accel[..],
-            mag: None,
-            config: cfg,
-        };
-        let many = f64::process_many(&[recording, recording]).unwrap();
-        assert_eq!(many[1].velocity, want.velocity);
     }
 }

@@ -82,7 +82,8 @@ impl ImuStream {
     /// Runs the next chunk on `engine` (`Engine::f32()` or `Engine::f64()`): `accel` (m/s², sensor frame) and, as the source needs them, `gyro`
     /// (rad/s; not with [`StreamOrientation::Given`]), `quats` (only with `Given`) and `mag`
     /// (in every chunk or in none). Returns one row per sample of this chunk. Error rows count
-    /// from the start of the recording.
+    /// from the start of the recording; a chunk that fails changes nothing, so the next push
+    /// continues from the last chunk that succeeded.
     ///
     /// # Errors
     /// Mismatched lengths, an input the source does not take or lacks, a magnetometer in some
@@ -113,15 +114,18 @@ impl ImuStream {
                     reason: "given in some chunks of a stream but not in others".into(),
                 });
             }
-            _ => self.with_mag = Some(mag.is_some()),
+            _ => {}
         }
         if n == 0 {
             return Ok(ImuRows::empty());
         }
         let base = self.samples;
         let e = engine;
-        // The filtered orientation of this chunk's samples, the filter's state carried.
-        if let Some((fc, state)) = &mut self.filter {
+        // The filtered orientation of this chunk's samples, from a copy of the filter's state:
+        // nothing of the stream changes unless the whole chunk succeeds, so a caller may catch
+        // an error and go on (the failed chunk leaves no trace).
+        let mut filter_state = self.filter.map(|(_, state)| state);
+        if let (Some((fc, _)), Some(state)) = (&self.filter, &mut filter_state) {
             self.filtered.clear();
             self.filtered.resize(n, Quat::IDENTITY);
             let offsets = [0, n];
@@ -181,6 +185,10 @@ impl ImuStream {
         .map_err(|err| err.map_row(|r| (r + base).saturating_sub(skip)))?;
         let m = n + skip;
         let t = &self.track;
+        if let (Some((_, state)), Some(new)) = (&mut self.filter, filter_state) {
+            *state = new;
+        }
+        self.with_mag = Some(mag.is_some());
         self.seam = Some(Seam {
             gyro: gyro.last().copied().unwrap_or(Vec3::ZERO),
             accel: accel[n - 1],

@@ -65,7 +65,7 @@ pub(super) fn open(
     };
     let width: usize = dims.iter().product();
     let row_bytes = (width * dtype.size()) as u64;
-    if width == 0 || len % row_bytes != 0 {
+    if width == 0 || !len.is_multiple_of(row_bytes) {
         return Err(err(format!(
             "truncated or not {} rows: {len} bytes is not a whole number of {row_bytes}-byte rows \
              ({width} values of {} bytes)",

@@ -58,7 +58,7 @@ pub(super) fn resolve(dims: &[Option<usize>], width: usize) -> Option<Vec<usize>
     let free = dims.iter().filter(|d| d.is_none()).count();
     match free {
         0 if width == fixed => Some(dims.iter().flatten().copied().collect()),
-        1 if fixed > 0 && width > 0 && width % fixed == 0 => {
+        1 if fixed > 0 && width > 0 && width.is_multiple_of(fixed) => {
             Some(dims.iter().map(|d| d.unwrap_or(width / fixed)).collect())
         }
         _ => None,

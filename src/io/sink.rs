@@ -161,9 +161,18 @@ impl Sink {
     /// text that reads back to each value at the lower of `T`'s and the file's precision.
     ///
     /// # Errors
-    /// A write failure (a full disk).
+    /// Values that are not whole rows; a write failure (a full disk).
     pub fn write_as<T: Element>(&mut self, values: &[T]) -> Result<(), FileError> {
-        debug_assert_eq!(values.len() % self.width.max(1), 0);
+        if !values.len().is_multiple_of(self.width.max(1)) {
+            return Err(FileError::new(
+                &self.path,
+                format!(
+                    "cannot write {} values as rows of {}: not a whole number of rows",
+                    values.len(),
+                    self.width
+                ),
+            ));
+        }
         let fail =
             |e: &dyn std::fmt::Display| FileError::new(&self.path, format!("cannot write: {e}"));
         match &mut self.rows_out {
@@ -208,6 +217,13 @@ impl Sink {
         self.tmp
             .persist(&path)
             .map_err(|e| FileError::new(&path, format!("cannot create: {}", e.error)))?;
+        if self.durable {
+            // The rename itself is on the device only once the folder is (a no-op elsewhere).
+            #[cfg(unix)]
+            File::open(folder(&path))
+                .and_then(|dir| dir.sync_all())
+                .map_err(|e| FileError::new(&path, format!("cannot flush its folder: {e}")))?;
+        }
         Ok(self.rows)
     }
 }

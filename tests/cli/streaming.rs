@@ -50,6 +50,7 @@ fn integrate_and_imu_carry_their_state_across_chunks() {
         }
         let (a, b) = (csv(&whole), csv(&parts));
         assert_eq!(a.len(), 1000);
+        assert_eq!(b.len(), a.len(), "{precision}: chunked imu rows");
         // f64: rounding only; f32: the chunk seams re-round the carried state (velocities ~10 m/s,
         // positions ~50 m here).
         let tol = if precision == "f64" { 1e-9 } else { 2e-3 };
@@ -74,7 +75,10 @@ fn integrate_and_imu_carry_their_state_across_chunks() {
             ]));
         }
         let tol = if precision == "f64" { 1e-12 } else { 1e-5 };
-        for (ra, rb) in csv(&whole).iter().zip(&csv(&parts)) {
+        let (a, b) = (csv(&whole), csv(&parts));
+        assert_eq!(a.len(), 1000, "{precision}: integrate rows");
+        assert_eq!(b.len(), a.len(), "{precision}: chunked integrate rows");
+        for (ra, rb) in a.iter().zip(&b) {
             assert!(max_diff(ra, rb) < tol, "{precision}: {ra:?} vs {rb:?}");
         }
     }

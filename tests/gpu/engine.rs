@@ -147,3 +147,72 @@ fn the_f32_facade_runs_integration_and_the_pooled_imu_pipeline_on_each_adapter()
         }
     }
 }
+
+#[test]
+fn the_library_streams_run_on_the_gpu_facade_as_one_call_does() {
+    use quatflux::gpu::{Gpu, GpuOptions};
+    use quatflux::imu::{self, ImuConfig, ImuTrack, Orientation, StreamOrientation};
+    use quatflux::{Engine, Frame};
+    let n = 3000;
+    let gyro: Vec<glam::Vec3> = (0..n)
+        .map(|i| glam::Vec3::new(0.3 * (i as f32 * 1e-2).sin(), 0.2, -0.1))
+        .collect();
+    let accel: Vec<glam::Vec3> = (0..n)
+        .map(|i| glam::Vec3::new(0.2 * (i as f32 * 2e-2).cos(), 0.1, 9.8))
+        .collect();
+    let cfg = ImuConfig {
+        dt: 0.01,
+        ..Default::default()
+    };
+    let options = GpuOptions::default();
+    let adapters = Gpu::adapters(&options);
+    assert_eq!(
+        adapters.len(),
+        devices().len(),
+        "every adapter the tests use"
+    );
+    for adapter in adapters {
+        let engine = Engine::from_gpu(Gpu::from_adapter(adapter, options.clone()).unwrap());
+        assert!(engine.f32().on_gpu());
+        let what = engine.describe();
+        let mut want = ImuTrack::default();
+        engine
+            .f32()
+            .imu(Orientation::Gyro, &gyro, &accel, None, &cfg, &mut want)
+            .unwrap();
+        let mut stream = imu::f32::ImuStream::new(cfg, StreamOrientation::Gyro).unwrap();
+        let mut positions = Vec::new();
+        for (g, a) in gyro.chunks(701).zip(accel.chunks(701)) {
+            let rows = stream.push(engine.f32(), g, a, None, None).unwrap();
+            positions.extend_from_slice(rows.position);
+        }
+        assert_eq!(positions.len(), n, "{what}");
+        // Chunks of 701 against one call, both f32 trees on the device: within 1e-4 of the
+        // largest position (30 s of a slowly turning, accelerating sensor, |p| ≲ 10 m).
+        let scale = want
+            .position
+            .iter()
+            .map(|p| p.length())
+            .fold(1.0f32, f32::max);
+        for (i, (g, w)) in positions.iter().zip(&want.position).enumerate() {
+            assert!(
+                (*g - *w).length() <= 1e-4 * scale,
+                "{what} row {i}: {g} vs {w}"
+            );
+        }
+        let mut q = vec![glam::Quat::NAN; n];
+        let mut want_q = vec![glam::Quat::NAN; n];
+        engine
+            .f32()
+            .integrate_gyro(&gyro, 0.01, glam::Quat::IDENTITY, Frame::Body, &mut want_q)
+            .unwrap();
+        let mut gs = imu::f32::GyroStream::new(glam::Quat::IDENTITY, 0.01, Frame::Body).unwrap();
+        for (g, o) in gyro.chunks(701).zip(q.chunks_mut(701)) {
+            gs.push(engine.f32(), g, o).unwrap();
+        }
+        for i in 0..n {
+            let e = (q[i] - want_q[i]).length().min((q[i] + want_q[i]).length());
+            assert!(e < 1e-5, "{what} row {i}: {e}");
+        }
+    }
+}

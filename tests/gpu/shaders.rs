@@ -166,6 +166,24 @@ fn check_bindings(kernel: Kernel, module: &naga::Module) {
                     b.name
                 );
             }
+            // A packed row (`array<f32>`) is indexed with its own stride, which the element type
+            // alone does not show: 3 floats for a vector, 9 for a matrix.
+            let own = kernel.source();
+            match b.row {
+                Row::Vec3 => assert!(
+                    own.contains(&format!("{}[3u * i", b.name)),
+                    "{}: {} is read as rows of 3 floats",
+                    kernel.file(),
+                    b.name
+                ),
+                Row::Mat3 => assert!(
+                    own.contains("9u * i") && !own.contains(&format!("{}[3u * i", b.name)),
+                    "{}: {} is read as rows of 9 floats",
+                    kernel.file(),
+                    b.name
+                ),
+                _ => {}
+            }
         }
     }
 }

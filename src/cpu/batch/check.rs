@@ -26,7 +26,7 @@ pub(super) fn finite3(v: Vec3) -> bool {
 }
 
 /// The exact diagnosis of one quaternion: finite, non-zero, norm representable.
-pub(super) fn check_quat(field: &'static str, row: usize, q: Quat) -> Result<()> {
+pub(crate) fn check_quat(field: &'static str, row: usize, q: Quat) -> Result<()> {
     if !q.is_finite() {
         return Err(Error::NonFinite { field, row });
     }

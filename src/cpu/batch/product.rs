@@ -68,7 +68,7 @@ pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
             reason: "must be at least 1".into(),
         });
     }
-    if quats.len() % k != 0 {
+    if !quats.len().is_multiple_of(k) {
         return Err(Error::InvalidParameter {
             name: "chain input",
             reason: format!("{} quaternions do not split into rows of {k}", quats.len()),

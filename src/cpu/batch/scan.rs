@@ -88,7 +88,7 @@ fn lanes_step<const WORLD: bool>(acc: &mut Lanes, dq: &Lanes) {
 #[inline(always)]
 fn gather(block: &[Quat], lane_len: usize, t: usize) -> Lanes {
     #[cfg(target_arch = "x86_64")]
-    if t % 4 == 0 {
+    if t.is_multiple_of(4) {
         for l in 0..SCAN_LANES {
             let ahead = block.as_ptr().wrapping_add(l * lane_len + t + 64);
             // SAFETY: a prefetch is a hint: it never faults, even past the end of the block.

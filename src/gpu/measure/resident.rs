@@ -257,13 +257,7 @@ impl Gpu {
             .collect();
         let bufs = self.scan_buffers(n);
         let blocks = n.div_ceil(scan::BLOCK);
-        let params = Params {
-            n: n as u32,
-            flags: 1,
-            k: blocks as u32,
-            s0: dt,
-            ..Default::default()
-        };
+        let params = Params::scan(n, blocks, Some(dt), false);
         self.queue
             .write_buffer(&bufs.input, 0, bytemuck::cast_slice(&rates));
         self.queue
