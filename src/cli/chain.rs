@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Context, by_precision};
+use super::context::{Context, by_precision, check_columns};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
+use super::values::{List, parse_columns};
 use quatflux::io::{self, Expect};
 
 /// The options of `quatflux chain`.
@@ -21,6 +22,10 @@ pub struct ChainArgs {
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
+    /// Input columns under other names: NAME=HEADER (qw=W), or INPUT.NAME=HEADER for one input
+    /// (INPUT: the option's name, e.g. quats.qw=W).
+    #[arg(long, default_value = "", value_parser = parse_columns)]
+    pub columns: List<(String, String)>,
 }
 
 /// Runs `quatflux chain`.
@@ -30,7 +35,11 @@ pub fn chain(ctx: &Context, args: ChainArgs) -> Result<()> {
         what: "chains of quaternions".into(),
         dims: vec![None, Some(4)],
         single: false,
+        columns: Vec::new(),
+        exact_case: false,
     };
+    // Chains are read by position: 4·K columns, whatever their names.
+    check_columns(&args.columns, &[("quats", &expect)])?;
     let source = ctx.open(&args.quats, &expect)?;
     let k = source.dims()[0];
     let p = ctx.precision(&[&source])?;

@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Context, by_precision, quats_expect};
+use super::context::{Context, by_precision, check_columns, quats_expect};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
+use super::values::{List, parse_columns};
 use quatflux::io::{self};
 
 /// The options of `quatflux compose`.
@@ -24,13 +25,19 @@ pub struct ComposeArgs {
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
+    /// Input columns under other names: NAME=HEADER (qw=W), or INPUT.NAME=HEADER for one input
+    /// (INPUT: the option's name, e.g. quats.qw=W).
+    #[arg(long, default_value = "", value_parser = parse_columns)]
+    pub columns: List<(String, String)>,
 }
 
 /// Runs `quatflux compose`.
 pub fn compose(ctx: &Context, args: ComposeArgs) -> Result<()> {
     io::check_output(&args.out, &[&args.left, &args.right])?;
-    let left = ctx.open(&args.left, &quats_expect())?;
-    let right = ctx.open(&args.right, &quats_expect())?;
+    let expect = quats_expect();
+    check_columns(&args.columns, &[("left", &expect), ("right", &expect)])?;
+    let left = ctx.open_input(&args.left, &expect, "left", &args.columns)?;
+    let right = ctx.open_input(&args.right, &expect, "right", &args.columns)?;
     let p = ctx.precision(&[&left, &right])?;
     let mut sink = ctx.create(&args.out, &ctx.quat_header(), &[4], p)?;
     let mut inputs = [

@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 
 use super::{OnInvalid, Precision};
 use quatflux::QuatOrder;
-use quatflux::io::{self, Dtype, Expect, Sink, Source};
+use quatflux::io::{self, CsvOptions, Dtype, Expect, Sink, Source};
 
 /// Runs the body once with `$m` naming the module of the precision's types (`cpu::f32` or
 /// `cpu::f64`: `Real`, `Quat`, `Vec3`, …) and `$e` the library's facade of that precision: in
@@ -87,6 +87,10 @@ pub struct Context {
     pub shape: Option<Vec<i64>>,
     /// `--fsync`: outputs flushed to the device before they are renamed into place.
     pub fsync: bool,
+    /// `--no-header`: CSV columns read by position.
+    pub no_header: bool,
+    /// `--delimiter`, if given.
+    pub delimiter: Option<u8>,
     /// The f32 engine (`--backend`), made on first use.
     pub engine: OnceCell<quatflux::Engine>,
 }
@@ -137,17 +141,47 @@ impl Context {
     /// Opens an input, with `--shape` if it is a raw file (whose shape errors then name the
     /// option, which the library does not know).
     pub fn open(&self, path: &Path, expect: &Expect) -> Result<Source> {
+        self.open_input(path, expect, "", &[])
+    }
+
+    /// Opens the input of option `input` (`quats`), its CSV columns mapped by the pairs of
+    /// `--columns` (`NAME=HEADER` or `INPUT.NAME=HEADER`) that name its values; a quaternion
+    /// header that puts w last while `--scalar-first` says first is refused.
+    pub fn open_input(
+        &self,
+        path: &Path,
+        expect: &Expect,
+        input: &str,
+        columns: &[(String, String)],
+    ) -> Result<Source> {
         let raw = matches!(io::Format::of(path)?, io::Format::Raw(_));
         let shape = if raw { self.shape.as_deref() } else { None };
-        Source::open(path, expect, shape).map_err(|mut e| {
+        let options = CsvOptions {
+            header: !self.no_header,
+            delimiter: self.delimiter,
+            rename: renames(columns, input, expect),
+        };
+        let source = Source::open_with(path, expect, shape, &options).map_err(|mut e| {
             if raw {
                 if e.msg.contains("its shape must be given") {
                     e.msg.push_str(" (--shape)");
                 }
                 e.msg = e.msg.replace("the given shape says", "--shape says");
             }
-            e.into()
-        })
+            e
+        })?;
+        if let Some(cols) = source.file_columns()
+            && self.order == QuatOrder::Wxyz
+            && is_quats(expect)
+            && cols[3] > cols[0]
+        {
+            bail!(
+                "{}: the header puts w after x ({}), but --scalar-first says w comes first: a header's names give its order, so drop --scalar-first (or fix the names, or map them with --columns)",
+                path.display(),
+                source.header().join(",")
+            );
+        }
+        Ok(source)
     }
 
     /// The output at `path` (see [`Sink::create`]), made durable with `--fsync`.
@@ -169,9 +203,9 @@ impl Context {
         names.iter().map(|s| s.to_string()).collect()
     }
 
-    /// A quaternion read from a row in the file order, as x, y, z, w.
-    pub fn quat_xyzw(&self, row: &[f64]) -> [f64; 4] {
-        self.order.to_xyzw([row[0], row[1], row[2], row[3]])
+    /// A quaternion read from a row of `source` in its order, as x, y, z, w.
+    pub fn quat_xyzw(&self, source: &Source, row: &[f64]) -> [f64; 4] {
+        super::stream::input_order(self, source).to_xyzw([row[0], row[1], row[2], row[3]])
     }
 
     /// Refuses `--on-invalid skip|nan` for a command whose samples carry state to the next.
@@ -201,7 +235,65 @@ pub fn header(names: &[&str]) -> Vec<String> {
 
 /// What an input of one quaternion per row must hold.
 pub fn quats_expect() -> Expect {
-    Expect::rows("quaternions", 4)
+    Expect::quaternions()
+}
+
+/// Whether `expect` is of quaternions named by the header (`qx … qw`).
+fn is_quats(expect: &Expect) -> bool {
+    expect.columns.len() == 4 && expect.columns[3][0] == "qw"
+}
+
+/// The pairs of `--columns` for the input of option `input`: `INPUT.NAME=HEADER`, or
+/// `NAME=HEADER` for a name of its values; the prefixed ones win.
+fn renames(columns: &[(String, String)], input: &str, expect: &Expect) -> Vec<(String, String)> {
+    let mut plain = Vec::new();
+    let mut prefixed = Vec::new();
+    for (key, header) in columns {
+        match key.split_once('.') {
+            Some((i, name)) if i == input => prefixed.push((name.to_string(), header.clone())),
+            Some(_) => {}
+            None if expect
+                .columns
+                .iter()
+                .any(|n| n[0].eq_ignore_ascii_case(key)) =>
+            {
+                plain.push((key.clone(), header.clone()))
+            }
+            None => {}
+        }
+    }
+    plain.extend(prefixed);
+    plain
+}
+
+/// Refuses a `--columns` key that names no value of the inputs (option name, expectation),
+/// naming the keys that exist.
+pub fn check_columns(columns: &[(String, String)], inputs: &[(&str, &Expect)]) -> Result<()> {
+    let names = |e: &Expect| e.columns.iter().map(|n| n[0].clone()).collect::<Vec<_>>();
+    let has = |e: &Expect, name: &str| names(e).iter().any(|n| n.eq_ignore_ascii_case(name));
+    for (key, _) in columns {
+        let known = match key.split_once('.') {
+            Some((input, name)) => inputs.iter().any(|(i, e)| *i == input && has(e, name)),
+            None => inputs.iter().any(|(_, e)| has(e, key)),
+        };
+        if !known {
+            let keys: Vec<String> = inputs
+                .iter()
+                .filter(|(_, e)| !e.columns.is_empty())
+                .map(|(i, e)| format!("{} (--{i}; also as {i}.NAME)", names(e).join(",")))
+                .collect();
+            if keys.is_empty() {
+                bail!(
+                    "--columns {key}: the inputs of this command are read by position, they have no column names to map"
+                );
+            }
+            bail!(
+                "--columns: unknown key {key:?}: the keys are {}",
+                keys.join("; ")
+            );
+        }
+    }
+    Ok(())
 }
 
 /// A progress bar on stderr with rows/s, drawn only when stderr is a terminal and not `--quiet`.

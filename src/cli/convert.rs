@@ -9,9 +9,9 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::Args;
 
-use super::context::{Context, by_precision, header};
+use super::context::{Context, by_precision, check_columns, header};
 use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
-use super::values::InvalidValue;
+use super::values::{InvalidValue, List, parse_columns};
 use quatflux::io::{self, Expect};
 use quatflux::{AngleUnit, EulerSeq};
 
@@ -33,6 +33,10 @@ pub struct ConvertArgs {
     /// Angles (Euler, rotation vector length, axis–angle angle) in degrees instead of radians.
     #[arg(long)]
     pub degrees: bool,
+    /// Input columns under other names: NAME=HEADER (qw=W), or INPUT.NAME=HEADER for one input
+    /// (INPUT: the option's name, e.g. quats.qw=W).
+    #[arg(long, default_value = "", value_parser = parse_columns)]
+    pub columns: List<(String, String)>,
 }
 
 /// A rotation form of `convert`.
@@ -68,6 +72,22 @@ impl Form {
             Form::Matrix => vec![3, 3],
             Form::Rotvec | Form::Euler(_) => vec![3],
         }
+    }
+
+    /// What an input of this form holds: its columns by the names `header` writes (and aliases).
+    fn expect(self) -> Expect {
+        let mut e = match self {
+            Form::Quat => Expect::quaternions(),
+            Form::Matrix => Expect::matrices(),
+            Form::Rotvec => Expect::vectors("rotvec rows", "r"),
+            Form::AxisAngle => Expect::named(
+                "axis-angle rows",
+                &[&["ux", "x"], &["uy", "y"], &["uz", "z"], &["angle"]],
+            ),
+            Form::Euler(seq) => Expect::euler(&seq.to_string()),
+        };
+        e.what = format!("{self} rows");
+        e
     }
 
     fn header(self, ctx: &Context) -> Vec<String> {
@@ -116,12 +136,9 @@ pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
     } else {
         AngleUnit::Radians
     };
-    let expect = Expect {
-        what: format!("{} rows", args.from),
-        dims: from.dims().into_iter().map(Some).collect(),
-        single: false,
-    };
-    let source = ctx.open(&args.input, &expect)?;
+    let expect = from.expect();
+    check_columns(&args.columns, &[("input", &expect)])?;
+    let source = ctx.open_input(&args.input, &expect, "input", &args.columns)?;
     let p = ctx.precision(&[&source])?;
     let mut sink = ctx.create(&args.out, &to.header(ctx), &to.dims(), p)?;
     let width: usize = to.dims().iter().product();

@@ -9,9 +9,10 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
+use super::context::check_columns;
 use super::context::{Context, by_precision};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
-use super::values::parse_initial;
+use super::values::{List, parse_columns, parse_initial};
 use quatflux::Frame;
 use quatflux::io::{self, Expect};
 
@@ -42,6 +43,10 @@ pub struct IntegrateArgs {
     /// Initial orientation q_{−1} as x,y,z,w (w,x,y,z with --scalar-first).
     #[arg(long, default_value = "0,0,0,1", allow_hyphen_values = true, value_parser = parse_initial)]
     pub initial: [f64; 4],
+    /// Input columns under other names: NAME=HEADER (qw=W), or INPUT.NAME=HEADER for one input
+    /// (INPUT: the option's name, e.g. quats.qw=W).
+    #[arg(long, default_value = "", value_parser = parse_columns)]
+    pub columns: List<(String, String)>,
 }
 
 /// Runs `quatflux integrate`.
@@ -52,7 +57,9 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         bail!("invalid dt: {} is not a finite number above 0", args.dt);
     }
     let initial = ctx.order.to_xyzw(args.initial);
-    let gyro = ctx.open(&args.gyro, &Expect::rows("angular rates", 3))?;
+    let expect = Expect::vectors("angular rates", "g");
+    check_columns(&args.columns, &[("gyro", &expect)])?;
+    let gyro = ctx.open_input(&args.gyro, &expect, "gyro", &args.columns)?;
     let frame = match args.frame {
         FrameArg::Body => Frame::Body,
         FrameArg::World => Frame::World,

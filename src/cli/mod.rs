@@ -31,7 +31,7 @@ use imu::ImuArgs;
 use integrate::IntegrateArgs;
 use quatflux::QuatOrder;
 use rotate::RotateArgs;
-use values::{List, parse_shape};
+use values::{List, parse_delimiter, parse_shape};
 
 pub use context::Interrupted;
 pub use values::invalid_value;
@@ -74,6 +74,13 @@ pub struct Cli {
     /// (written to a temporary file, renamed when done), as with cp, numpy and pandas.
     #[arg(long, global = true)]
     pub fsync: bool,
+    /// CSV inputs have no header: their columns are read by position (quaternions in the order
+    /// of --scalar-first). Without it a CSV whose first line is numbers is refused.
+    #[arg(long, global = true)]
+    pub no_header: bool,
+    /// CSV field delimiter: , ; or tab [default: whichever of them the first line holds most of].
+    #[arg(long, global = true, value_name = "CHAR", value_parser = parse_delimiter)]
+    pub delimiter: Option<u8>,
 }
 
 /// The policy for invalid rows.
@@ -178,6 +185,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         chunk_rows: cli.chunk_rows,
         on_invalid: cli.on_invalid,
         fsync: cli.fsync,
+        no_header: cli.no_header,
+        delimiter: cli.delimiter,
         shape: cli.shape.map(|s| s.0),
         engine: OnceCell::new(),
     };

@@ -8,8 +8,9 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::Args;
 
-use super::context::{Context, by_precision, header, quats_expect};
+use super::context::{Context, by_precision, check_columns, header, quats_expect};
 use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
+use super::values::{List, parse_columns};
 
 /// Rows of rotated vectors.
 const VECTORS: Output = Output {
@@ -33,6 +34,10 @@ pub struct RotateArgs {
     /// Apply the inverse rotations (q* ⊗ v ⊗ q).
     #[arg(long)]
     pub inverse: bool,
+    /// Input columns under other names: NAME=HEADER (qw=W), or INPUT.NAME=HEADER for one input
+    /// (INPUT: the option's name, e.g. quats.qw=W).
+    #[arg(long, default_value = "", value_parser = parse_columns)]
+    pub columns: List<(String, String)>,
 }
 
 /// Runs `quatflux rotate`.
@@ -40,8 +45,10 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
     io::check_output(&args.out, &[&args.quats, &args.vectors])?;
     let mut single = quats_expect();
     single.single = true;
-    let mut quat_file = ctx.open(&args.quats, &single)?;
-    let vector_file = ctx.open(&args.vectors, &Expect::rows("vectors", 3))?;
+    let vectors = Expect::vectors("vectors", "");
+    check_columns(&args.columns, &[("quats", &single), ("vectors", &vectors)])?;
+    let mut quat_file = ctx.open_input(&args.quats, &single, "quats", &args.columns)?;
+    let vector_file = ctx.open_input(&args.vectors, &vectors, "vectors", &args.columns)?;
     // One quaternion for all vectors, or one per vector.
     let mut first = Vec::new();
     let broadcast = match quat_file.rows() {
@@ -54,7 +61,7 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
         if first.is_empty() {
             quat_file.read(1, &mut first)?;
         }
-        let quat = ctx.quat_xyzw(&first);
+        let quat = ctx.quat_xyzw(&quat_file, &first);
         let mut inputs = [Input {
             source: vector_file,
             kind: RowKind::Values,
@@ -77,7 +84,7 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
         })
     } else {
         // Opened again: the look above may have read its first rows.
-        let quat_file = ctx.open(&args.quats, &quats_expect())?;
+        let quat_file = ctx.open_input(&args.quats, &quats_expect(), "quats", &args.columns)?;
         let mut inputs = [
             Input {
                 source: quat_file,

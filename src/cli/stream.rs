@@ -160,6 +160,16 @@ pub fn fill_rows<T: bytemuck::Pod, R: bytemuck::Pod, X>(
     }
 }
 
+/// The order of the quaternions of `source` as read: x, y, z, w when its header named the
+/// columns (the source put them in that order), else the order of `--scalar-first`.
+pub fn input_order(ctx: &Context, source: &Source) -> QuatOrder {
+    if source.by_name() {
+        QuatOrder::Xyzw
+    } else {
+        ctx.order
+    }
+}
+
 /// One input of a row-by-row operation: the file, what its rows are, the library's name for it.
 pub struct Input {
     pub source: Source,
@@ -274,7 +284,12 @@ pub fn stream_rows<T: Real>(
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
     let progress = Progress::new(ctx, total);
     let places: Vec<Place> = inputs.iter().map(|i| i.source.place()).collect();
-    let layout: Vec<(RowKind, usize)> = inputs.iter().map(|i| (i.kind, i.source.width())).collect();
+    // A CSV whose header named its columns holds quaternions x, y, z, w whatever the order of
+    // `--scalar-first`, which orders the inputs read by position.
+    let layout: Vec<(RowKind, usize, QuatOrder)> = inputs
+        .iter()
+        .map(|i| (i.kind, i.source.width(), input_order(ctx, &i.source)))
+        .collect();
     let fields: Vec<&str> = inputs.iter().map(|i| i.field).collect();
     let out_width = output.width;
     let chunk_rows = ctx.chunk_rows;
@@ -336,8 +351,8 @@ pub fn stream_rows<T: Real>(
             bad.clear();
             bad.resize(n, false);
             if ctx.on_invalid != OnInvalid::Error {
-                for (&(kind, w), buf) in layout.iter().zip(&mut bufs) {
-                    let stand_in = stand_in_row(kind, w, ctx.order);
+                for (&(kind, w, order), buf) in layout.iter().zip(&mut bufs) {
+                    let stand_in = stand_in_row(kind, w, order);
                     for (r, row) in buf.chunks_exact_mut(w).enumerate() {
                         if !row_ok(kind, row) {
                             bad[r] = true;
@@ -346,9 +361,9 @@ pub fn stream_rows<T: Real>(
                     }
                 }
             }
-            for (&(kind, _), buf) in layout.iter().zip(&mut bufs) {
+            for (&(kind, _, order), buf) in layout.iter().zip(&mut bufs) {
                 if matches!(kind, RowKind::Quat | RowKind::Quats) {
-                    quats_to_xyzw(ctx.order, buf);
+                    quats_to_xyzw(order, buf);
                 }
             }
             let mut out = match spare_outs.pop() {
@@ -374,7 +389,7 @@ pub fn stream_rows<T: Real>(
                             return Err(locate_error(e, &places, &fields, start));
                         }
                         bad[row] = true;
-                        for (&(kind, w), buf) in layout.iter().zip(&mut bufs) {
+                        for (&(kind, w, _), buf) in layout.iter().zip(&mut bufs) {
                             buf[row * w..(row + 1) * w].copy_from_slice(&stand_in_row(
                                 kind,
                                 w,

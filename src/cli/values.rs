@@ -97,6 +97,18 @@ pub fn parse_shape(text: &str) -> Result<List<i64>, InvalidValue> {
     Ok(List(dims))
 }
 
+/// Parses `--delimiter`: `,` `;` or tab (`tab` or `\t`).
+pub fn parse_delimiter(text: &str) -> Result<u8, InvalidValue> {
+    match text {
+        "," => Ok(b','),
+        ";" => Ok(b';'),
+        "\t" | "tab" | "\\t" => Ok(b'\t'),
+        _ => Err(InvalidValue(format!(
+            "--delimiter {text:?}: expected , or ; or tab"
+        ))),
+    }
+}
+
 /// Parses `--columns`: NAME=HEADER pairs, empty items ignored (the default is none).
 pub fn parse_columns(text: &str) -> Result<List<(String, String)>, InvalidValue> {
     let mut pairs = Vec::new();

@@ -17,21 +17,29 @@ pub fn read_all_for_fuzzing(format: Format, data: &[u8]) -> Vec<Result<u64, File
             what: "quaternions".into(),
             dims: vec![Some(4)],
             single: true,
+            columns: Vec::new(),
+            exact_case: false,
         },
         Expect {
             what: "matrices".into(),
             dims: vec![Some(3), Some(3)],
             single: false,
+            columns: Vec::new(),
+            exact_case: false,
         },
         Expect {
             what: "chains".into(),
             dims: vec![None, Some(4)],
             single: false,
+            columns: Vec::new(),
+            exact_case: false,
         },
         Expect {
             what: "columns".into(),
             dims: vec![None],
             single: false,
+            columns: Vec::new(),
+            exact_case: false,
         },
     ];
     let path = Path::new("fuzz-input");

@@ -36,7 +36,7 @@ pub use fuzz::read_all_for_fuzzing;
 pub use fuzz::read_all_for_fuzzing as exercise;
 pub use shape::Expect;
 pub use sink::{Sink, check_output};
-pub use source::{Place, Source};
+pub use source::{CsvOptions, Place, Source};
 
 /// A file's storage precision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -10,6 +10,11 @@ pub struct Expect {
     pub dims: Vec<Option<usize>>,
     /// A one-row NPY array may be stored without its row axis (`(4,)` for one quaternion).
     pub single: bool,
+    /// The names of a row's values in order, each with its aliases (the name the command writes
+    /// first): a CSV header is matched against them; empty: columns by position.
+    pub columns: Vec<Vec<String>>,
+    /// Whether names must match in case too (Euler axes: `ZYX` and `zyx` differ).
+    pub exact_case: bool,
 }
 
 impl Expect {
@@ -19,7 +24,88 @@ impl Expect {
             what: what.into(),
             dims: vec![Some(width)],
             single: false,
+            columns: Vec::new(),
+            exact_case: false,
         }
+    }
+
+    /// Rows of values named `names` (each a list: the name, then its aliases).
+    pub fn named(what: &str, names: &[&[&str]]) -> Expect {
+        let mut e = Expect::rows(what, names.len());
+        e.columns = names
+            .iter()
+            .map(|n| n.iter().map(|s| s.to_string()).collect())
+            .collect();
+        e
+    }
+
+    /// Quaternions: `qx,qy,qz,qw` or `x,y,z,w`, in any order (the header decides it).
+    pub fn quaternions() -> Expect {
+        Expect::named(
+            "quaternions",
+            &[&["qx", "x"], &["qy", "y"], &["qz", "z"], &["qw", "w"]],
+        )
+    }
+
+    /// Vectors `PREFIXx,PREFIXy,PREFIXz` (`x,y,z` also accepted): `""` for vectors, `g` for a
+    /// gyroscope, `a` an accelerometer, `m` a magnetometer, `r` rotation vectors.
+    pub fn vectors(what: &str, prefix: &str) -> Expect {
+        let names: Vec<Vec<String>> = ["x", "y", "z"]
+            .iter()
+            .map(|c| {
+                let mut n = vec![format!("{prefix}{c}")];
+                if !prefix.is_empty() {
+                    n.push(c.to_string());
+                }
+                n
+            })
+            .collect();
+        let mut e = Expect::rows(what, 3);
+        e.columns = names;
+        e
+    }
+
+    /// Row-major 3×3 matrices, `m00,m01,…,m22`.
+    pub fn matrices() -> Expect {
+        let mut e = Expect::rows("matrices", 9);
+        e.dims = vec![Some(3), Some(3)];
+        e.columns = (0..9)
+            .map(|i| vec![format!("m{}{}", i / 3, i % 3)])
+            .collect();
+        e
+    }
+
+    /// Euler angles of the sequence `seq` (`ZYX`), `angle1_Z,angle2_Y,angle3_X`, names matched in
+    /// case since the case of the sequence carries its meaning.
+    pub fn euler(seq: &str) -> Expect {
+        let mut e = Expect::rows(&format!("euler:{seq} rows"), 3);
+        e.columns = seq
+            .chars()
+            .enumerate()
+            .map(|(i, c)| vec![format!("angle{}_{c}", i + 1)])
+            .collect();
+        e.exact_case = true;
+        e
+    }
+
+    /// Whether a name in a header is `name`, in case too when names are matched so.
+    pub(super) fn same(&self, header: &str, name: &str) -> bool {
+        if self.exact_case {
+            header == name
+        } else {
+            header.eq_ignore_ascii_case(name)
+        }
+    }
+
+    /// Whether the columns must be found by name (a quaternion's order is never guessed).
+    pub(super) fn order_by_name(&self) -> bool {
+        self.columns.iter().any(|n| n[0] == "qw")
+    }
+
+    /// The names this row's columns are written with, comma-separated (`qx,qy,qz,qw`).
+    pub fn names_text(&self) -> String {
+        let names: Vec<&str> = self.columns.iter().map(|n| n[0].as_str()).collect();
+        names.join(",")
     }
 
     /// The product of the fixed dimensions.

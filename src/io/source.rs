@@ -4,6 +4,7 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
+pub use super::csv::CsvOptions;
 use super::csv::CsvRows;
 use super::raw::BinaryRows;
 use super::shape::Expect;
@@ -17,6 +18,7 @@ pub struct Source {
     width: usize,
     rows: Option<u64>,
     header: Vec<String>,
+    columns: Option<Vec<usize>>,
     next_row: u64,
     len: u64,
     rows_in: RowsIn,
@@ -36,6 +38,19 @@ impl Source {
     /// # Errors
     /// A missing or unreadable file, an unknown extension, a header or shape that does not fit.
     pub fn open(path: &Path, expect: &Expect, shape: Option<&[i64]>) -> Result<Source, FileError> {
+        Source::open_with(path, expect, shape, &CsvOptions::default())
+    }
+
+    /// Opens `path` as [`Source::open`] does, a CSV file read as `options` says.
+    ///
+    /// # Errors
+    /// As [`Source::open`], and a CSV header that lacks a needed column or is numbers.
+    pub fn open_with(
+        path: &Path,
+        expect: &Expect,
+        shape: Option<&[i64]>,
+        options: &CsvOptions,
+    ) -> Result<Source, FileError> {
         let format = Format::of(path)?;
         let file = File::open(path).map_err(|e| FileError::io(path, "cannot open", e))?;
         let len = file
@@ -43,7 +58,7 @@ impl Source {
             .map_err(|e| FileError::io(path, "cannot read", e))?
             .len();
         let reader: Box<dyn Read + Send> = Box::new(BufReader::with_capacity(1 << 20, file));
-        Source::from_reader(path, reader, len, format, expect, shape)
+        Source::from_reader_with(path, reader, len, format, expect, shape, options)
     }
 
     /// Reads a table of `format` from any reader of `len` bytes (`path` names it in messages).
@@ -58,10 +73,34 @@ impl Source {
         expect: &Expect,
         shape: Option<&[i64]>,
     ) -> Result<Source, FileError> {
+        let csv = CsvOptions::default();
+        Source::from_reader_with(path, reader, len, format, expect, shape, &csv)
+    }
+
+    /// Reads a table as [`Source::from_reader`] does, a CSV one as `options` says.
+    ///
+    /// # Errors
+    /// As [`Source::open_with`].
+    pub fn from_reader_with(
+        path: &Path,
+        reader: Box<dyn Read + Send>,
+        len: u64,
+        format: Format,
+        expect: &Expect,
+        shape: Option<&[i64]>,
+        options: &CsvOptions,
+    ) -> Result<Source, FileError> {
+        let mut columns = None;
         let (rows_in, header, dims, rows) = match format {
             Format::Csv => {
-                let (body, header, dims) = csv::open(path, reader, expect, shape)?;
-                (RowsIn::Csv(body), Some(header), dims, None)
+                let opened = csv::open(path, reader, expect, shape, options)?;
+                columns = opened.columns;
+                (
+                    RowsIn::Csv(opened.rows),
+                    Some(opened.header),
+                    opened.dims,
+                    None,
+                )
             }
             Format::Npy => {
                 let (body, dims, rows) = npy::open(path, reader, len, expect)?;
@@ -81,6 +120,7 @@ impl Source {
             width,
             rows,
             header,
+            columns,
             next_row: 0,
             len,
             rows_in,
@@ -120,9 +160,21 @@ impl Source {
         self.rows
     }
 
-    /// The column names (a CSV header, or `column i`).
+    /// The name of each value of a row (its CSV header name, or `column i`).
     pub fn header(&self) -> &[String] {
         &self.header
+    }
+
+    /// Whether the values of a row are in the expected order because the header named them
+    /// (then a quaternion's order is the header's, whatever a scalar-first setting says);
+    /// `false` when they are read by position (NPY, raw, a CSV without names).
+    pub fn by_name(&self) -> bool {
+        self.columns.is_some()
+    }
+
+    /// The file column of each value of a row, when the header named them.
+    pub fn file_columns(&self) -> Option<&[usize]> {
+        self.columns.as_deref()
     }
 
     /// Rows read so far.
@@ -165,6 +217,10 @@ impl Source {
             path: self.path.clone(),
             format: self.format,
             header: self.header.clone(),
+            line0: match &self.rows_in {
+                RowsIn::Csv(c) => c.line0(),
+                RowsIn::Binary(_) => 0,
+            },
         }
     }
 
@@ -220,6 +276,8 @@ pub struct Place {
     path: PathBuf,
     format: Format,
     header: Vec<String>,
+    /// The line of a CSV's data row 0.
+    line0: u64,
 }
 
 impl Place {
@@ -235,7 +293,7 @@ impl Place {
             .map(|c| format!(", column {c}"))
             .unwrap_or_default();
         match self.format {
-            Format::Csv => format!("line {} (data row {}){col}", row + 2, row + 1),
+            Format::Csv => format!("line {} (data row {}){col}", row + self.line0, row + 1),
             _ => format!("row {row}{col}"),
         }
     }

@@ -5,7 +5,7 @@ use std::path::Path;
 use anyhow::{Result, bail};
 
 use super::{ImuArgs, OrientationArg};
-use crate::cli::context::Context;
+use crate::cli::context::{Context, check_columns};
 use crate::cli::stream::{Input, RowKind};
 use quatflux::io::{self, Expect};
 
@@ -34,7 +34,29 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
                 what: "IMU log columns".into(),
                 dims: vec![None],
                 single: false,
+                columns: Vec::new(),
+                exact_case: false,
             },
+        )?;
+        let log_names: Vec<&[&str]> = vec![
+            &["t"],
+            &["gx"],
+            &["gy"],
+            &["gz"],
+            &["ax"],
+            &["ay"],
+            &["az"],
+            &["mx"],
+            &["my"],
+            &["mz"],
+            &["qx"],
+            &["qy"],
+            &["qz"],
+            &["qw"],
+        ];
+        check_columns(
+            &args.columns,
+            &[("input", &Expect::named("IMU log", &log_names))],
         )?;
         let find = |name: &str| {
             // The last pair naming it wins, as when the same option is given twice.
@@ -42,9 +64,17 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
                 .columns
                 .iter()
                 .rev()
-                .find(|(n, _)| n == name)
+                .find(|(n, _)| {
+                    let n = n.strip_prefix("input.").unwrap_or(n);
+                    n.eq_ignore_ascii_case(name)
+                })
                 .map_or(name, |(_, h)| h.as_str());
-            log.header().iter().position(|h| h == header)
+            // An exact name first, then one differing in case only.
+            let names = log.header();
+            names
+                .iter()
+                .position(|h| h == header)
+                .or_else(|| names.iter().position(|h| h.eq_ignore_ascii_case(header)))
         };
         let need = |names: &[&str]| -> Result<Vec<usize>> {
             names
@@ -103,14 +133,32 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     let Some(accel_path) = &args.accel else {
         bail!("give --input LOG.csv, or --accel (with --gyro, or --quats and --orientation given)");
     };
+    let accel = Expect::vectors("accelerometer rows", "a");
+    let gyro = Expect::vectors("gyroscope rows", "g");
+    let mag = Expect::vectors("magnetometer rows", "m");
+    let quats = crate::cli::context::quats_expect();
+    check_columns(
+        &args.columns,
+        &[
+            ("accel", &accel),
+            ("gyro", &gyro),
+            ("mag", &mag),
+            ("quats", &quats),
+        ],
+    )?;
     let mut inputs = vec![Input {
-        source: ctx.open(accel_path, &Expect::rows("accelerometer rows", 3))?,
+        source: ctx.open_input(accel_path, &accel, "accel", &args.columns)?,
         kind: RowKind::Values,
         field: "accel",
     }];
-    let add = |inputs: &mut Vec<Input>, path: &Path, what: &str, width, field| -> Result<usize> {
+    let add = |inputs: &mut Vec<Input>,
+               path: &Path,
+               expect: &Expect,
+               option: &str,
+               field|
+     -> Result<usize> {
         inputs.push(Input {
-            source: ctx.open(path, &Expect::rows(what, width))?,
+            source: ctx.open_input(path, expect, option, &args.columns)?,
             kind: RowKind::Values,
             field,
         });
@@ -122,24 +170,19 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
         let Some(path) = &args.gyro else {
             bail!("--orientation gyro needs --gyro (or --input)")
         };
-        Some((
-            add(&mut inputs, path, "gyroscope rows", 3, "gyro")?,
-            [0, 1, 2],
-        ))
+        Some((add(&mut inputs, path, &gyro, "gyro", "gyro")?, [0, 1, 2]))
     };
     let mag = match &args.mag {
-        Some(path) => Some((
-            add(&mut inputs, path, "magnetometer rows", 3, "mag")?,
-            [0, 1, 2],
-        )),
+        Some(path) => Some((add(&mut inputs, path, &mag, "mag", "mag")?, [0, 1, 2])),
         None => None,
     };
     let quats = if given {
         let Some(path) = &args.quats else {
             bail!("--orientation given needs --quats (or qx,qy,qz,qw columns in --input)")
         };
-        let i = add(&mut inputs, path, "quaternions", 4, "orientation")?;
-        let c: [usize; 4] = ctx.order.to_xyzw([0, 1, 2, 3]);
+        let i = add(&mut inputs, path, &quats, "quats", "orientation")?;
+        let order = crate::cli::stream::input_order(ctx, &inputs[i].source);
+        let c: [usize; 4] = order.to_xyzw([0, 1, 2, 3]);
         Some((i, c))
     } else {
         None
