@@ -5,6 +5,7 @@
 mod common;
 
 mod bench;
+mod columns;
 mod convert;
 mod errors;
 mod formats;
