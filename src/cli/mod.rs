@@ -147,8 +147,9 @@ pub enum Command {
     /// Convert between rotation forms: quat | matrix | rotvec | axis-angle | euler:SEQ.
     #[command(
         after_help = "Example:\n  quatflux convert --from euler:ZYX --to quat --degrees --input angles.csv --out q.csv\n\n\
-        Columns: quat 4 (qx,qy,qz,qw), matrix 9 (row-major m00…m22), rotvec 3, axis-angle 4 (ux,uy,uz,angle),\n\
-        euler:SEQ 3 angles in sequence order (scipy naming: ZYX intrinsic, xyz extrinsic)."
+        CSV columns by name, in any order: quat qx,qy,qz,qw (or x,y,z,w), matrix m00…m22 (row-major), rotvec rx,ry,rz,\n\
+        axis-angle ux,uy,uz,angle, euler:SEQ angle1_Z,angle2_Y,angle3_X for ZYX (in the sequence's case;\n\
+        scipy naming: ZYX intrinsic, xyz extrinsic)."
     )]
     Convert(ConvertArgs),
     /// Time the CPU and GPU engines side by side, with the ceilings measured by the same run.
