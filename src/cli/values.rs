@@ -173,6 +173,13 @@ mod tests {
             ]
         );
         assert!(parse_columns("").unwrap().is_empty());
+        assert_eq!(parse_delimiter(";").unwrap(), b';');
+        assert_eq!(parse_delimiter("tab").unwrap(), b'\t');
+        assert_eq!(parse_delimiter("\\t").unwrap(), b'\t');
+        assert_eq!(
+            parse_delimiter("|").unwrap_err().to_string(),
+            "--delimiter \"|\": expected , or ; or tab"
+        );
         assert_eq!(
             parse_columns("gxGyroX").unwrap_err().to_string(),
             "--columns: \"gxGyroX\" is not NAME=HEADER (e.g. gx=GyroX)"

@@ -325,3 +325,113 @@ fn what_convert_writes_is_read_back_by_name() {
     }
     close(&table(&from).1[0], &[0.5, 0.5, -0.5, 0.5], 1e-15);
 }
+
+#[test]
+fn compose_maps_each_input_by_its_option_name() {
+    let d = dir("cols-compose");
+    // Both files name w "s", the left one its z "k".
+    let l = write(
+        &d.join("l.csv"),
+        "s,i,j,k\n0.7071067811865476,0,0,0.7071067811865476\n",
+    );
+    let r = write(
+        &d.join("r.csv"),
+        "qx,qy,qz,s\n0,0,0.7071067811865476,0.7071067811865476\n",
+    );
+    let out = d.join("lr.csv");
+    let args = |cols: &str| {
+        run_cpu(&[
+            "compose",
+            "--left",
+            p(&l),
+            "--right",
+            p(&r),
+            "--out",
+            p(&out),
+            "--columns",
+            cols,
+        ])
+    };
+    ok(&args("qw=s,left.qx=i,left.qy=j,left.qz=k"));
+    // 90° then 90° about z: 180° about z.
+    close(&table(&out).1[0], &[0.0, 0.0, 1.0, 0.0], 1e-15);
+    let e = err(&args("qw=s,left.qx=i,left.qy=j,left.qz=k,right.angle=s"));
+    assert!(e.contains("--columns: unknown key \"right.angle\""), "{e}");
+    assert!(e.contains("(--left; also as left.NAME)"), "{e}");
+}
+
+#[test]
+fn integrate_and_imu_read_sensor_columns_by_name() {
+    let d = dir("cols-sensors");
+    // Rates named x, y, z (an alias), in another order, with a time column it does not need.
+    let g = write(&d.join("g.csv"), "t,Z,Y,X\n0,1.5707963267948966,0,0\n");
+    let out = d.join("q.csv");
+    ok(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--dt",
+        "1",
+        "--out",
+        p(&out),
+    ]));
+    close(&table(&out).1[0], &[0.0, 0.0, H, H], 1e-12);
+    // A log whose names differ in case; separate files with gyroscope names in another order.
+    let log = write(
+        &d.join("log.csv"),
+        "T,GX,GY,GZ,AX,AY,AZ\n0,0,0,0,0,0,9.80665\n0.5,0,0,0,0,0,9.80665\n",
+    );
+    ok(&run_cpu(&[
+        "imu",
+        "--input",
+        p(&log),
+        "--out",
+        p(&d.join("t1.csv")),
+    ]));
+    assert!(
+        (table(&d.join("t1.csv")).1[1][0] - 0.5).abs() < 1e-12,
+        "t read"
+    );
+    let a = write(&d.join("a.csv"), "az,ay,ax\n9.80665,0,0\n9.80665,0,0\n");
+    let q = write(
+        &d.join("o.csv"),
+        &format!(
+            "w,x,y,z\n{}",
+            "0.7071067811865476,0,0,0.7071067811865476\n".repeat(2)
+        ),
+    );
+    let track = d.join("t2.csv");
+    ok(&run_cpu(&[
+        "imu",
+        "--accel",
+        p(&a),
+        "--quats",
+        p(&q),
+        "--orientation",
+        "given",
+        "--dt",
+        "0.5",
+        "--out",
+        p(&track),
+    ]));
+    // The orientation read w first, written x, y, z, w; gravity removed on z.
+    let rows = table(&track).1;
+    close(&rows[0][1..5], &[0.0, 0.0, H, H], 1e-12);
+    close(&rows[0][5..8], &[0.0, 0.0, 0.0], 1e-12);
+    let e = err(&run_cpu(&[
+        "imu",
+        "--accel",
+        p(&a),
+        "--quats",
+        p(&q),
+        "--orientation",
+        "given",
+        "--dt",
+        "0.5",
+        "--out",
+        p(&track),
+        "--columns",
+        "accel.qw=w",
+    ]));
+    assert!(e.contains("--columns: unknown key \"accel.qw\""), "{e}");
+}
