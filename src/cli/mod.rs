@@ -31,7 +31,7 @@ use imu::ImuArgs;
 use integrate::IntegrateArgs;
 use quatflux::QuatOrder;
 use rotate::RotateArgs;
-use values::{List, parse_shape};
+use values::{List, parse_delimiter, parse_shape};
 
 pub use context::Interrupted;
 pub use values::invalid_value;
@@ -74,6 +74,13 @@ pub struct Cli {
     /// (written to a temporary file, renamed when done), as with cp, numpy and pandas.
     #[arg(long, global = true)]
     pub fsync: bool,
+    /// CSV inputs have no header: their columns are read by position (quaternions in the order
+    /// of --scalar-first). Without it a CSV whose first line is numbers is refused.
+    #[arg(long, global = true)]
+    pub no_header: bool,
+    /// CSV field delimiter: , ; or tab [default: whichever of them the first line holds most of].
+    #[arg(long, global = true, value_name = "CHAR", value_parser = parse_delimiter)]
+    pub delimiter: Option<u8>,
 }
 
 /// The policy for invalid rows.
@@ -140,8 +147,9 @@ pub enum Command {
     /// Convert between rotation forms: quat | matrix | rotvec | axis-angle | euler:SEQ.
     #[command(
         after_help = "Example:\n  quatflux convert --from euler:ZYX --to quat --degrees --input angles.csv --out q.csv\n\n\
-        Columns: quat 4 (qx,qy,qz,qw), matrix 9 (row-major m00…m22), rotvec 3, axis-angle 4 (ux,uy,uz,angle),\n\
-        euler:SEQ 3 angles in sequence order (scipy naming: ZYX intrinsic, xyz extrinsic)."
+        CSV columns by name, in any order: quat qx,qy,qz,qw (or x,y,z,w), matrix m00…m22 (row-major), rotvec rx,ry,rz,\n\
+        axis-angle ux,uy,uz,angle, euler:SEQ angle1_Z,angle2_Y,angle3_X for ZYX (in the sequence's case;\n\
+        scipy naming: ZYX intrinsic, xyz extrinsic)."
     )]
     Convert(ConvertArgs),
     /// Time the CPU and GPU engines side by side, with the ceilings measured by the same run.
@@ -178,6 +186,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         chunk_rows: cli.chunk_rows,
         on_invalid: cli.on_invalid,
         fsync: cli.fsync,
+        no_header: cli.no_header,
+        delimiter: cli.delimiter,
         shape: cli.shape.map(|s| s.0),
         engine: OnceCell::new(),
     };

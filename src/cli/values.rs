@@ -97,6 +97,18 @@ pub fn parse_shape(text: &str) -> Result<List<i64>, InvalidValue> {
     Ok(List(dims))
 }
 
+/// Parses `--delimiter`: `,` `;` or tab (`tab` or `\t`).
+pub fn parse_delimiter(text: &str) -> Result<u8, InvalidValue> {
+    match text {
+        "," => Ok(b','),
+        ";" => Ok(b';'),
+        "\t" | "tab" | "\\t" => Ok(b'\t'),
+        _ => Err(InvalidValue(format!(
+            "--delimiter {text:?}: expected , or ; or tab"
+        ))),
+    }
+}
+
 /// Parses `--columns`: NAME=HEADER pairs, empty items ignored (the default is none).
 pub fn parse_columns(text: &str) -> Result<List<(String, String)>, InvalidValue> {
     let mut pairs = Vec::new();
@@ -161,6 +173,13 @@ mod tests {
             ]
         );
         assert!(parse_columns("").unwrap().is_empty());
+        assert_eq!(parse_delimiter(";").unwrap(), b';');
+        assert_eq!(parse_delimiter("tab").unwrap(), b'\t');
+        assert_eq!(parse_delimiter("\\t").unwrap(), b'\t');
+        assert_eq!(
+            parse_delimiter("|").unwrap_err().to_string(),
+            "--delimiter \"|\": expected , or ; or tab"
+        );
         assert_eq!(
             parse_columns("gxGyroX").unwrap_err().to_string(),
             "--columns: \"gxGyroX\" is not NAME=HEADER (e.g. gx=GyroX)"
