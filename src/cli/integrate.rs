@@ -10,6 +10,7 @@ use anyhow::{Result, bail};
 use clap::{Args, ValueEnum};
 
 use super::context::{Context, by_precision};
+use super::imu::units::{self, GyroUnit};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::parse_initial;
 use quatflux::Frame;
@@ -27,9 +28,12 @@ pub enum FrameArg {
 /// The options of `quatflux integrate`.
 #[derive(Args, Debug)]
 pub struct IntegrateArgs {
-    /// Angular rates, gx,gy,gz rows in rad/s.
+    /// Angular rates, gx,gy,gz rows (in --gyro-unit).
     #[arg(long)]
     pub gyro: PathBuf,
+    /// Unit of the rates.
+    #[arg(long, value_enum, default_value_t = GyroUnit::RadPerS)]
+    pub gyro_unit: GyroUnit,
     /// Sample period in seconds.
     #[arg(long)]
     pub dt: f64,
@@ -68,9 +72,24 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         // The orientation carried from chunk to chunk, in the library's stream.
         let initial = m::Quat::from_array(initial.map(|x| x as m::Real));
         let mut stream = imu::GyroStream::new(initial, args.dt as m::Real, frame)?;
-        let (mut rs, mut os) = (Vec::new(), Vec::new());
+        let (mut rs, mut os, mut scaled) = (Vec::new(), Vec::new(), Vec::<m::Vec3>::new());
+        let factor = args.gyro_unit.factor();
+        let mut first = true;
         stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
-            let rates: &[m::Vec3] = rows_of(&bufs[0], &mut rs);
+            let mut rates: &[m::Vec3] = rows_of(&bufs[0], &mut rs);
+            if std::mem::take(&mut first)
+                && let Some(m) = units::median_norm(&bufs[0], 3, [0, 1, 2], factor)
+                && let Some(w) = units::gyro_warning(m, args.gyro_unit, n)
+            {
+                ctx.note(w);
+            }
+            if factor != 1.0 {
+                // Converted once into a reused buffer, in the engine's precision.
+                scaled.clear();
+                scaled.extend_from_slice(rates);
+                units::scale::<_, m::Real>(&mut scaled, factor);
+                rates = &scaled;
+            }
             fill_rows(out, n, &mut os, |res| stream.push(engine, rates, res))
         })?
     });

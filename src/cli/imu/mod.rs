@@ -2,7 +2,9 @@
 //! position and magnetic field, chunk by chunk with the state carried across.
 
 mod inputs;
+mod stamps;
 mod time_step;
+pub mod units;
 
 use std::path::{Path, PathBuf};
 
@@ -17,7 +19,9 @@ use inputs::{ImuLayout, imu_inputs};
 use quatflux::filter::FilterKind;
 use quatflux::imu::{ImuConfig, StreamOrientation};
 use quatflux::io::{self, Element, Source};
+use stamps::IntegerStamps;
 use time_step::TimeStep;
+use units::{AccelUnit, GyroUnit, TimeUnit};
 
 /// Where the IMU orientation comes from.
 #[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,10 +53,10 @@ pub struct ImuArgs {
     /// One CSV log holding all the sensor columns (see below).
     #[arg(long, conflicts_with_all = ["gyro", "accel", "mag"])]
     pub input: Option<PathBuf>,
-    /// Gyroscope CSV, gx,gy,gz rows (rad/s).
+    /// Gyroscope CSV, gx,gy,gz rows (in --gyro-unit).
     #[arg(long)]
     pub gyro: Option<PathBuf>,
-    /// Accelerometer CSV, ax,ay,az rows (m/s², specific force).
+    /// Accelerometer CSV, ax,ay,az rows (specific force, in --accel-unit).
     #[arg(long)]
     pub accel: Option<PathBuf>,
     /// Magnetometer CSV, mx,my,mz rows.
@@ -64,6 +68,15 @@ pub struct ImuArgs {
     /// Sample period, seconds (default: from the log's t column).
     #[arg(long)]
     pub dt: Option<f64>,
+    /// Unit of the gyroscope's rates.
+    #[arg(long, value_enum, default_value_t = GyroUnit::RadPerS)]
+    pub gyro_unit: GyroUnit,
+    /// Unit of the accelerometer (g: 9.80665 m/s², whatever --gravity says).
+    #[arg(long, value_enum, default_value_t = AccelUnit::MPerS2)]
+    pub accel_unit: AccelUnit,
+    /// Unit of the log's t column (integer timestamps are read exactly, the first subtracted).
+    #[arg(long, value_enum, default_value_t = TimeUnit::S)]
+    pub time_unit: TimeUnit,
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
@@ -157,6 +170,16 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     };
     let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
     let mut time_step = TimeStep::new(args.dt);
+    let (gyro_factor, accel_factor) = (args.gyro_unit.factor(), args.accel_unit.factor());
+    let time_factor = args.time_unit.factor();
+    // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
+    let mut stamps = match (&args.input, layout.time) {
+        (Some(path), Some((_, c))) => IntegerStamps::open(path, c)?,
+        _ => None,
+    };
+    let t_offset = stamps
+        .as_ref()
+        .map_or(0.0, |s| s.first_seconds(time_factor));
     let mut rows = 0u64;
     by_precision!(ctx, p, m, imu_p, engine => {
         // The library's stream carries the pipeline (and the filter) across chunks; it is made
@@ -178,21 +201,40 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             }
             times.clear();
             if let Some((i, c)) = layout.time {
-                times.extend(time_rows.chunks_exact(widths[i]).map(|r| r[c]));
+                match &mut stamps {
+                    Some(s) => s.read(n, time_factor, start, &mut times)?,
+                    None => times.extend(time_rows.chunks_exact(widths[i]).map(|r| r[c] * time_factor)),
+                }
                 time_step.observe(&times, inputs[0].source.path(), start)?;
             }
             let Some(dt) = time_step.step() else {
                 bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
             };
             if stream.is_none() {
+                // The units checked once, on the first chunk, after the conversions.
+                units::check_step(dt, args.dt.is_none(), args.time_unit)?;
+                let (i, c) = layout.accel;
+                if let Some(m) = units::median_norm(&bufs[i], widths[i], c, accel_factor)
+                    && let Some(w) = units::accel_warning(m, args.gravity, args.accel_unit, n)
+                {
+                    ctx.note(w);
+                }
+                if let Some((i, c)) = layout.gyro
+                    && let Some(m) = units::median_norm(&bufs[i], widths[i], c, gyro_factor)
+                    && let Some(w) = units::gyro_warning(m, args.gyro_unit, n)
+                {
+                    ctx.note(w);
+                }
                 let cfg = ImuConfig { dt, ..base };
                 stream = Some(imu_p::ImuStream::new(cfg, source).map_err(|e| anyhow::anyhow!("{e}"))?);
             }
             let stream = stream.as_mut().expect("made above");
             if let Some((i, c)) = layout.gyro {
                 gather(&bufs[i], widths[i], c, &mut gyro);
+                units::scale::<_, m::Real>(&mut gyro, gyro_factor);
             }
             gather(&bufs[layout.accel.0], widths[layout.accel.0], layout.accel.1, &mut accel);
+            units::scale::<_, m::Real>(&mut accel, accel_factor);
             if let Some((i, c)) = layout.mag {
                 gather(&bufs[i], widths[i], c, &mut mag);
             }
@@ -211,7 +253,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             out.clear();
             for k in 0..n {
                 let t = match layout.time {
-                    Some(_) => times[k],
+                    Some(_) => t_offset + times[k],
                     None => (start + k as u64) as f64 * dt,
                 };
                 out.push(<m::Real as Element>::from_f64(t));
