@@ -49,8 +49,8 @@ fn the_seeds_themselves_read() {
         .iter()
         .filter(|s| exercise(Format::Npy, s).iter().any(Result::is_ok))
         .count();
-    // All but the int32, Fortran-order and object seeds, and the regression inputs the fuzzer
-    // found, are float arrays in C order.
+    // All but the int32 and object seeds, and the regression inputs the fuzzer found, are float
+    // arrays (in C or Fortran order).
     let regressions = std::fs::read_dir(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/npy_reader"),
     )
@@ -64,7 +64,7 @@ fn the_seeds_themselves_read() {
     })
     .count();
     assert!(regressions >= 1);
-    assert_eq!(read, npy.len() - 3 - regressions);
+    assert_eq!(read, npy.len() - 2 - regressions);
     for s in seeds("csv_reader") {
         assert!(
             exercise(Format::Csv, &s)

@@ -12,12 +12,17 @@ use super::{Dtype, FileError};
 /// not make the reader allocate gigabytes).
 const MAX_NPY_HEADER: usize = 1 << 20;
 
+/// The largest Fortran-order array read (1 GiB): it is held whole in memory to be put in C
+/// order, where a C-order file streams in chunks.
+pub const MAX_FORTRAN_BYTES: u64 = 1 << 30;
+
 /// Reads the header of an NPY file of `len` bytes holding rows as `expect` says, and checks that
-/// the data fills the file exactly: the rows, their dims and their count.
+/// the data fills the file exactly: the rows, their dims and their count. A Fortran-order array
+/// (up to [`MAX_FORTRAN_BYTES`]) is read whole and put in C order here.
 ///
 /// # Errors
 /// A header that is corrupt, unsupported or does not fit `expect`; a file too short or too long
-/// for the shape it states.
+/// for the shape it states; a Fortran-order array over the limit.
 pub(super) fn open(
     path: &Path,
     mut reader: Box<dyn Read + Send>,
@@ -25,7 +30,7 @@ pub(super) fn open(
     expect: &Expect,
 ) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
-    let (dtype, big_endian, shape, start) = read_header(path, &mut reader, len)?;
+    let (dtype, big_endian, fortran, shape, start) = read_header(path, &mut reader, len)?;
     let (rows, dims) = npy_rows(&shape, expect).ok_or_else(|| {
         err(format!(
             "shape {} does not fit {}: expected {}",
@@ -51,16 +56,73 @@ pub(super) fn open(
             len - need
         )));
     }
+    if fortran && shape.len() > 1 {
+        let bytes = len - start;
+        if bytes > MAX_FORTRAN_BYTES {
+            return Err(err(format!(
+                "Fortran order: {bytes} bytes of data, over the {} MiB that quatflux puts in C \
+                 order in memory; save it in C order (numpy.ascontiguousarray(a))",
+                MAX_FORTRAN_BYTES >> 20
+            )));
+        }
+        let c_order = fortran_to_c(&mut reader, &shape, dtype.size())
+            .map_err(|e| FileError::io(path, "cannot read", e))?;
+        let body = BinaryRows::new(
+            Box::new(std::io::Cursor::new(c_order)),
+            dtype,
+            big_endian,
+            start,
+        );
+        return Ok((body, dims, rows));
+    }
     let body = BinaryRows::new(reader, dtype, big_endian, start);
     Ok((body, dims, rows))
 }
 
-/// Reads and checks an NPY header: the dtype, its byte order, the shape and where data begins.
+/// Reads a Fortran-order array of `shape` (values of `size` bytes, the first index fastest)
+/// into C order (the last index fastest), in one buffer: each value read in turn is put at its
+/// C position.
+fn fortran_to_c(reader: &mut dyn Read, shape: &[u64], size: usize) -> std::io::Result<Vec<u8>> {
+    let dims: Vec<usize> = shape.iter().map(|&d| d as usize).collect();
+    let n: usize = dims.iter().product();
+    let mut out = vec![0u8; n * size];
+    // C strides in values: the last axis 1.
+    let mut stride = vec![1usize; dims.len()];
+    for j in (0..dims.len().saturating_sub(1)).rev() {
+        stride[j] = stride[j + 1] * dims[j + 1];
+    }
+    let mut index = vec![0usize; dims.len()];
+    let mut at = 0usize; // the C position of the Fortran index `index`
+    let mut buf = vec![0u8; (1 << 16) / size * size];
+    let mut done = 0;
+    while done < n {
+        let k = (buf.len() / size).min(n - done);
+        reader.read_exact(&mut buf[..k * size])?;
+        for value in buf[..k * size].chunks_exact(size) {
+            out[at * size..(at + 1) * size].copy_from_slice(value);
+            // The next Fortran index: the first axis fastest, carried into the next.
+            for j in 0..dims.len() {
+                index[j] += 1;
+                at += stride[j];
+                if index[j] < dims[j] {
+                    break;
+                }
+                at -= stride[j] * dims[j];
+                index[j] = 0;
+            }
+        }
+        done += k;
+    }
+    Ok(out)
+}
+
+/// Reads and checks an NPY header: the dtype, its byte order, whether it is in Fortran order,
+/// the shape and where data begins.
 fn read_header(
     path: &Path,
     reader: &mut Box<dyn Read + Send>,
     len: u64,
-) -> Result<(Dtype, bool, Vec<u64>, u64), FileError> {
+) -> Result<(Dtype, bool, bool, Vec<u64>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
     if len == 0 {
         return Err(err("empty: not an NPY file (0 bytes)".into()));
@@ -117,11 +179,7 @@ fn read_header(
                 .into(),
         ));
     }
-    if header.order() == npyz::Order::Fortran {
-        return Err(err(
-            "unsupported: Fortran order; save in C order (numpy.ascontiguousarray)".into(),
-        ));
-    }
+    let fortran = header.order() == npyz::Order::Fortran;
     let descr = header.dtype().descr();
     let (dtype, big_endian) = match descr.as_str() {
         "'<f4'" | "<f4" => (Dtype::F32, false),
@@ -134,7 +192,7 @@ fn read_header(
             )));
         }
     };
-    Ok((dtype, big_endian, header.shape().to_vec(), start))
+    Ok((dtype, big_endian, fortran, header.shape().to_vec(), start))
 }
 
 /// Fills `buf` from `reader` as far as the data goes; returns the bytes read (short only at the

@@ -282,12 +282,6 @@ const BAD_NPY: &[(&str, Made, &str, &str)] = &[
         "out.csv",
         "pickled object array",
     ),
-    (
-        "vectors_fortran.npy",
-        Made::Fixture,
-        "out.csv",
-        "Fortran order",
-    ),
     // A shape that does not fit: quaternions given where vectors are read.
     (
         "quats_f64.npy",
@@ -350,4 +344,151 @@ fn bad_npy_files_are_named_and_refused() {
         assert!(!out.exists(), "{name}: an output was written");
     }
     only(&d, &made);
+}
+
+/// Writes an NPY file by hand in either order: the data given as NumPy lays it out.
+fn write_npy_order(path: &Path, descr: &str, fortran: bool, shape: &str, data: &[u8]) {
+    let order = if fortran { "True" } else { "False" };
+    let mut dict = format!("{{'descr': '{descr}', 'fortran_order': {order}, 'shape': {shape}, }}");
+    while (10 + dict.len() + 1) % 64 != 0 {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+    bytes.extend((dict.len() as u16).to_le_bytes());
+    bytes.extend(dict.as_bytes());
+    bytes.extend(data);
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// `values` (C order, of `dims`) laid out in Fortran order: the first index fastest.
+fn to_fortran(values: &[f64], dims: &[usize]) -> Vec<f64> {
+    let n = values.len();
+    let mut out = vec![0.0; n];
+    for (c, &v) in values.iter().enumerate() {
+        // The index of C position c, then its Fortran position.
+        let (mut rest, mut index) = (c, vec![0; dims.len()]);
+        for j in (0..dims.len()).rev() {
+            index[j] = rest % dims[j];
+            rest /= dims[j];
+        }
+        let (mut f, mut stride) = (0, 1);
+        for j in 0..dims.len() {
+            f += index[j] * stride;
+            stride *= dims[j];
+        }
+        out[f] = v;
+    }
+    out
+}
+
+#[test]
+fn fortran_order_npy_reads_as_its_c_order_twin() {
+    let d = dir("fortran");
+    // NumPy's own: np.asfortranarray(v) gives what v gives.
+    let q = fixture("quats_f64.npy");
+    let rotate = |vectors: &Path, out: &Path| {
+        ok(&run_cpu(&[
+            "rotate",
+            "--quats",
+            p(&q),
+            "--vectors",
+            p(vectors),
+            "--out",
+            p(out),
+        ]));
+        csv(out)
+    };
+    let want = rotate(&fixture("vectors_f64.npy"), &d.join("c.csv"));
+    let got = rotate(&fixture("vectors_fortran.npy"), &d.join("f.csv"));
+    assert_eq!(want, got);
+    // By hand, (N, 3, 3) matrices (three dims), f32 and big-endian f64: each as its C twin.
+    // Rotation matrices Rz(a)·Rx(b), row-major.
+    let m: Vec<f64> = (0..4)
+        .flat_map(|k| {
+            let (a, b) = (0.3 + 0.7 * k as f64, 1.1 - 0.4 * k as f64);
+            let (ca, sa, cb, sb) = (a.cos(), a.sin(), b.cos(), b.sin());
+            [ca, -sa * cb, sa * sb, sa, ca * cb, -ca * sb, 0.0, sb, cb]
+        })
+        .collect();
+    let dims = [4, 3, 3];
+    let fm = to_fortran(&m, &dims);
+    assert_ne!(m, fm);
+    let cases: [(&str, Vec<u8>, Vec<u8>); 3] = [
+        ("<f8", f64_bytes(&m), f64_bytes(&fm)),
+        (
+            "<f4",
+            m.iter().flat_map(|&x| (x as f32).to_le_bytes()).collect(),
+            fm.iter().flat_map(|&x| (x as f32).to_le_bytes()).collect(),
+        ),
+        (
+            ">f8",
+            m.iter().flat_map(|x| x.to_be_bytes()).collect(),
+            fm.iter().flat_map(|x| x.to_be_bytes()).collect(),
+        ),
+    ];
+    for (k, (descr, c, f)) in cases.into_iter().enumerate() {
+        let (cp, fp) = (d.join(format!("c{k}.npy")), d.join(format!("f{k}.npy")));
+        write_npy_order(&cp, descr, false, "(4, 3, 3)", &c);
+        write_npy_order(&fp, descr, true, "(4, 3, 3)", &f);
+        let mut outs = Vec::new();
+        for (name, path) in [("c", &cp), ("f", &fp)] {
+            let out = d.join(format!("{name}{k}.csv"));
+            ok(&run_cpu(&[
+                "convert",
+                "--from",
+                "matrix",
+                "--to",
+                "quat",
+                "--input",
+                p(path),
+                "--out",
+                p(&out),
+            ]));
+            outs.push(std::fs::read_to_string(&out).unwrap());
+        }
+        assert_eq!(outs[0], outs[1], "{descr}");
+    }
+    // A bad row is numbered as in C order (row 2 of the vectors, whatever the layout).
+    let mut v: Vec<f64> = (0..12).map(|k| k as f64).collect();
+    v[2 * 3 + 1] = f64::NAN;
+    let path = d.join("nan.npy");
+    write_npy_order(
+        &path,
+        "<f8",
+        true,
+        "(4, 3)",
+        &f64_bytes(&to_fortran(&v, &[4, 3])),
+    );
+    let e = err(&run_cpu(&[
+        "rotate",
+        "--quats",
+        p(&fixture("quat_single_f64.npy")),
+        "--vectors",
+        p(&path),
+        "--out",
+        p(&d.join("n.csv")),
+    ]));
+    assert!(e.contains("nan.npy: row 2: vectors is not finite"), "{e}");
+    // Over the 1 GiB held in memory: refused before reading, naming the fix (a sparse file).
+    let big = d.join("big.npy");
+    write_npy_order(&big, "<f8", true, "(44739243, 3)", &[]);
+    let f = std::fs::OpenOptions::new().write(true).open(&big).unwrap();
+    f.set_len(f.metadata().unwrap().len() + 44739243 * 3 * 8)
+        .unwrap();
+    drop(f);
+    let e = err(&run_cpu(&[
+        "rotate",
+        "--quats",
+        p(&fixture("quat_single_f64.npy")),
+        "--vectors",
+        p(&big),
+        "--out",
+        p(&d.join("b.csv")),
+    ]));
+    assert!(
+        e.contains("Fortran order") && e.contains("numpy.ascontiguousarray"),
+        "{e}"
+    );
+    std::fs::remove_file(&big).unwrap();
 }
