@@ -3,8 +3,9 @@
 //!
 //! Formats, chosen by extension:
 //! - `.csv`: a header row, then one row of numbers per record (fields may be quoted);
-//! - `.npy`: NumPy's format, float32 or float64, C order (the header is parsed by `npyz`, checked,
-//!   and pickled object arrays are refused);
+//! - `.npy`: NumPy's format, float32 or float64, C or Fortran order (the header is parsed by
+//!   `npyz`, checked, and pickled object arrays are refused);
+//! - `.npz`: an array of a NumPy archive, `file.npz:name` (or the only one), read as `.npy`;
 //! - `.f32` / `.f64`: raw little-endian floats, no header: the shape comes from what the command
 //!   reads (3 values per vector, …) or from an explicit shape (`-1,K,4`).
 //!
@@ -13,8 +14,8 @@
 //!
 //! Every error is a [`FileError`] naming the file and, where it applies, the row and the column.
 //!
-//! Layout: `shape` (what a command expects, and how a file's shape fits it), `csv`, `npy`, `raw`
-//! (one file per format), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
+//! Layout: `shape` (what a command expects, and how a file's shape fits it), `csv`, `npy`, `npz`,
+//! `raw` (one file per format), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
 //! `fuzz` (the readers on arbitrary bytes).
 
 use std::path::{Path, PathBuf};
@@ -23,6 +24,7 @@ mod csv;
 mod element;
 mod fuzz;
 mod npy;
+mod npz;
 mod raw;
 mod shape;
 mod sink;
@@ -69,11 +71,15 @@ pub enum Format {
 }
 
 impl Format {
-    /// The format of `path`, by its extension.
+    /// The format of `path`, by its extension (an array of an archive, `file.npz:name` or
+    /// `file.npz`, is NPY).
     ///
     /// # Errors
-    /// An extension that is none of `.csv`, `.npy`, `.f32`, `.f64`.
+    /// An extension that is none of `.csv`, `.npy`, `.npz`, `.f32`, `.f64`.
     pub fn of(path: &Path) -> Result<Format, FileError> {
+        if npz::split(path).is_some() {
+            return Ok(Format::Npy);
+        }
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
@@ -85,8 +91,8 @@ impl Format {
             Some("f64") => Ok(Format::Raw(Dtype::F64)),
             _ => Err(FileError::new(
                 path,
-                "unknown format: the file name must end in .csv, .npy, .f32 (raw little-endian \
-                 float32) or .f64",
+                "unknown format: the file name must end in .csv, .npy, .npz (or .npz:ARRAY), .f32 \
+                 (raw little-endian float32) or .f64",
             )),
         }
     }

@@ -31,6 +31,7 @@ pub fn check_output(out: &Path, inputs: &[&Path]) -> Result<(), FileError> {
             format!("the output folder {} does not exist", dir.display()),
         ));
     }
+    super::npz::refuse_output(out)?;
     Format::of(out)?;
     Ok(())
 }
@@ -82,6 +83,7 @@ impl Sink {
         dims: &[usize],
         dtype: Dtype,
     ) -> Result<Sink, FileError> {
+        super::npz::refuse_output(path)?;
         let format = Format::of(path)?;
         let dir = folder(path);
         let name = path

@@ -36,6 +36,11 @@ impl Source {
     /// # Errors
     /// A missing or unreadable file, an unknown extension, a header or shape that does not fit.
     pub fn open(path: &Path, expect: &Expect, shape: Option<&[i64]>) -> Result<Source, FileError> {
+        // An array of an .npz archive (`file.npz:name`) streams out of the archive as NPY.
+        if let Some((archive, name)) = super::npz::split(path) {
+            let (reader, len) = super::npz::open_member(path, &archive, name.as_deref())?;
+            return Source::from_reader(path, reader, len, Format::Npy, expect, shape);
+        }
         let format = Format::of(path)?;
         let file = File::open(path).map_err(|e| FileError::io(path, "cannot open", e))?;
         let len = file

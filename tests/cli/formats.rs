@@ -492,3 +492,81 @@ fn fortran_order_npy_reads_as_its_c_order_twin() {
     );
     std::fs::remove_file(&big).unwrap();
 }
+
+#[test]
+fn npz_archives_give_their_named_or_only_array() {
+    let d = dir("npz");
+    let rotate = |quats: &Path, vectors: &Path, out: &str| {
+        let out = d.join(out);
+        let o = run_cpu(&[
+            "rotate",
+            "--quats",
+            p(quats),
+            "--vectors",
+            p(vectors),
+            "--out",
+            p(&out),
+        ]);
+        (o, out)
+    };
+    let (o, want) = rotate(
+        &fixture("quats_f64.npy"),
+        &fixture("vectors_f64.npy"),
+        "want.csv",
+    );
+    ok(&o);
+    let want = std::fs::read_to_string(want).unwrap();
+    // np.savez (stored) and np.savez_compressed (deflated), by name; the only array by itself.
+    for (k, (quats, vectors)) in [
+        ("arrays.npz:quats", "arrays.npz:vectors"),
+        (
+            "arrays_compressed.npz:quats",
+            "arrays_compressed.npz:vectors",
+        ),
+        ("arrays.npz:quats", "only_compressed.npz"),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let (o, out) = rotate(&fixture(quats), &fixture(vectors), &format!("{k}.csv"));
+        ok(&o);
+        assert_eq!(
+            std::fs::read_to_string(out).unwrap(),
+            want,
+            "{quats} {vectors}"
+        );
+    }
+    // Refused, naming the arrays: several and no name, a missing name.
+    let q = fixture("quats_f64.npy");
+    for (vectors, msg) in [
+        (
+            "arrays.npz",
+            "arrays.npz: the archive holds 2 arrays (vectors, quats): name one",
+        ),
+        (
+            "arrays.npz:v",
+            "arrays.npz:v: no array \"v\" in the archive (its arrays: vectors, quats)",
+        ),
+        (
+            "nan.npz:vectors",
+            "nan.npz:vectors: row 1: vectors is not finite",
+        ),
+    ] {
+        let (o, out) = rotate(&q, &fixture(vectors), "x.csv");
+        let e = err(&o);
+        assert!(e.contains(msg), "{vectors}: {e}");
+        assert!(!out.exists());
+    }
+    // A corrupt member (a data byte changed in a stored archive) fails its CRC.
+    let mut bytes = std::fs::read(fixture("arrays.npz")).unwrap();
+    let at = bytes.windows(6).position(|w| w == b"\x93NUMPY").unwrap() + 200;
+    bytes[at] ^= 0x40;
+    let bad = d.join("bad.npz");
+    std::fs::write(&bad, bytes).unwrap();
+    let bad_vectors = format!("{}:vectors", p(&bad));
+    let e = err(&rotate(&q, Path::new(&bad_vectors), "y.csv").0);
+    assert!(e.contains("CRC-32 does not match"), "{e}");
+    // An archive is not written.
+    let e = err(&rotate(&q, &fixture("vectors_f64.npy"), "z.npz").0);
+    assert!(e.contains("an .npz archive is read, not written"), "{e}");
+}
