@@ -31,12 +31,12 @@ mod sink;
 mod source;
 
 pub use element::Element;
-pub use npy::MAX_FORTRAN_BYTES;
 #[doc(hidden)]
 pub use fuzz::read_all_for_fuzzing;
 /// The fuzz entry point's former name, kept for the fuzz targets' stable twin in the tests.
 #[doc(hidden)]
 pub use fuzz::read_all_for_fuzzing as exercise;
+pub use npy::MAX_FORTRAN_BYTES;
 pub use shape::Expect;
 pub use sink::{Sink, check_output};
 pub use source::{Place, Source};
