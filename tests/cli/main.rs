@@ -11,8 +11,10 @@ mod formats;
 mod help;
 mod imu;
 mod integrate;
+mod numpy;
 mod rotate;
 mod streaming;
+mod units;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
