@@ -130,6 +130,36 @@ fn integer_timestamps_lose_nothing() {
     // A constant 1 rad/s about z for 50 ms: the angle is 1 rad/s · 50 · 1 ms, exactly.
     let q = &rows[49][1..5];
     close(q, &[0.0, 0.0, (0.025f64).sin(), (0.025f64).cos()], 1e-12);
+    // Epoch microseconds (1.4e15, below 2^53: exact as f64, but not once scaled to seconds):
+    // the first is subtracted before scaling, so the step is 1 ms to the last bits.
+    let mut us = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..50i64 {
+        us += &format!("{},0,0,1,0,0,9.80665\n", 1_400_000_000_000_123 + k * 1000);
+    }
+    let us = write(&d.join("us.csv"), &us);
+    let o = run_cpu(&[
+        "imu",
+        "--input",
+        p(&us),
+        "--out",
+        p(&d.join("us-out.csv")),
+        "--time-unit",
+        "us",
+        "--precision",
+        "f64",
+    ]);
+    ok(&o);
+    let note = String::from_utf8_lossy(&o.stderr);
+    let dt: f64 = note
+        .split("dt ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((dt - 1e-3).abs() < 1e-15, "{note}");
     // A later field that is not an integer is refused at its line.
     let bad = write(
         &d.join("bad.csv"),

@@ -177,7 +177,8 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         (Some(path), Some((_, c))) => IntegerStamps::open(path, c)?,
         _ => None,
     };
-    let t_offset = stamps
+    let mut time_base = 0.0;
+    let mut t_offset = stamps
         .as_ref()
         .map_or(0.0, |s| s.first_seconds(time_factor));
     let mut rows = 0u64;
@@ -203,7 +204,20 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             if let Some((i, c)) = layout.time {
                 match &mut stamps {
                     Some(s) => s.read(n, time_factor, start, &mut times)?,
-                    None => times.extend(time_rows.chunks_exact(widths[i]).map(|r| r[c] * time_factor)),
+                    None => {
+                        // Integer timestamps (exact in f64 here) lose nothing scaled after the
+                        // first is subtracted; other times are scaled as they are.
+                        let t0 = time_rows[c];
+                        if start == 0 && t0.fract() == 0.0 && time_factor != 1.0 {
+                            t_offset = t0 * time_factor;
+                            time_base = t0;
+                        }
+                        times.extend(
+                            time_rows
+                                .chunks_exact(widths[i])
+                                .map(|r| (r[c] - time_base) * time_factor),
+                        );
+                    }
                 }
                 time_step.observe(&times, inputs[0].source.path(), start)?;
             }
