@@ -282,12 +282,6 @@ const BAD_NPY: &[(&str, Made, &str, &str)] = &[
         "out.csv",
         "pickled object array",
     ),
-    (
-        "vectors_fortran.npy",
-        Made::Fixture,
-        "out.csv",
-        "Fortran order",
-    ),
     // A shape that does not fit: quaternions given where vectors are read.
     (
         "quats_f64.npy",

@@ -41,6 +41,29 @@ const BAD_LOGS: &[Refused] = &[
         args: &["imu", "--input", "{d}/nan.csv", "--out", "{d}/out.csv"],
         want: &["nan.csv: line 3 (data row 2): accel is not finite"],
     },
+    Refused {
+        name: "a t column in milliseconds",
+        files: &[(
+            "ms.csv",
+            "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n20,0,0,0,0,0,9.8\n40,0,0,0,0,0,9.8\n",
+        )],
+        args: &["imu", "--input", "{d}/ms.csv", "--out", "{d}/out.csv"],
+        want: &["time step is 20 s", "is that t in ms? give --time-unit ms"],
+    },
+    Refused {
+        name: "a --dt that is not in seconds",
+        files: &[("g.csv", "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n")],
+        args: &[
+            "imu",
+            "--input",
+            "{d}/g.csv",
+            "--dt",
+            "20",
+            "--out",
+            "{d}/out.csv",
+        ],
+        want: &["--dt 20 s is outside [1 µs, 10 s]: --dt is in seconds"],
+    },
 ];
 
 #[test]
