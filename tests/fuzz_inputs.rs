@@ -3,7 +3,7 @@
 //! never panic; the unmutated seeds must read.
 
 use proptest::prelude::*;
-use quatflux::io::{Dtype, Format, exercise};
+use quatflux::io::{Dtype, Format, read_all_for_fuzzing};
 
 fn seeds(target: &str) -> Vec<Vec<u8>> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -47,7 +47,11 @@ fn the_seeds_themselves_read() {
     let npy = seeds("npy_reader");
     let read = npy
         .iter()
-        .filter(|s| exercise(Format::Npy, s).iter().any(Result::is_ok))
+        .filter(|s| {
+            read_all_for_fuzzing(Format::Npy, s)
+                .iter()
+                .any(Result::is_ok)
+        })
         .count();
     // All but the int32 and object seeds, and the regression inputs the fuzzer found, are float
     // arrays (in C or Fortran order).
@@ -67,14 +71,17 @@ fn the_seeds_themselves_read() {
     assert_eq!(read, npy.len() - 2 - regressions);
     for s in seeds("csv_reader") {
         assert!(
-            exercise(Format::Csv, &s)
+            read_all_for_fuzzing(Format::Csv, &s)
                 .last()
                 .is_some_and(|r| r.is_ok() || s.starts_with(b"a,b"))
         );
     }
     let raw = seeds("raw_reader");
-    assert!(exercise(Format::Raw(Dtype::F32), &raw[0])[0].is_err()); // 32 bytes: not rows of 3
-    assert_eq!(exercise(Format::Raw(Dtype::F32), &raw[0])[1], Ok(2));
+    assert!(read_all_for_fuzzing(Format::Raw(Dtype::F32), &raw[0])[0].is_err()); // 32 bytes: not rows of 3
+    assert_eq!(
+        read_all_for_fuzzing(Format::Raw(Dtype::F32), &raw[0])[1],
+        Ok(2)
+    );
 }
 
 proptest! {
@@ -82,7 +89,7 @@ proptest! {
 
     #[test]
     fn mutated_npy_never_panics(data in mutated(seeds("npy_reader"))) {
-        for r in exercise(Format::Npy, &data) {
+        for r in read_all_for_fuzzing(Format::Npy, &data) {
             if let Err(e) = r {
                 prop_assert!(e.to_string().starts_with("fuzz-input: "), "{e}");
             }
@@ -91,7 +98,7 @@ proptest! {
 
     #[test]
     fn mutated_csv_never_panics(data in mutated(seeds("csv_reader"))) {
-        for r in exercise(Format::Csv, &data) {
+        for r in read_all_for_fuzzing(Format::Csv, &data) {
             if let Err(e) = r {
                 prop_assert!(e.to_string().starts_with("fuzz-input: "), "{e}");
             }
@@ -100,7 +107,7 @@ proptest! {
 
     #[test]
     fn arbitrary_raw_bytes_never_panic(data in prop::collection::vec(any::<u8>(), 0..200)) {
-        let results = exercise(Format::Raw(Dtype::F32), &data);
+        let results = read_all_for_fuzzing(Format::Raw(Dtype::F32), &data);
         // Rows of 3 floats (12 bytes) read exactly when the size is a multiple of 12.
         prop_assert_eq!(results[0].is_ok(), data.len() % 12 == 0);
     }

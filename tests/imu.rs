@@ -96,7 +96,7 @@ fn an_analytic_motion_is_recovered_by_both_paths() {
 
 #[test]
 fn integrating_in_the_sensor_frame_would_be_a_small_catastrophe() {
-    // Integrating sensor-frame accelerations is "a small catastrophe": the same accelerometer
+    // Integrating sensor-frame accelerations is a small catastrophe: the same accelerometer
     // integrated without the earth-frame rotation ends metres away.
     let m = Motion {
         q0: DQuat::IDENTITY,

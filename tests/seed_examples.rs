@@ -29,7 +29,7 @@ fn example_1_plane_rotation_by_60_degrees_by_matrix_and_by_complex_number() {
         "complex: {}",
         out[0]
     );
-    // 2·e^{jπ/3} · e^{jπ/3} = 2·e^{j2π/3}: the complex product of the notes' eq. 10.
+    // 2·e^{jπ/3} · e^{jπ/3} = 2·e^{j2π/3}: the complex product of two rotations.
     let mut twice = [DVec2::ZERO];
     c64::rotate_2d_complex(FRAC_PI_3, &[DVec2::from_angle(FRAC_PI_3) * 2.0], &mut twice).unwrap();
     let want = DVec2::new(-1.0, SQRT3); // 2·(cos 120°, sin 120°)
@@ -102,7 +102,7 @@ fn example_4_intrinsic_zyx_by_matrices_and_by_quaternions() {
     let angles = [DVec3::new(-FRAC_PI_3, FRAC_PI_2, FRAC_PI_6)];
     let mut q = [DQuat::IDENTITY];
     c64::euler_to_quat(&angles, zyx, AngleUnit::Radians, &mut q).unwrap();
-    // The combined quaternion 1/2 + i/2 + j/2 − k/2 (the notes' eq. 29, its sign typos corrected).
+    // The combined quaternion 1/2 + i/2 + j/2 − k/2 (120° about (1, 1, −1)/√3).
     assert_quat_close(q[0], DQuat::from_xyzw(0.5, 0.5, -0.5, 0.5), 1e-15, "eq. 29");
     // Eq. 28: the matrices Rz·Ry·Rx written out by hand (row-major here, transposed into glam).
     let rz = glam::DMat3::from_cols_array(&[

@@ -6,7 +6,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, bail};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 
 use super::context::check_columns;
@@ -57,9 +57,7 @@ pub struct IntegrateArgs {
 pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
     io::check_output(&args.out, &[&args.gyro])?;
     ctx.require_on_invalid_error("integrate")?;
-    if !(args.dt.is_finite() && args.dt > 0.0) {
-        bail!("invalid dt: {} is not a finite number above 0", args.dt);
-    }
+    quatflux::imu::check_time_step(args.dt)?;
     let initial = ctx.order.to_xyzw(args.initial);
     let expect = Expect::vectors("angular rates", "g");
     check_columns(&args.columns, &[("gyro", &expect)])?;

@@ -1,6 +1,6 @@
 //! IMU reprocessing: every sample brought from the sensor frame B_R into the earth frame B
-//! (`v_B = r ⊗ v_BR ⊗ r*`, r the sensor's orientation) before the acceleration is integrated twice — integrating in
-//! the sensor frame is "a small catastrophe".
+//! (`v_B = r ⊗ v_BR ⊗ r*`, r the sensor's orientation) before the acceleration is integrated
+//! twice: integrated in the sensor frame, the same accelerometer ends metres away.
 //!
 //! For sample k: the orientation q_k (given, or integrated from the gyro: `q_k = q_{k−1} ⊗ dq_k`),
 //! the earth-frame linear acceleration `a_k = q_k ⊗ f_k ⊗ q_k* − g` (f_k the accelerometer's
@@ -16,7 +16,7 @@
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
-use crate::error::{Error, Result, check_positive};
+use crate::error::{Error, Result, check_finite, check_positive};
 
 pub mod f32;
 pub mod f64;
@@ -153,14 +153,36 @@ impl<Q, V> ImuRows<'_, Q, V> {
     }
 }
 
+impl ImuConfig {
+    /// Checks the settings as every pipeline and stream does: a finite, positive dt; finite
+    /// gravity, v0 and p0 (a front-end calls it before reading any data).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the setting.
+    pub fn validate(&self) -> Result<()> {
+        check_config(self)
+    }
+}
+
+/// Checks a sample period as every pipeline, stream and filter does: finite and above 0.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming `dt`.
+pub fn check_time_step(dt: f64) -> Result<()> {
+    check_positive("dt", dt)
+}
+
 /// Checks the settings every pipeline shares: a finite, positive dt; finite gravity, v0, p0.
 pub(crate) fn check_config(cfg: &ImuConfig) -> Result<()> {
     check_positive("dt", cfg.dt)?;
-    if !cfg.gravity.is_finite() || !cfg.v0.is_finite() || !cfg.p0.is_finite() {
-        return Err(Error::InvalidParameter {
-            name: "gravity, v0 or p0",
-            reason: "must be finite".into(),
-        });
+    check_finite("gravity", cfg.gravity)?;
+    for (name, v) in [("v0", cfg.v0), ("p0", cfg.p0)] {
+        if !v.is_finite() {
+            return Err(Error::InvalidParameter {
+                name,
+                reason: format!("{v} is not a finite vector"),
+            });
+        }
     }
     Ok(())
 }

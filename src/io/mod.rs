@@ -33,9 +33,6 @@ mod source;
 pub use element::Element;
 #[doc(hidden)]
 pub use fuzz::read_all_for_fuzzing;
-/// The fuzz entry point's former name, kept for the fuzz targets' stable twin in the tests.
-#[doc(hidden)]
-pub use fuzz::read_all_for_fuzzing as exercise;
 pub use npy::MAX_FORTRAN_BYTES;
 pub use shape::Expect;
 pub use sink::{Sink, check_output};

@@ -121,10 +121,8 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         .collect();
     io::check_output(&args.out, &paths)?;
     ctx.require_on_invalid_error("imu")?;
-    if let Some(dt) = args.dt
-        && !(dt.is_finite() && dt > 0.0)
-    {
-        bail!("invalid dt: {dt} is not a finite number above 0");
+    if let Some(dt) = args.dt {
+        quatflux::imu::check_time_step(dt)?;
     }
     let (mut inputs, layout) = imu_inputs(ctx, &args)?;
     let frame = match args.frame {
@@ -141,9 +139,9 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         gravity: args.gravity,
         frame,
     };
-    if !(args.gravity.is_finite()) {
-        bail!("--gravity {}: not a finite number", args.gravity);
-    }
+    // The library's checks of the settings, before any data is read (the time step of a `t`
+    // column is checked again once it is known).
+    base.validate()?;
     check_lengths(&inputs)?;
     let sources: Vec<&Source> = inputs.iter().map(|i| &i.source).collect();
     let p = ctx.precision(&sources)?;
