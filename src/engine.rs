@@ -151,7 +151,10 @@ impl std::fmt::Debug for Engine {
 
 /// Emits the f32 facade's methods: the GPU's when there is one, else the CPU engine's.
 macro_rules! emit_f32 {
-    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty $(=> $($gpu:tt)*)?) => {
+    ($({ $($entry:tt)* })*) => {
+        $(emit_f32! { @one $($entry)* })*
+    };
+    (@one $(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty $(=> $($gpu:tt)*)?) => {
         impl F32<'_> {
             $(#[$doc])*
             ///
@@ -169,7 +172,10 @@ macro_rules! emit_f32 {
 
 /// Emits the f64 facade's methods: the CPU engine's.
 macro_rules! emit_f64 {
-    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty $(=> $($gpu:tt)*)?) => {
+    ($({ $($entry:tt)* })*) => {
+        $(emit_f64! { @one $($entry)* })*
+    };
+    (@one $(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty $(=> $($gpu:tt)*)?) => {
         impl F64 {
             $(#[$doc])*
             ///
@@ -186,14 +192,14 @@ mod f32_facade {
     use super::*;
     use glam::{Mat3, Quat, Vec3, Vec4};
     type Real = f32;
-    crate::ops::elementwise_ops!(emit_f32);
+    crate::elementwise_ops!(emit_f32);
 }
 
 mod f64_facade {
     use super::*;
     use glam::{DMat3 as Mat3, DQuat as Quat, DVec3 as Vec3, DVec4 as Vec4};
     type Real = f64;
-    crate::ops::elementwise_ops!(emit_f64);
+    crate::elementwise_ops!(emit_f64);
 }
 
 impl F32<'_> {

@@ -67,105 +67,108 @@ kernels! {
     ];
 }
 
-/// The elementwise operations of the engines, for `$emit` (a macro called once per operation).
+/// The elementwise operations of the engines, handed to `$emit` all at once, each in braces.
+/// Exported (hidden) so that the command's bench generates its entries from the same list.
 ///
 /// Each entry: doc, `fn name(inputs; outputs) -> returned value`, written with the precision's
 /// type names (`Quat`, `Vec3`, `Vec4`, `Mat3`, `Real`); then, for an operation that is one
 /// kernel over one or two inputs, `=> Kernel(input, [input]), parameters[, checking check]`.
+#[macro_export]
+#[doc(hidden)]
 macro_rules! elementwise_ops {
     ($emit:ident) => {
         $emit! {
+        {
             /// Rotates each vector by its own quaternion: `out[i] = q[i] ⊗ v[i] ⊗ q[i]*`.
             fn rotate_each(quats: &[Quat], vectors: &[Vec3]; out: &mut [Vec3]) -> ()
                 => RotateEach(quats, vectors), Params::rotate_each(false)
         }
-        $emit! {
+        {
             /// Rotates each vector by the inverse of its quaternion: `out[i] = q[i]* ⊗ v[i] ⊗ q[i]`.
             fn rotate_each_inverse(quats: &[Quat], vectors: &[Vec3]; out: &mut [Vec3]) -> ()
                 => RotateEach(quats, vectors), Params::rotate_each(true)
         }
-        $emit! {
+        {
             /// Rotates every vector by one quaternion (turned once into a matrix).
             fn rotate_all(quat: Quat, vectors: &[Vec3]; out: &mut [Vec3]) -> ()
         }
-        $emit! {
+        {
             /// Rotates every vector by the inverse of one quaternion.
             fn rotate_all_inverse(quat: Quat, vectors: &[Vec3]; out: &mut [Vec3]) -> ()
         }
-        $emit! {
+        {
             /// Change of basis B → B_R (`v_BR = r* ⊗ v_B ⊗ r`): `orientation[i]` is r_BR→B.
             fn to_rotated_basis(orientation: &[Quat], v_fixed: &[Vec3]; out: &mut [Vec3]) -> ()
         }
-        $emit! {
+        {
             /// Change of basis B_R → B (`v_B = r ⊗ v_BR ⊗ r*`): `orientation[i]` is r_BR→B.
             fn to_fixed_basis(orientation: &[Quat], v_rotated: &[Vec3]; out: &mut [Vec3]) -> ()
         }
-        $emit! {
+        {
             /// The raw Hamilton product of each pair: `out[i] = left[i] ⊗ right[i]` (`right[i]`
             /// applied first).
             fn compose_each(left: &[Quat], right: &[Quat]; out: &mut [Quat]) -> ()
                 => ComposeEach(left, right), Params::default()
         }
-        $emit! {
+        {
             /// Chains each row of `k` quaternions, the first applied first.
             fn chain(quats: &[Quat], k: usize; out: &mut [Quat]) -> ()
         }
-        $emit! {
+        {
             /// Turns angular rates (rad/s) into increments: the rotation of |ω|·dt about ω.
             fn gyro_to_delta(gyro: &[Vec3], dt: Real; out: &mut [Quat]) -> ()
                 => GyroToDelta(gyro), Params::gyro_to_delta(dt), checking check_positive("dt", dt)
         }
-        $emit! {
+        {
             /// Normalizes each quaternion; returns the largest |‖q‖ − 1| corrected.
             fn normalize(quats: &[Quat]; out: &mut [Quat]) -> Real
         }
-        $emit! {
+        {
             /// Converts quaternions to rotation matrices (glam's column-major `Mat3`).
             fn quat_to_matrix(quats: &[Quat]; out: &mut [Mat3]) -> ()
                 => QuatToMatrix(quats), Params::default()
         }
-        $emit! {
+        {
             /// Converts matrices to quaternions (projecting non-orthogonal ones onto the nearest
             /// rotation); returns how many were projected.
             fn matrix_to_quat(matrices: &[Mat3]; out: &mut [Quat]) -> usize
         }
-        $emit! {
+        {
             /// Converts quaternions to rotation vectors (angle in [0, π]).
             fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit; out: &mut [Vec3]) -> ()
                 => QuatToRotvec(quats), Params::angle_factor(from_radians_factor(unit))
         }
-        $emit! {
+        {
             /// Converts rotation vectors to unit quaternions, exact for tiny angles.
             fn rotvec_to_quat(rotvecs: &[Vec3], unit: AngleUnit; out: &mut [Quat]) -> ()
                 => RotvecToQuat(rotvecs), Params::angle_factor(to_radians_factor(unit))
         }
-        $emit! {
+        {
             /// Converts quaternions to axis–angle rows `(ux, uy, uz, angle)`.
             fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit; out: &mut [Vec4]) -> ()
                 => QuatToAxisAngle(quats), Params::angle_factor(from_radians_factor(unit))
         }
-        $emit! {
+        {
             /// Converts axis–angle rows `(ux, uy, uz, angle)` to unit quaternions.
             fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit; out: &mut [Quat]) -> ()
                 => AxisAngleToQuat(axis_angle), Params::angle_factor(to_radians_factor(unit))
         }
-        $emit! {
+        {
             /// Converts Euler angles (sequence order) to unit quaternions.
             fn euler_to_quat(angles: &[Vec3], seq: EulerSeq, unit: AngleUnit; out: &mut [Quat]) -> ()
                 => EulerToQuat(angles), Params::euler(seq, to_radians_factor(unit), 0.0)
         }
-        $emit! {
+        {
             /// Converts quaternions to Euler angles in scipy's ranges; returns the rows at gimbal
             /// lock (flagged per row in `locked`, when given).
             fn quat_to_euler(quats: &[Quat], seq: EulerSeq, unit: AngleUnit; out: &mut [Vec3], locked: Option<&mut [bool]>) -> usize
         }
-        $emit! {
+        {
             /// Orientations from increments: `q_k = q_{k−1} ⊗ dq_k` (body) or `dq_k ⊗ q_{k−1}`
             /// (world) from `q_{−1} = initial`, renormalized; row k is the orientation after
             /// sample k.
             fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame; out: &mut [Quat]) -> ()
         }
+        }
     };
 }
-
-pub(crate) use elementwise_ops;

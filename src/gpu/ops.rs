@@ -174,8 +174,11 @@ macro_rules! check_lengths {
 /// checks, the kernel over every row, the CPU engine's verdict on a flagged row. Operations
 /// without a kernel in the table have their GPU method written below.
 macro_rules! emit_gpu {
-    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty) => {};
-    ($(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; out: $oty:ty) -> $ret:ty
+    ($({ $($entry:tt)* })*) => {
+        $(emit_gpu! { @one $($entry)* })*
+    };
+    (@one $(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; $($out:ident: $oty:ty),+) -> $ret:ty) => {};
+    (@one $(#[$doc:meta])* fn $name:ident($($arg:ident: $ty:ty),* ; out: $oty:ty) -> $ret:ty
         => $kernel:ident($a:ident $(, $b:ident)?), $params:expr $(, checking $check:expr)?) => {
         impl Gpu {
             $(#[$doc])*
@@ -201,7 +204,7 @@ mod generated {
     use super::*;
     /// The GPU engine's scalar type.
     type Real = f32;
-    crate::ops::elementwise_ops!(emit_gpu);
+    crate::elementwise_ops!(emit_gpu);
 }
 
 impl Gpu {

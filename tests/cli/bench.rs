@@ -82,7 +82,7 @@ fn bench_writes_checked_records_as_json() {
             "--reps",
             "2",
             "--ops",
-            "rotate_each,compose_each,integrate,imu",
+            "all",
             "--backends",
             "cpu,gpu",
             "--json",
@@ -111,7 +111,23 @@ fn bench_writes_checked_records_as_json() {
     // One record per operation, backend and requested size, no other.
     let backends: &[&str] = if on_gpu { &["cpu", "gpu"] } else { &["cpu"] };
     let mut want: Vec<(String, String, u64)> = Vec::new();
-    for op in ["rotate_each", "compose_each", "integrate", "imu"] {
+    // `all`: the entries generated from the library's table, then the hand-written ones.
+    for op in [
+        "rotate_each",
+        "rotate_each_inverse",
+        "compose_each",
+        "gyro_to_delta",
+        "quat_to_matrix",
+        "quat_to_rotvec",
+        "rotvec_to_quat",
+        "quat_to_axis_angle",
+        "axis_angle_to_quat",
+        "euler_to_quat",
+        "rotate_all",
+        "chain",
+        "integrate",
+        "imu",
+    ] {
         for backend in backends {
             for n in SIZES {
                 want.push((op.to_string(), backend.to_string(), n));
@@ -131,7 +147,7 @@ fn bench_writes_checked_records_as_json() {
     want.sort();
     got.sort();
     assert_eq!(got, want, "the records' (op, backend, n)");
-    assert_eq!(records.len(), 2 * 4 * backends.len());
+    assert_eq!(records.len(), SIZES.len() * 14 * backends.len());
     for r in records {
         for key in [
             "op",

@@ -3,6 +3,7 @@
 //! transfer rate) measured by the same run. Inputs from a fixed-seed RNG, a warm-up before
 //! timing, the median of several runs, and every timed result checked against an f64 reference.
 
+mod generated;
 mod ops;
 mod plot;
 mod report;
@@ -70,7 +71,7 @@ impl std::fmt::Display for BenchBackend {
 /// Parses `--ops`: operation names, comma-separated, or `all`.
 fn parse_ops(text: &str) -> Result<List<Operation>, InvalidValue> {
     if text == "all" {
-        return Ok(List(Operation::ALL.to_vec()));
+        return Ok(List(Operation::all()));
     }
     let ops = text
         .split(',')

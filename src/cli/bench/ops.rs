@@ -1,7 +1,7 @@
 //! The operations `quatflux bench` times: their inputs, f64 references and timed runs.
 
 use anyhow::{Result, bail};
-use glam::{DMat3, DQuat, DVec3, Mat3, Quat, Vec3};
+use glam::{DMat3, DQuat, DVec3, DVec4, Mat3, Quat, Vec3, Vec4};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -9,43 +9,47 @@ use rand_distr::StandardNormal;
 use quatflux::cpu::{f32 as c32, f64 as c64};
 use quatflux::gpu::{Gpu, Kernel};
 use quatflux::imu::{ImuConfig, Orientation};
-use quatflux::{AngleUnit, EulerSeq, Frame};
 
-/// An operation that `quatflux bench` times.
+use super::generated::TABLE;
+use quatflux::{AngleUnit, Frame};
+
+/// An operation that `quatflux bench` times: one of the library's table, its entry generated
+/// (`generated.rs`), or one whose entry is written here (several kernel passes, or a parameter
+/// the generated entries do not draw).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Operation {
-    RotateEach,
+    /// The entry at this index of `generated::TABLE`.
+    Table(usize),
     RotateAll,
-    ComposeEach,
     Chain,
-    EulerToQuat,
-    QuatToMatrix,
     Integrate,
     Imu,
 }
 
 impl Operation {
-    /// Every operation, in the order of the table.
-    pub const ALL: [Operation; 8] = [
-        Operation::RotateEach,
-        Operation::RotateAll,
-        Operation::ComposeEach,
-        Operation::Chain,
-        Operation::EulerToQuat,
-        Operation::QuatToMatrix,
-        Operation::Integrate,
-        Operation::Imu,
-    ];
+    /// Every operation: the table's generated entries in table order, then the hand-written.
+    pub fn all() -> Vec<Operation> {
+        let table = TABLE
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.is_some())
+            .map(|(i, _)| Operation::Table(i));
+        table
+            .chain([
+                Operation::RotateAll,
+                Operation::Chain,
+                Operation::Integrate,
+                Operation::Imu,
+            ])
+            .collect()
+    }
 
     /// Its name in `--ops`, the table and the JSON records.
     pub fn name(self) -> &'static str {
         match self {
-            Operation::RotateEach => "rotate_each",
+            Operation::Table(i) => TABLE[i].as_ref().expect("a generated entry").name,
             Operation::RotateAll => "rotate_all",
-            Operation::ComposeEach => "compose_each",
             Operation::Chain => "chain",
-            Operation::EulerToQuat => "euler_to_quat",
-            Operation::QuatToMatrix => "quat_to_matrix",
             Operation::Integrate => "integrate",
             Operation::Imu => "imu",
         }
@@ -53,10 +57,10 @@ impl Operation {
 
     /// The operation of a name.
     pub fn from_name(name: &str) -> Result<Operation> {
-        match Operation::ALL.into_iter().find(|op| op.name() == name) {
+        match Operation::all().into_iter().find(|op| op.name() == name) {
             Some(op) => Ok(op),
             None => {
-                let names: Vec<&str> = Operation::ALL.map(Operation::name).to_vec();
+                let names: Vec<&str> = Operation::all().into_iter().map(Operation::name).collect();
                 bail!(
                     "unknown operation {name:?}: expected some of {}",
                     names.join(",")
@@ -68,15 +72,20 @@ impl Operation {
 
 /// The inputs of every operation at one size, drawn once from a fixed seed.
 pub struct Inputs {
-    q: Vec<Quat>,
-    q64: Vec<DQuat>,
-    b: Vec<Quat>,
-    b64: Vec<DQuat>,
-    v: Vec<Vec3>,
-    v64: Vec<DVec3>,
+    pub(super) q: Vec<Quat>,
+    pub(super) q64: Vec<DQuat>,
+    pub(super) b: Vec<Quat>,
+    pub(super) b64: Vec<DQuat>,
+    pub(super) v: Vec<Vec3>,
+    pub(super) v64: Vec<DVec3>,
     /// Small rates for integration (rad/s).
-    w: Vec<Vec3>,
-    w64: Vec<DVec3>,
+    pub(super) w: Vec<Vec3>,
+    pub(super) w64: Vec<DVec3>,
+    /// Axis–angle rows (unit axis, angle in [0, π]) and rotation matrices of `q`.
+    pub(super) aa: Vec<Vec4>,
+    pub(super) aa64: Vec<DVec4>,
+    pub(super) m: Vec<Mat3>,
+    pub(super) m64: Vec<DMat3>,
 }
 
 /// The inputs at `n` rows, from a seed that depends on `n` only.
@@ -91,7 +100,15 @@ pub fn random_inputs(n: usize) -> Inputs {
         .collect();
     let v64: Vec<DVec3> = (0..n).map(|_| DVec3::new(g(), g(), g())).collect();
     let w64: Vec<DVec3> = (0..n).map(|_| DVec3::new(g(), g(), g()) * 0.5).collect();
+    let mut aa64 = vec![DVec4::ZERO; n];
+    c64::quat_to_axis_angle(&q64, AngleUnit::Radians, &mut aa64).expect("unit quaternions");
+    let mut m64 = vec![DMat3::IDENTITY; n];
+    c64::quat_to_matrix(&q64, &mut m64).expect("unit quaternions");
     Inputs {
+        aa: aa64.iter().map(|x| x.as_vec4()).collect(),
+        m: m64.iter().map(|x| x.as_mat3()).collect(),
+        aa64,
+        m64,
         q: q64.iter().map(|x| x.as_quat()).collect(),
         b: b64.iter().map(|x| x.as_quat()).collect(),
         v: v64.iter().map(|x| x.as_vec3()).collect(),
@@ -155,12 +172,14 @@ pub type Run<'a> = Box<dyn Fn(Option<&Gpu>) -> quatflux::Result<()> + 'a>;
 pub type SharedOutput<T> = std::rc::Rc<std::cell::RefCell<Vec<T>>>;
 
 /// A shared output of `n` elements, filled with `fill`.
-fn shared_output<T: Clone>(n: usize, fill: T) -> SharedOutput<T> {
+pub(super) fn shared_output<T: Clone>(n: usize, fill: T) -> SharedOutput<T> {
     std::rc::Rc::new(std::cell::RefCell::new(vec![fill; n]))
 }
 
 /// The reader of a shared output, as flat f32 (the `output` of an `Op`).
-fn flat_reader<'a, T: bytemuck::Pod + 'a>(o: &SharedOutput<T>) -> Box<dyn Fn() -> Vec<f32> + 'a> {
+pub(super) fn flat_reader<'a, T: bytemuck::Pod + 'a>(
+    o: &SharedOutput<T>,
+) -> Box<dyn Fn() -> Vec<f32> + 'a> {
     let o = o.clone();
     Box::new(move || flat_f32(&o.borrow()))
 }
@@ -171,7 +190,7 @@ fn flat_f32<T: bytemuck::Pod>(x: &[T]) -> Vec<f32> {
 }
 
 /// The f64 components of f64 values, in memory order.
-fn flat_f64<T: bytemuck::Pod>(x: &[T]) -> Vec<f64> {
+pub(super) fn flat_f64<T: bytemuck::Pod>(x: &[T]) -> Vec<f64> {
     bytemuck::cast_slice(x).to_vec()
 }
 
@@ -183,28 +202,7 @@ pub fn prepare(op: Operation, input: &Inputs) -> Result<Op<'_>> {
         ..Default::default()
     };
     Ok(match op {
-        Operation::RotateEach => {
-            let mut r = vec![DVec3::ZERO; n];
-            c64::rotate_each(&input.q64, &input.v64, &mut r)?;
-            let buffer = shared_output(n, Vec3::ZERO);
-            let output = flat_reader(&buffer);
-            Op {
-                bytes: (28, 12),
-                kernel: Some((Kernel::RotateEach, 1)),
-                quats: false,
-                tolerance: 1e-5,
-                reference: flat_f64(&r),
-                output,
-                run: Box::new(move |gpu| {
-                    let mut o = buffer.borrow_mut();
-                    match gpu {
-                        Some(g) => g.rotate_each(&input.q, &input.v, &mut o[..])?,
-                        None => c32::rotate_each(&input.q, &input.v, &mut o[..])?,
-                    }
-                    Ok(())
-                }),
-            }
-        }
+        Operation::Table(i) => (TABLE[i].as_ref().expect("a generated entry").prepare)(input)?,
         Operation::RotateAll => {
             let mut r = vec![DVec3::ZERO; n];
             c64::rotate_all(DQuat::from_rotation_y(0.7), &input.v64, &mut r)?;
@@ -223,28 +221,6 @@ pub fn prepare(op: Operation, input: &Inputs) -> Result<Op<'_>> {
                     match gpu {
                         Some(g) => g.rotate_all(q, &input.v, &mut o[..])?,
                         None => c32::rotate_all(q, &input.v, &mut o[..])?,
-                    }
-                    Ok(())
-                }),
-            }
-        }
-        Operation::ComposeEach => {
-            let mut r = vec![DQuat::IDENTITY; n];
-            c64::compose_each(&input.q64, &input.b64, &mut r)?;
-            let buffer = shared_output(n, Quat::IDENTITY);
-            let output = flat_reader(&buffer);
-            Op {
-                bytes: (32, 16),
-                kernel: Some((Kernel::ComposeEach, 1)),
-                quats: true,
-                tolerance: 1e-5,
-                reference: flat_f64(&r),
-                output,
-                run: Box::new(move |gpu| {
-                    let mut o = buffer.borrow_mut();
-                    match gpu {
-                        Some(g) => g.compose_each(&input.q, &input.b, &mut o[..])?,
-                        None => c32::compose_each(&input.q, &input.b, &mut o[..])?,
                     }
                     Ok(())
                 }),
@@ -269,53 +245,6 @@ pub fn prepare(op: Operation, input: &Inputs) -> Result<Op<'_>> {
                     match gpu {
                         Some(g) => g.chain(&input.q[..rows * 4], 4, &mut o[..])?,
                         None => c32::chain(&input.q[..rows * 4], 4, &mut o[..])?,
-                    }
-                    Ok(())
-                }),
-            }
-        }
-        Operation::EulerToQuat => {
-            let seq: EulerSeq = "ZYX".parse()?;
-            let mut r = vec![DQuat::IDENTITY; n];
-            c64::euler_to_quat(&input.v64, seq, AngleUnit::Radians, &mut r)?;
-            let buffer = shared_output(n, Quat::IDENTITY);
-            let output = flat_reader(&buffer);
-            Op {
-                bytes: (12, 16),
-                kernel: Some((Kernel::EulerToQuat, 1)),
-                quats: true,
-                tolerance: 2e-5,
-                reference: flat_f64(&r),
-                output,
-                run: Box::new(move |gpu| {
-                    let mut o = buffer.borrow_mut();
-                    match gpu {
-                        Some(g) => {
-                            g.euler_to_quat(&input.v, seq, AngleUnit::Radians, &mut o[..])?
-                        }
-                        None => c32::euler_to_quat(&input.v, seq, AngleUnit::Radians, &mut o[..])?,
-                    }
-                    Ok(())
-                }),
-            }
-        }
-        Operation::QuatToMatrix => {
-            let mut r = vec![DMat3::IDENTITY; n];
-            c64::quat_to_matrix(&input.q64, &mut r)?;
-            let buffer = shared_output(n, Mat3::IDENTITY);
-            let output = flat_reader(&buffer);
-            Op {
-                bytes: (16, 36),
-                kernel: Some((Kernel::QuatToMatrix, 1)),
-                quats: false,
-                tolerance: 1e-5,
-                reference: flat_f64(&r),
-                output,
-                run: Box::new(move |gpu| {
-                    let mut o = buffer.borrow_mut();
-                    match gpu {
-                        Some(g) => g.quat_to_matrix(&input.q, &mut o[..])?,
-                        None => c32::quat_to_matrix(&input.q, &mut o[..])?,
                     }
                     Ok(())
                 }),

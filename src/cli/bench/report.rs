@@ -32,7 +32,7 @@ pub struct Record {
 /// Prints the table's header.
 pub fn print_header() {
     println!(
-        "\n{:<15} {:>9} {:<4} {:>11} {:>12} {:>9} {:>9}  check",
+        "\n{:<19} {:>9} {:<4} {:>11} {:>12} {:>9} {:>9}  check",
         "op", "n", "on", "median", "elements/s", "GB/s", "ceiling"
     );
 }
@@ -40,7 +40,7 @@ pub fn print_header() {
 /// Prints a record as a table row, with the largest error of its checked runs.
 pub fn print_row(record: &Record, worst: f64) {
     println!(
-        "{:<15} {:>9} {:<4} {:>9.3}ms {:>12.3e} {:>9.2} {:>8.0}%  max err {worst:.1e}{}",
+        "{:<19} {:>9} {:<4} {:>9.3}ms {:>12.3e} {:>9.2} {:>8.0}%  max err {worst:.1e}{}",
         record.op,
         record.n,
         record.backend,
