@@ -173,3 +173,57 @@ fn backend_choice_gpu_and_cpu_give_the_same_rotation() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--precision f64 runs on the CPU engine"));
 }
+
+#[test]
+fn no_driver_noise_on_stderr_without_a_runtime_folder() {
+    // f32 inputs make the default backend look for a GPU; without XDG_RUNTIME_DIR, Mesa's loader
+    // would complain on stderr unless the command gives it a folder.
+    let d = dir("runtime");
+    let (q, v) = (d.join("q.npy"), d.join("v.npy"));
+    crate::write_npy(
+        &q,
+        "<f4",
+        "(1, 4)",
+        &crate::f32_bytes(&[0.0, 0.0, 0.0, 1.0]),
+    );
+    crate::write_npy(&v, "<f4", "(1, 3)", &crate::f32_bytes(&[1.0, 2.0, 3.0]));
+    let out = d.join("out.npy");
+    let o = bin()
+        .args([
+            "rotate",
+            "--quats",
+            p(&q),
+            "--vectors",
+            p(&v),
+            "--out",
+            p(&out),
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(!err.contains("XDG_RUNTIME_DIR"), "driver noise: {err}");
+    // Every line on stderr is the command's own.
+    assert!(err.lines().all(|l| l.starts_with("quatflux: ")), "{err}");
+    let o = bin()
+        .args([
+            "--quiet",
+            "rotate",
+            "--quats",
+            p(&q),
+            "--vectors",
+            p(&v),
+            "--out",
+            p(&out),
+        ])
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr),
+        "",
+        "--quiet prints nothing"
+    );
+}
