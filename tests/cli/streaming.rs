@@ -209,6 +209,8 @@ fn an_interrupt_leaves_no_output_and_no_temporary_file() {
     );
     assert!(String::from_utf8_lossy(&o.stderr).contains("interrupted"));
     only(&d, &["v.f64", "q.csv"]);
+    // Its input is ~90 MB: not left behind in the temporary folder.
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 #[test]
