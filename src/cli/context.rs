@@ -1,9 +1,11 @@
 //! What every handler shares: the run's settings and engine (`Context`), `by_precision!`, the Ctrl-C
-//! flag, output headers and the progress bar.
+//! flag, inputs and outputs (files and pipes), output headers and the progress bar.
 
 use std::cell::OnceCell;
+use std::io::Read;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
@@ -91,6 +93,12 @@ pub struct Context {
     pub no_header: bool,
     /// `--delimiter`, if given.
     pub delimiter: Option<u8>,
+    /// `--format-in`: the format of `-` and of inputs without a known extension.
+    pub format_in: Option<io::Format>,
+    /// `--format-out`: the format of an output `-` or without a known extension.
+    pub format_out: Option<io::Format>,
+    /// Standard input's first bytes, kept for a second opening of `-`, made on first use.
+    pub stdin: OnceCell<Arc<Mutex<Kept>>>,
     /// The f32 engine (`--backend`), made on first use.
     pub engine: OnceCell<quatflux::Engine>,
 }
@@ -154,14 +162,23 @@ impl Context {
         input: &str,
         columns: &[(String, String)],
     ) -> Result<Source> {
-        let raw = matches!(io::Format::of(path)?, io::Format::Raw(_));
+        let format = self.input_format(path)?;
+        let raw = matches!(format, io::Format::Raw(_));
         let shape = if raw { self.shape.as_deref() } else { None };
         let options = CsvOptions {
             header: !self.no_header,
             delimiter: self.delimiter,
             rename: renames(columns, input, expect),
         };
-        let source = Source::open_with(path, expect, shape, &options).map_err(|mut e| {
+        let opened = if io::is_stdio(path) {
+            let name = Path::new(STDIN);
+            Source::from_stream(name, self.stdin_reader()?, format, expect, shape, &options)
+        } else if io::Format::of(path).is_ok() {
+            Source::open_with(path, expect, shape, &options)
+        } else {
+            Source::open_as(path, format, expect, shape, &options)
+        };
+        let source = opened.map_err(|mut e| {
             if raw {
                 if e.msg.contains("its shape must be given") {
                     e.msg.push_str(" (--shape)");
@@ -170,7 +187,9 @@ impl Context {
             }
             e
         })?;
+        // A TUM row's quaternion is x, y, z, w by definition: nothing to contradict.
         if let Some(cols) = source.file_columns()
+            && source.format() != io::Format::Tum
             && self.order == QuatOrder::Wxyz
             && is_quats(expect)
             && cols[3] > cols[0]
@@ -184,7 +203,66 @@ impl Context {
         Ok(source)
     }
 
-    /// The output at `path` (see [`Sink::create`]), made durable with `--fsync`.
+    /// The format of input `path`: its extension's, else `--format-in`'s (which `-` needs).
+    fn input_format(&self, path: &Path) -> Result<io::Format> {
+        if io::is_stdio(path) {
+            return self.format_in.ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{STDIN} (-) has no name to tell its format: give --format-in csv|npy|f32|f64|tum"
+                )
+            });
+        }
+        match (io::Format::of(path), self.format_in) {
+            (Ok(format), _) => Ok(format),
+            (Err(_), Some(format)) => Ok(format),
+            (Err(e), None) => bail!("{e} (--format-in)"),
+        }
+    }
+
+    /// The format of output `path`: its extension's, else `--format-out`'s (which `-` needs).
+    fn output_format(&self, path: &Path) -> Result<io::Format> {
+        if io::is_stdio(path) {
+            return self.format_out.ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{STDOUT} (-) has no name to tell its format: give --format-out csv|npy|f32|f64|tum"
+                )
+            });
+        }
+        match (io::Format::of(path), self.format_out) {
+            (Ok(format), _) => Ok(format),
+            (Err(_), Some(format)) => Ok(format),
+            (Err(e), None) => bail!("{e} (--format-out)"),
+        }
+    }
+
+    /// A reader of standard input. What the first opening reads is kept (up to `KEEP_LIMIT`),
+    /// so that a handler that opens its input again after a look at its first rows reads the
+    /// same bytes; a later opening takes over where the kept bytes end.
+    fn stdin_reader(&self) -> Result<Box<dyn Read + Send>> {
+        let kept = self.stdin.get_or_init(Default::default).clone();
+        let mut state = kept.lock().expect("no reader panics holding it");
+        state.openings += 1;
+        if state.openings == 1 {
+            state.keeping = true;
+            drop(state);
+            return Ok(Box::new(StdinReader { kept }));
+        }
+        if state.overflow || state.openings > 2 {
+            bail!(
+                "{STDIN} would be read twice, and more of it was read than is kept to read again: save it to a file"
+            );
+        }
+        // The first reader is done with: what it read is read again, then the rest.
+        state.keeping = false;
+        let again = std::mem::take(&mut state.bytes);
+        drop(state);
+        Ok(Box::new(
+            std::io::Cursor::new(again).chain(StdinReader { kept }),
+        ))
+    }
+
+    /// The output at `path` (see [`Sink::create`]; `-`: standard output), made durable with
+    /// `--fsync`; a TUM output is refused here, since its rows need times (see `create_timed`).
     pub fn create(
         &self,
         path: &Path,
@@ -192,7 +270,41 @@ impl Context {
         dims: &[usize],
         p: Precision,
     ) -> Result<Sink> {
-        let mut sink = Sink::create(path, header, dims, dtype(p))?;
+        if self.output_format(path)? == io::Format::Tum && !header.iter().any(|h| h == "t") {
+            bail!(
+                "{}: a TUM trajectory's rows need a time, which this command does not give (integrate does: t = (k+1)·dt); write CSV, NPY or raw instead",
+                output_name(path)
+            );
+        }
+        self.sink(path, header, dims, p)
+    }
+
+    /// The output at `path` as `create` makes it, the time of row k (TUM) being (k+1)·`dt`: the
+    /// end of the sample that row k follows.
+    pub fn create_timed(
+        &self,
+        path: &Path,
+        header: &[String],
+        dims: &[usize],
+        p: Precision,
+        dt: f64,
+    ) -> Result<Sink> {
+        let mut sink = self.sink(path, header, dims, p)?;
+        sink.set_times(dt, dt);
+        Ok(sink)
+    }
+
+    /// The sink of `path`, a file or standard output.
+    fn sink(&self, path: &Path, header: &[String], dims: &[usize], p: Precision) -> Result<Sink> {
+        let format = self.output_format(path)?;
+        let mut sink = if io::is_stdio(path) {
+            let stdout = Box::new(std::io::stdout());
+            Sink::to_stream(Path::new(STDOUT), stdout, format, header, dims, dtype(p))?
+        } else if io::Format::of(path).is_ok() {
+            Sink::create(path, header, dims, dtype(p))?
+        } else {
+            Sink::create_as(path, format, header, dims, dtype(p))?
+        };
         sink.set_durable(self.fsync);
         Ok(sink)
     }
@@ -217,6 +329,57 @@ impl Context {
             );
         }
         Ok(())
+    }
+}
+
+/// How standard input is named in messages.
+const STDIN: &str = "standard input";
+
+/// How standard output is named in messages.
+const STDOUT: &str = "standard output";
+
+/// The most bytes of standard input kept for a second opening (a look at the first rows reads
+/// far less: the readers' buffers, at most 1 MiB).
+const KEEP_LIMIT: usize = 8 << 20;
+
+/// An output's name in messages.
+fn output_name(path: &Path) -> String {
+    if io::is_stdio(path) {
+        STDOUT.into()
+    } else {
+        path.display().to_string()
+    }
+}
+
+/// Standard input's first bytes, kept while its first reader reads them.
+#[derive(Default)]
+pub struct Kept {
+    bytes: Vec<u8>,
+    keeping: bool,
+    /// More was read than `KEEP_LIMIT`: it cannot be read again.
+    overflow: bool,
+    openings: u32,
+}
+
+/// Standard input, what it reads kept while `Kept::keeping`.
+struct StdinReader {
+    kept: Arc<Mutex<Kept>>,
+}
+
+impl Read for StdinReader {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = std::io::stdin().read(buf)?;
+        let mut kept = self.kept.lock().expect("no reader panics holding it");
+        if kept.keeping {
+            if kept.bytes.len() + n > KEEP_LIMIT {
+                kept.keeping = false;
+                kept.overflow = true;
+                kept.bytes = Vec::new();
+            } else {
+                kept.bytes.extend_from_slice(&buf[..n]);
+            }
+        }
+        Ok(n)
     }
 }
 

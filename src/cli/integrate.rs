@@ -67,7 +67,7 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         FrameArg::World => Frame::World,
     };
     let p = ctx.precision(&[&gyro])?;
-    let mut sink = ctx.create(&args.out, &ctx.quat_header(), &[4], p)?;
+    let mut sink = ctx.create_timed(&args.out, &ctx.quat_header(), &[4], p, args.dt)?;
     let mut inputs = [Input {
         source: gyro,
         kind: RowKind::Values,

@@ -81,6 +81,44 @@ pub struct Cli {
     /// CSV field delimiter: , ; or tab [default: whichever of them the first line holds most of].
     #[arg(long, global = true, value_name = "CHAR", value_parser = parse_delimiter)]
     pub delimiter: Option<u8>,
+    /// Format of the input given as - (standard input; only one input may be -) and of inputs
+    /// whose name has no known extension (traj.txt): csv, npy, f32, f64 (raw) or tum.
+    #[arg(long, global = true, value_enum, value_name = "FORMAT")]
+    pub format_in: Option<FormatArg>,
+    /// Format of the output when it is - (standard output) or its name has no known extension.
+    /// A pipe is written as rows come (not atomically: a failure midway exits non-zero); NPY is
+    /// held in memory until the end (its header holds the row count), up to 1 GiB.
+    #[arg(long, global = true, value_enum, value_name = "FORMAT")]
+    pub format_out: Option<FormatArg>,
+}
+
+/// A file format named on the command line.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FormatArg {
+    /// CSV with a header row.
+    Csv,
+    /// NumPy .npy.
+    Npy,
+    /// Raw little-endian float32.
+    F32,
+    /// Raw little-endian float64.
+    F64,
+    /// TUM trajectory: t tx ty tz qx qy qz qw lines, space-separated, # comments.
+    Tum,
+}
+
+impl FormatArg {
+    /// The library's format.
+    fn format(self) -> quatflux::io::Format {
+        use quatflux::io::{Dtype, Format};
+        match self {
+            FormatArg::Csv => Format::Csv,
+            FormatArg::Npy => Format::Npy,
+            FormatArg::F32 => Format::Raw(Dtype::F32),
+            FormatArg::F64 => Format::Raw(Dtype::F64),
+            FormatArg::Tum => Format::Tum,
+        }
+    }
 }
 
 /// The policy for invalid rows.
@@ -189,6 +227,9 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         no_header: cli.no_header,
         delimiter: cli.delimiter,
         shape: cli.shape.map(|s| s.0),
+        format_in: cli.format_in.map(FormatArg::format),
+        format_out: cli.format_out.map(FormatArg::format),
+        stdin: OnceCell::new(),
         engine: OnceCell::new(),
     };
     if !matches!(cli.command, Command::Info | Command::Bench(_)) {

@@ -1,8 +1,7 @@
 //! CSV tables: a header row naming the columns, then one row of numbers per record; the columns
 //! a command needs are found by name (in any order, others ignored), or read by position.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Read};
+use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
 use super::shape::{Expect, resolve};
@@ -394,8 +393,8 @@ impl CsvRows {
 ///
 /// # Errors
 /// A write failure.
-pub(super) fn write_rows<T: Element>(
-    w: &mut csv::Writer<BufWriter<File>>,
+pub(super) fn write_rows<T: Element, W: std::io::Write>(
+    w: &mut csv::Writer<W>,
     values: &[T],
     width: usize,
     dtype: Dtype,

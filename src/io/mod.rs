@@ -7,7 +7,15 @@
 //!   `npyz`, checked, and pickled object arrays are refused);
 //! - `.npz`: an array of a NumPy archive, `file.npz:name` (or the only one), read as `.npy`;
 //! - `.f32` / `.f64`: raw little-endian floats, no header: the shape comes from what the command
-//!   reads (3 values per vector, …) or from an explicit shape (`-1,K,4`).
+//!   reads (3 values per vector, …) or from an explicit shape (`-1,K,4`);
+//! - `.tum`: a TUM trajectory (evo, the TUM RGB-D tools): `t tx ty tz qx qy qz qw` lines
+//!   separated by spaces, `#` comment lines, no header.
+//!
+//! A file of another name, and a pipe (`-`: standard input or output, see [`is_stdio`]), is
+//! read with [`Source::open_as`] / [`Source::from_stream`] and written with [`Sink::create_as`]
+//! / [`Sink::to_stream`], its format given. A pipe is read and written as it streams, except an
+//! NPY output, held in memory up to [`MAX_PIPE_NPY_BYTES`] (its header holds the row count);
+//! it cannot be written atomically.
 //!
 //! Rows are read as `f32` or `f64` ([`Element`]): straight into the caller's buffer when the file
 //! stores that type, else converted once.
@@ -15,7 +23,7 @@
 //! Every error is a [`FileError`] naming the file and, where it applies, the row and the column.
 //!
 //! Layout: `shape` (what a command expects, and how a file's shape fits it), `csv`, `npy`, `npz`,
-//! `raw` (one file per format), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
+//! `raw`, `tum` (one file per format), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
 //! `fuzz` (the readers on arbitrary bytes).
 
 use std::path::{Path, PathBuf};
@@ -29,14 +37,21 @@ mod raw;
 mod shape;
 mod sink;
 mod source;
+mod tum;
 
 pub use element::Element;
 #[doc(hidden)]
 pub use fuzz::read_all_for_fuzzing;
 pub use npy::MAX_FORTRAN_BYTES;
 pub use shape::Expect;
-pub use sink::{Sink, check_output};
+pub use sink::{MAX_PIPE_NPY_BYTES, Sink, check_output};
 pub use source::{CsvOptions, Place, Source};
+pub use tum::TUM_COLUMNS;
+
+/// Whether `path` is `-`, the name of standard input (for an input) or output (for an output).
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
 
 /// A file's storage precision.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,6 +81,8 @@ pub enum Format {
     Npy,
     /// Raw little-endian floats (`.f32`, `.f64`).
     Raw(Dtype),
+    /// A TUM trajectory (`.tum`): `t tx ty tz qx qy qz qw` lines separated by spaces.
+    Tum,
 }
 
 impl Format {
@@ -73,7 +90,7 @@ impl Format {
     /// `file.npz`, is NPY).
     ///
     /// # Errors
-    /// An extension that is none of `.csv`, `.npy`, `.npz`, `.f32`, `.f64`.
+    /// An extension that is none of `.csv`, `.npy`, `.npz`, `.f32`, `.f64`, `.tum`.
     pub fn of(path: &Path) -> Result<Format, FileError> {
         if npz::split(path).is_some() {
             return Ok(Format::Npy);
@@ -87,10 +104,12 @@ impl Format {
             Some("npy") => Ok(Format::Npy),
             Some("f32") => Ok(Format::Raw(Dtype::F32)),
             Some("f64") => Ok(Format::Raw(Dtype::F64)),
+            Some("tum") => Ok(Format::Tum),
             _ => Err(FileError::new(
                 path,
                 "unknown format: the file name must end in .csv, .npy, .npz (or .npz:ARRAY), .f32 \
-                 (raw little-endian float32) or .f64",
+                 (raw little-endian float32), .f64 or .tum (a TUM trajectory), or the format be \
+                 given",
             )),
         }
     }

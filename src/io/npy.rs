@@ -18,7 +18,9 @@ pub const MAX_FORTRAN_BYTES: u64 = 1 << 30;
 
 /// Reads the header of an NPY file of `len` bytes holding rows as `expect` says, and checks that
 /// the data fills the file exactly: the rows, their dims and their count. A Fortran-order array
-/// (up to [`MAX_FORTRAN_BYTES`]) is read whole and put in C order here.
+/// (up to [`MAX_FORTRAN_BYTES`]) is read whole and put in C order here. A stream of unknown
+/// length (`len` `None`, a pipe) is trusted to hold what its header says: one that ends early
+/// is an error at the row it ends in, bytes past the last row are not read.
 ///
 /// # Errors
 /// A header that is corrupt, unsupported or does not fit `expect`; a file too short or too long
@@ -26,7 +28,7 @@ pub const MAX_FORTRAN_BYTES: u64 = 1 << 30;
 pub(super) fn open(
     path: &Path,
     mut reader: Box<dyn Read + Send>,
-    len: u64,
+    len: Option<u64>,
     expect: &Expect,
 ) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
@@ -44,6 +46,7 @@ pub(super) fn open(
         .checked_mul(width as u64 * dtype.size() as u64)
         .and_then(|b| b.checked_add(start))
         .ok_or_else(|| err(format!("corrupt: shape {} overflows", shape_tuple(&shape))))?;
+    let len = len.unwrap_or(need);
     if len < need {
         return Err(err(format!(
             "truncated: the header says {rows} rows of {width} values ({need} bytes in all), but \
@@ -121,10 +124,10 @@ fn fortran_to_c(reader: &mut dyn Read, shape: &[u64], size: usize) -> std::io::R
 fn read_header(
     path: &Path,
     reader: &mut Box<dyn Read + Send>,
-    len: u64,
+    len: Option<u64>,
 ) -> Result<(Dtype, bool, bool, Vec<u64>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
-    if len == 0 {
+    if len == Some(0) {
         return Err(err("empty: not an NPY file (0 bytes)".into()));
     }
     // The fixed prologue, checked here so that a corrupt length is refused before any allocation.
@@ -161,7 +164,9 @@ fn read_header(
         )));
     }
     let start = (prologue + text_len) as u64;
-    if start > len {
+    if let Some(len) = len
+        && start > len
+    {
         return Err(err(format!(
             "truncated: the NPY header needs {start} bytes, the file has {len}"
         )));

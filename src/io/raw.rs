@@ -1,8 +1,7 @@
 //! Raw float files (`.f32`, `.f64`: little-endian, no header), and the reader of binary rows
 //! that NPY files share after their header.
 
-use std::fs::File;
-use std::io::{BufWriter, Read, Write};
+use std::io::{Read, Write};
 use std::path::Path;
 
 use super::shape::{Expect, join, raw_dims};
@@ -21,7 +20,8 @@ pub(super) struct BinaryRows {
 
 /// Checks a raw file of `len` bytes of `dtype` against `expect` and the explicit `shape`
 /// (rows first, -1 for as many as the file holds), which may be left out when `expect` fixes
-/// every dimension: the rows, their dims and their count.
+/// every dimension: the rows, their dims and their count (`None` for a stream of unknown
+/// length, `len` `None`, without a row count in `shape`: read to its end).
 ///
 /// # Errors
 /// A shape that does not fit `expect`, a missing shape that `expect` needs, a size that is not
@@ -29,11 +29,11 @@ pub(super) struct BinaryRows {
 pub(super) fn open(
     path: &Path,
     reader: Box<dyn Read + Send>,
-    len: u64,
+    len: Option<u64>,
     dtype: Dtype,
     expect: &Expect,
     shape: Option<&[i64]>,
-) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
+) -> Result<(BinaryRows, Vec<usize>, Option<u64>), FileError> {
     let err = |msg: String| FileError::new(path, msg);
     let dims = match shape {
         Some(shape) => raw_dims(shape, expect).ok_or_else(|| {
@@ -65,6 +65,11 @@ pub(super) fn open(
     };
     let width: usize = dims.iter().product();
     let row_bytes = (width * dtype.size()) as u64;
+    let stated = shape.and_then(|s| s.first()).filter(|&&n| n >= 0);
+    let Some(len) = len else {
+        let rows = stated.map(|&n| n as u64);
+        return Ok((BinaryRows::new(reader, dtype, false, 0), dims, rows));
+    };
     if width == 0 || !len.is_multiple_of(row_bytes) {
         return Err(err(format!(
             "truncated or not {} rows: {len} bytes is not a whole number of {row_bytes}-byte rows \
@@ -74,15 +79,14 @@ pub(super) fn open(
         )));
     }
     let rows = len / row_bytes;
-    if let Some(&n) = shape.and_then(|s| s.first())
-        && n >= 0
+    if let Some(&n) = stated
         && n as u64 != rows
     {
         return Err(err(format!(
             "truncated or too long: the given shape says {n} rows, the file holds {rows}"
         )));
     }
-    Ok((BinaryRows::new(reader, dtype, false, 0), dims, rows))
+    Ok((BinaryRows::new(reader, dtype, false, 0), dims, Some(rows)))
 }
 
 impl BinaryRows {
@@ -145,30 +149,84 @@ impl BinaryRows {
         }
         self.bytes.resize(values * self.dtype.size(), 0);
         self.reader.read_exact(&mut self.bytes).map_err(fail)?;
-        let bytes = &self.bytes;
-        match (self.dtype, self.big_endian) {
-            (Dtype::F32, false) => out.extend(
-                bytes
-                    .chunks_exact(4)
-                    .map(|b| T::from_f32(f32::from_le_bytes(b.try_into().unwrap()))),
-            ),
-            (Dtype::F32, true) => out.extend(
-                bytes
-                    .chunks_exact(4)
-                    .map(|b| T::from_f32(f32::from_be_bytes(b.try_into().unwrap()))),
-            ),
-            (Dtype::F64, false) => out.extend(
-                bytes
-                    .chunks_exact(8)
-                    .map(|b| T::from_f64(f64::from_le_bytes(b.try_into().unwrap()))),
-            ),
-            (Dtype::F64, true) => out.extend(
-                bytes
-                    .chunks_exact(8)
-                    .map(|b| T::from_f64(f64::from_be_bytes(b.try_into().unwrap()))),
-            ),
-        }
+        convert(&self.bytes, self.dtype, self.big_endian, out);
         Ok(())
+    }
+
+    /// Reads up to `max_rows` rows of `width` values into `out` (cleared first) from a stream
+    /// of unknown length, stopping at its end; `row` names the first in errors. Returns the
+    /// number of rows read.
+    ///
+    /// # Errors
+    /// A stream that ends inside a row, or cannot be read.
+    pub(super) fn read_rows_as<T: Element>(
+        &mut self,
+        path: &Path,
+        row: u64,
+        max_rows: usize,
+        width: usize,
+        out: &mut Vec<T>,
+    ) -> Result<usize, FileError> {
+        out.clear();
+        let row_bytes = width * self.dtype.size();
+        self.bytes.resize(max_rows * row_bytes, 0);
+        let mut got = 0;
+        while got < self.bytes.len() {
+            match self.reader.read(&mut self.bytes[got..]) {
+                Ok(0) => break,
+                Ok(n) => got += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    return Err(FileError {
+                        path: path.to_path_buf(),
+                        at: Some(format!("row {}", row + (got / row_bytes) as u64)),
+                        row: Some(row + (got / row_bytes) as u64),
+                        msg: format!("cannot read: {e}"),
+                    });
+                }
+            }
+        }
+        let rows = got / row_bytes;
+        if got % row_bytes != 0 {
+            let at = row + rows as u64;
+            return Err(FileError {
+                path: path.to_path_buf(),
+                at: Some(format!("row {at}")),
+                row: Some(at),
+                msg: format!(
+                    "truncated: the input ends {} bytes into a row of {row_bytes} bytes",
+                    got % row_bytes
+                ),
+            });
+        }
+        convert(&self.bytes[..got], self.dtype, self.big_endian, out);
+        Ok(rows)
+    }
+}
+
+/// Appends the values stored in `bytes` (of `dtype`, in the byte order given) to `out` as `T`.
+fn convert<T: Element>(bytes: &[u8], dtype: Dtype, big_endian: bool, out: &mut Vec<T>) {
+    match (dtype, big_endian) {
+        (Dtype::F32, false) => out.extend(
+            bytes
+                .chunks_exact(4)
+                .map(|b| T::from_f32(f32::from_le_bytes(b.try_into().unwrap()))),
+        ),
+        (Dtype::F32, true) => out.extend(
+            bytes
+                .chunks_exact(4)
+                .map(|b| T::from_f32(f32::from_be_bytes(b.try_into().unwrap()))),
+        ),
+        (Dtype::F64, false) => out.extend(
+            bytes
+                .chunks_exact(8)
+                .map(|b| T::from_f64(f64::from_le_bytes(b.try_into().unwrap()))),
+        ),
+        (Dtype::F64, true) => out.extend(
+            bytes
+                .chunks_exact(8)
+                .map(|b| T::from_f64(f64::from_be_bytes(b.try_into().unwrap()))),
+        ),
     }
 }
 
@@ -178,7 +236,7 @@ impl BinaryRows {
 /// # Errors
 /// A write failure.
 pub(super) fn write_values<T: Element>(
-    out: &mut BufWriter<File>,
+    out: &mut dyn Write,
     values: &[T],
     dtype: Dtype,
     bytes: &mut Vec<u8>,

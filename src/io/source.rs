@@ -1,4 +1,4 @@
-//! [`Source`]: a table of rows read in chunks from a CSV, NPY or raw file.
+//! [`Source`]: a table of rows read in chunks from a CSV, NPY, raw or TUM file, or a pipe.
 
 use std::fs::File;
 use std::io::{BufReader, Read};
@@ -8,7 +8,8 @@ pub use super::csv::CsvOptions;
 use super::csv::CsvRows;
 use super::raw::BinaryRows;
 use super::shape::Expect;
-use super::{Dtype, Element, FileError, Format, csv, npy, raw};
+use super::tum::TumRows;
+use super::{Dtype, Element, FileError, Format, csv, npy, raw, tum};
 
 /// A table read in chunks of rows.
 pub struct Source {
@@ -24,10 +25,11 @@ pub struct Source {
     rows_in: RowsIn,
 }
 
-/// Where the rows come from: CSV records, or binary values after an NPY header or from the
-/// start of a raw file.
+/// Where the rows come from: CSV records, TUM lines, or binary values after an NPY header or
+/// from the start of a raw file.
 enum RowsIn {
     Csv(CsvRows),
+    Tum(TumRows),
     Binary(BinaryRows),
 }
 
@@ -56,14 +58,7 @@ impl Source {
             let (reader, len) = super::npz::open_member(path, &archive, name.as_deref())?;
             return Source::from_reader(path, reader, len, Format::Npy, expect, shape);
         }
-        let format = Format::of(path)?;
-        let file = File::open(path).map_err(|e| FileError::io(path, "cannot open", e))?;
-        let len = file
-            .metadata()
-            .map_err(|e| FileError::io(path, "cannot read", e))?
-            .len();
-        let reader: Box<dyn Read + Send> = Box::new(BufReader::with_capacity(1 << 20, file));
-        Source::from_reader_with(path, reader, len, format, expect, shape, options)
+        Source::open_as(path, Format::of(path)?, expect, shape, options)
     }
 
     /// Reads a table of `format` from any reader of `len` bytes (`path` names it in messages).
@@ -95,6 +90,59 @@ impl Source {
         shape: Option<&[i64]>,
         options: &CsvOptions,
     ) -> Result<Source, FileError> {
+        Source::build(path, reader, Some(len), format, expect, shape, options)
+    }
+
+    /// Reads a table of `format` from a stream of unknown length, read once from start to end
+    /// (standard input, a pipe; `name` names it in messages): CSV and TUM as from a file, NPY
+    /// trusted to hold the rows its header states (a Fortran-order array is held in memory, up
+    /// to [`MAX_FORTRAN_BYTES`](super::MAX_FORTRAN_BYTES)), raw rows read up to the end (or the
+    /// row count of `shape`). An `.npz` archive needs a seekable file and cannot be read so.
+    ///
+    /// # Errors
+    /// As [`Source::open_with`]; a stream that ends inside a row is an error when that row is
+    /// read.
+    pub fn from_stream(
+        name: &Path,
+        reader: Box<dyn Read + Send>,
+        format: Format,
+        expect: &Expect,
+        shape: Option<&[i64]>,
+        options: &CsvOptions,
+    ) -> Result<Source, FileError> {
+        Source::build(name, reader, None, format, expect, shape, options)
+    }
+
+    /// Opens `path` as a table of `format`, whatever its extension says.
+    ///
+    /// # Errors
+    /// As [`Source::open_with`].
+    pub fn open_as(
+        path: &Path,
+        format: Format,
+        expect: &Expect,
+        shape: Option<&[i64]>,
+        options: &CsvOptions,
+    ) -> Result<Source, FileError> {
+        let file = File::open(path).map_err(|e| FileError::io(path, "cannot open", e))?;
+        let len = file
+            .metadata()
+            .map_err(|e| FileError::io(path, "cannot read", e))?
+            .len();
+        let reader: Box<dyn Read + Send> = Box::new(BufReader::with_capacity(1 << 20, file));
+        Source::from_reader_with(path, reader, len, format, expect, shape, options)
+    }
+
+    /// The table of `format` in `reader`, of `len` bytes when known.
+    fn build(
+        path: &Path,
+        reader: Box<dyn Read + Send>,
+        len: Option<u64>,
+        format: Format,
+        expect: &Expect,
+        shape: Option<&[i64]>,
+        options: &CsvOptions,
+    ) -> Result<Source, FileError> {
         let mut columns = None;
         let (rows_in, header, dims, rows) = match format {
             Format::Csv => {
@@ -113,7 +161,13 @@ impl Source {
             }
             Format::Raw(dtype) => {
                 let (body, dims, rows) = raw::open(path, reader, len, dtype, expect, shape)?;
-                (RowsIn::Binary(body), None, dims, Some(rows))
+                (RowsIn::Binary(body), None, dims, rows)
+            }
+            Format::Tum => {
+                let (body, names, cols) = tum::open(path, reader, expect, shape, &options.rename)?;
+                columns = Some(cols);
+                let dims = vec![names.len()];
+                (RowsIn::Tum(body), Some(names), dims, None)
             }
         };
         let width = dims.iter().product();
@@ -127,7 +181,7 @@ impl Source {
             header,
             columns,
             next_row: 0,
-            len,
+            len: len.unwrap_or(0),
             rows_in,
         })
     }
@@ -142,10 +196,10 @@ impl Source {
         self.format
     }
 
-    /// The storage precision of an NPY or raw file; `None` for CSV.
+    /// The storage precision of an NPY or raw file; `None` for CSV and TUM.
     pub fn dtype(&self) -> Option<Dtype> {
         match &self.rows_in {
-            RowsIn::Csv(_) => None,
+            RowsIn::Csv(_) | RowsIn::Tum(_) => None,
             RowsIn::Binary(b) => Some(b.dtype()),
         }
     }
@@ -160,7 +214,7 @@ impl Source {
         self.width
     }
 
-    /// The number of rows, when the file says it up front (NPY, raw).
+    /// The number of rows, when the file says it up front (NPY, raw files).
     pub fn rows(&self) -> Option<u64> {
         self.rows
     }
@@ -187,7 +241,7 @@ impl Source {
         self.next_row
     }
 
-    /// The file's size in bytes.
+    /// The file's size in bytes (0 for a stream of unknown length).
     pub fn len(&self) -> u64 {
         self.len
     }
@@ -201,6 +255,7 @@ impl Source {
     pub fn position(&self) -> u64 {
         match &self.rows_in {
             RowsIn::Csv(c) => c.position(),
+            RowsIn::Tum(t) => t.position(),
             RowsIn::Binary(b) => b.position(self.next_row, self.width),
         }
     }
@@ -224,7 +279,7 @@ impl Source {
             header: self.header.clone(),
             line0: match &self.rows_in {
                 RowsIn::Csv(c) => c.line0(),
-                RowsIn::Binary(_) => 0,
+                RowsIn::Tum(_) | RowsIn::Binary(_) => 0,
             },
         }
     }
@@ -253,6 +308,10 @@ impl Source {
         let first = self.next_row;
         let rows = match &mut self.rows_in {
             RowsIn::Csv(c) => c.read_as(&self.path, &self.header, first, max_rows, out)?,
+            RowsIn::Tum(t) => t.read_as(&self.path, first, max_rows, out)?,
+            RowsIn::Binary(b) if self.rows.is_none() => {
+                b.read_rows_as(&self.path, first, max_rows, self.width, out)?
+            }
             RowsIn::Binary(b) => {
                 let left = self.rows.unwrap_or(0) - first;
                 let rows = (max_rows as u64).min(left) as usize;
@@ -299,6 +358,8 @@ impl Place {
             .unwrap_or_default();
         match self.format {
             Format::Csv => format!("line {} (data row {}){col}", row + self.line0, row + 1),
+            // Comment lines may come between TUM rows: the row is counted, not its line.
+            Format::Tum => format!("data row {}{col}", row + 1),
             _ => format!("row {row}{col}"),
         }
     }

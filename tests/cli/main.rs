@@ -14,6 +14,7 @@ mod help;
 mod imu;
 mod integrate;
 mod numpy;
+mod pipes;
 mod rotate;
 mod streaming;
 mod units;
