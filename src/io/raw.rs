@@ -169,37 +169,46 @@ impl BinaryRows {
     ) -> Result<usize, FileError> {
         out.clear();
         let row_bytes = width * self.dtype.size();
-        self.bytes.resize(max_rows * row_bytes, 0);
-        let mut got = 0;
-        while got < self.bytes.len() {
-            match self.reader.read(&mut self.bytes[got..]) {
-                Ok(0) => break,
-                Ok(n) => got += n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => {
-                    return Err(FileError {
-                        path: path.to_path_buf(),
-                        at: Some(format!("row {}", row + (got / row_bytes) as u64)),
-                        row: Some(row + (got / row_bytes) as u64),
-                        msg: format!("cannot read: {e}"),
-                    });
+        let mut rows = 0;
+        // In steps of bounded size, so that a large `max_rows` allocates only what comes.
+        while rows < max_rows {
+            let step = (max_rows - rows).min(1 << 16);
+            self.bytes.resize(step * row_bytes, 0);
+            let mut got = 0;
+            while got < self.bytes.len() {
+                match self.reader.read(&mut self.bytes[got..]) {
+                    Ok(0) => break,
+                    Ok(n) => got += n,
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                    Err(e) => {
+                        let at = row + (rows + got / row_bytes) as u64;
+                        return Err(FileError {
+                            path: path.to_path_buf(),
+                            at: Some(format!("row {at}")),
+                            row: Some(at),
+                            msg: format!("cannot read: {e}"),
+                        });
+                    }
                 }
             }
+            convert(&self.bytes[..got / row_bytes * row_bytes], self.dtype, self.big_endian, out);
+            rows += got / row_bytes;
+            if got % row_bytes != 0 {
+                let at = row + rows as u64;
+                return Err(FileError {
+                    path: path.to_path_buf(),
+                    at: Some(format!("row {at}")),
+                    row: Some(at),
+                    msg: format!(
+                        "truncated: the input ends {} bytes into a row of {row_bytes} bytes",
+                        got % row_bytes
+                    ),
+                });
+            }
+            if got < self.bytes.len() {
+                break;
+            }
         }
-        let rows = got / row_bytes;
-        if got % row_bytes != 0 {
-            let at = row + rows as u64;
-            return Err(FileError {
-                path: path.to_path_buf(),
-                at: Some(format!("row {at}")),
-                row: Some(at),
-                msg: format!(
-                    "truncated: the input ends {} bytes into a row of {row_bytes} bytes",
-                    got % row_bytes
-                ),
-            });
-        }
-        convert(&self.bytes[..got], self.dtype, self.big_endian, out);
         Ok(rows)
     }
 }
