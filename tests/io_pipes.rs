@@ -28,8 +28,9 @@ fn name() -> &'static Path {
 /// Every row of a stream of `bytes` in `format`, as f64.
 fn read_stream(bytes: Vec<u8>, format: Format, expect: &Expect) -> Result<Vec<f64>, String> {
     let reader = Box::new(std::io::Cursor::new(bytes));
-    let mut source = Source::from_stream(name(), reader, format, expect, None, &CsvOptions::default())
-        .map_err(|e| e.to_string())?;
+    let mut source =
+        Source::from_stream(name(), reader, format, expect, None, &CsvOptions::default())
+            .map_err(|e| e.to_string())?;
     let mut all = Vec::new();
     let mut chunk = Vec::new();
     // Small chunks, so that rows cross reads.
@@ -44,9 +45,15 @@ fn npy_to_a_stream_is_held_and_refused_past_its_limit() {
     assert_eq!(MAX_PIPE_NPY_BYTES, 1 << 30);
     let out = Shared::default();
     let header = ["x", "y", "z"].map(String::from);
-    let mut sink =
-        Sink::to_stream(name(), Box::new(out.clone()), Format::Npy, &header, &[3], Dtype::F64)
-            .unwrap();
+    let mut sink = Sink::to_stream(
+        name(),
+        Box::new(out.clone()),
+        Format::Npy,
+        &header,
+        &[3],
+        Dtype::F64,
+    )
+    .unwrap();
     let values: Vec<f64> = (0..30).map(|i| i as f64 * 0.5).collect();
     sink.write(&values).unwrap();
     // Nothing goes out before the row count is known.
@@ -56,14 +63,26 @@ fn npy_to_a_stream_is_held_and_refused_past_its_limit() {
     let back = read_stream(bytes, Format::Npy, &Expect::rows("vectors", 3)).unwrap();
     assert_eq!(back, values);
 
-    let mut sink =
-        Sink::to_stream(name(), Box::new(Shared::default()), Format::Npy, &header, &[3], Dtype::F64)
-            .unwrap();
+    let mut sink = Sink::to_stream(
+        name(),
+        Box::new(Shared::default()),
+        Format::Npy,
+        &header,
+        &[3],
+        Dtype::F64,
+    )
+    .unwrap();
     sink.set_memory_limit(200);
     sink.write(&values[..24]).unwrap();
     let e = sink.write(&values[24..]).unwrap_err().to_string();
-    assert!(e.starts_with("the pipe: an NPY output to a pipe is held in memory"), "{e}");
-    assert!(e.contains("write it to a file, or stream it as raw f32/f64 or CSV"), "{e}");
+    assert!(
+        e.starts_with("the pipe: an NPY output to a pipe is held in memory"),
+        "{e}"
+    );
+    assert!(
+        e.contains("write it to a file, or stream it as raw f32/f64 or CSV"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -73,9 +92,16 @@ fn raw_rows_stream_to_their_end_and_a_cut_row_is_named() {
     let expect = Expect::rows("vectors", 3);
     let back = read_stream(bytes.clone(), Format::Raw(Dtype::F32), &expect).unwrap();
     assert_eq!(back, values.iter().map(|&x| x as f64).collect::<Vec<_>>());
-    let e = read_stream(bytes[..bytes.len() - 2].to_vec(), Format::Raw(Dtype::F32), &expect)
-        .unwrap_err();
-    assert!(e.starts_with("the pipe: row 6: truncated: the input ends 10 bytes into a row of 12"), "{e}");
+    let e = read_stream(
+        bytes[..bytes.len() - 2].to_vec(),
+        Format::Raw(Dtype::F32),
+        &expect,
+    )
+    .unwrap_err();
+    assert!(
+        e.starts_with("the pipe: row 6: truncated: the input ends 10 bytes into a row of 12"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -87,7 +113,11 @@ fn tum_is_written_and_read_back() {
     let header = ["qw", "qx", "qy", "qz"].map(String::from);
     let mut sink = Sink::create(&path, &header, &[4], Dtype::F64).unwrap();
     sink.set_times(10.0, 0.5);
-    let rows = [[1.0, 0.0, 0.0, 0.0], [0.5, 0.5, -0.5, 0.5], [0.0, 0.6, 0.0, 0.8]];
+    let rows = [
+        [1.0, 0.0, 0.0, 0.0],
+        [0.5, 0.5, -0.5, 0.5],
+        [0.0, 0.6, 0.0, 0.8],
+    ];
     sink.write(rows.as_flattened()).unwrap();
     assert_eq!(sink.finish().unwrap(), 3);
     let text = std::fs::read_to_string(&path).unwrap();
@@ -112,7 +142,12 @@ fn tum_is_written_and_read_back() {
 #[test]
 fn bad_tum_lines_are_named_by_line_and_column() {
     let q = Expect::quaternions();
-    let e = read_stream("1 0 0 0 0 0 0 1\n# c\n2 0 0 0 0 0 1\n".into(), Format::Tum, &q).unwrap_err();
+    let e = read_stream(
+        "1 0 0 0 0 0 0 1\n# c\n2 0 0 0 0 0 1\n".into(),
+        Format::Tum,
+        &q,
+    )
+    .unwrap_err();
     assert_eq!(
         e,
         "the pipe: line 3 (data row 2): 7 fields, but a TUM row has 8 (t tx ty tz qx qy qz qw) separated by spaces"
@@ -122,8 +157,18 @@ fn bad_tum_lines_are_named_by_line_and_column() {
     let e = read_stream("1,0,0,0,0,0,0,1\n".into(), Format::Tum, &q).unwrap_err();
     assert!(e.contains("line 1 (data row 1): 1 fields"), "{e}");
     let e = read_stream("1 0 0 0 0 0 0 1\nt 0 0 0 0 0 0 1\n".into(), Format::Tum, &q).unwrap_err();
-    assert_eq!(e, "the pipe: line 2 (data row 2), column t: \"t\" is not a number");
-    let e = read_stream("0 0 0 0 0 0 0 1\n".into(), Format::Tum, &Expect::vectors("rates", "g"))
-        .unwrap_err();
-    assert!(e.contains("a TUM trajectory holds the columns t tx ty tz qx qy qz qw"), "{e}");
+    assert_eq!(
+        e,
+        "the pipe: line 2 (data row 2), column t: \"t\" is not a number"
+    );
+    let e = read_stream(
+        "0 0 0 0 0 0 0 1\n".into(),
+        Format::Tum,
+        &Expect::vectors("rates", "g"),
+    )
+    .unwrap_err();
+    assert!(
+        e.contains("a TUM trajectory holds the columns t tx ty tz qx qy qz qw"),
+        "{e}"
+    );
 }

@@ -191,7 +191,12 @@ impl BinaryRows {
                     }
                 }
             }
-            convert(&self.bytes[..got / row_bytes * row_bytes], self.dtype, self.big_endian, out);
+            convert(
+                &self.bytes[..got / row_bytes * row_bytes],
+                self.dtype,
+                self.big_endian,
+                out,
+            );
             rows += got / row_bytes;
             if got % row_bytes != 0 {
                 let at = row + rows as u64;
