@@ -205,34 +205,12 @@ impl Context {
 
     /// The format of input `path`: its extension's, else `--format-in`'s (which `-` needs).
     fn input_format(&self, path: &Path) -> Result<io::Format> {
-        if io::is_stdio(path) {
-            return self.format_in.ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{STDIN} (-) has no name to tell its format: give --format-in csv|npy|f32|f64|tum"
-                )
-            });
-        }
-        match (io::Format::of(path), self.format_in) {
-            (Ok(format), _) => Ok(format),
-            (Err(_), Some(format)) => Ok(format),
-            (Err(e), None) => bail!("{e} (--format-in)"),
-        }
+        format_of(path, self.format_in, STDIN, "--format-in")
     }
 
     /// The format of output `path`: its extension's, else `--format-out`'s (which `-` needs).
     fn output_format(&self, path: &Path) -> Result<io::Format> {
-        if io::is_stdio(path) {
-            return self.format_out.ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{STDOUT} (-) has no name to tell its format: give --format-out csv|npy|f32|f64|tum"
-                )
-            });
-        }
-        match (io::Format::of(path), self.format_out) {
-            (Ok(format), _) => Ok(format),
-            (Err(_), Some(format)) => Ok(format),
-            (Err(e), None) => bail!("{e} (--format-out)"),
-        }
+        format_of(path, self.format_out, STDOUT, "--format-out")
     }
 
     /// A reader of standard input. What the first opening reads is kept (up to `KEEP_LIMIT`),
@@ -341,6 +319,28 @@ const STDOUT: &str = "standard output";
 /// The most bytes of standard input kept for a second opening (a look at the first rows reads
 /// far less: the readers' buffers, at most 1 MiB).
 const KEEP_LIMIT: usize = 8 << 20;
+
+/// The format of `path` (`-`: the stream `stdio`): its extension's, else the one given by
+/// `option`.
+fn format_of(
+    path: &Path,
+    given: Option<io::Format>,
+    stdio: &str,
+    option: &str,
+) -> Result<io::Format> {
+    if io::is_stdio(path) {
+        return given.ok_or_else(|| {
+            anyhow::anyhow!(
+                "{stdio} (-) has no name to tell its format: give {option} csv|npy|f32|f64|tum"
+            )
+        });
+    }
+    match (io::Format::of(path), given) {
+        (Ok(format), _) => Ok(format),
+        (Err(_), Some(format)) => Ok(format),
+        (Err(e), None) => bail!("{e} ({option})"),
+    }
+}
 
 /// An output's name in messages.
 fn output_name(path: &Path) -> String {
