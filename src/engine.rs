@@ -5,7 +5,7 @@
 //! cannot drift apart, and an operation added to the table is on both. The library never prints: what a front-end may want to show (the engine chosen, why a
 //! software adapter was passed over) is in [`Engine::notes`] and goes to the `log` facade.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, check_len};
 use crate::filter::{Batch, FilterConfig, FilterState};
 use crate::gpu::{Gpu, GpuOptions};
 use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
@@ -202,6 +202,88 @@ impl F32<'_> {
         self.gpu.is_some()
     }
 
+    /// This facade on the CPU engine, where per-sample time steps run (the GPU kernels take one
+    /// even step).
+    pub fn cpu(&self) -> F32<'static> {
+        F32 { gpu: None }
+    }
+
+    /// Integrates angular rates (rad/s) with each sample's own time step `steps[k]` (seconds):
+    /// `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)` (body) or `exp(ω_k·dt_k) ⊗ q_{k−1}` (world), on the CPU.
+    ///
+    /// # Errors
+    /// As [`F32::integrate_gyro`]; a bad step ([`crate::imu::check_steps`]); per-sample steps on
+    /// the GPU ([`Error::InvalidParameter`]: use [`F32::cpu`]).
+    pub fn integrate_gyro_steps(
+        &self,
+        omega: &[glam::Vec3],
+        steps: &[f64],
+        initial: glam::Quat,
+        frame: Frame,
+        out: &mut [glam::Quat],
+    ) -> Result<()> {
+        self.refuse_steps_on_gpu()?;
+        check_len("steps", steps.len(), "omega", omega.len())?;
+        crate::imu::check_steps(steps, omega.len())?;
+        let mut scaled = vec![glam::Vec3::ZERO; omega.len()];
+        crate::imu::f32::scale_rates(omega, steps, &mut scaled);
+        crate::cpu::f32::gyro_to_delta(&scaled, 1.0, out)?;
+        crate::cpu::f32::prefix_product_in_place(out, initial, frame)
+    }
+
+    /// The IMU pipeline with each sample's own time step, on the CPU: see
+    /// [`crate::imu::f32::process_steps`].
+    ///
+    /// # Errors
+    /// As [`crate::imu::f32::process_steps`]; per-sample steps on the GPU
+    /// ([`Error::InvalidParameter`]: use [`F32::cpu`]).
+    #[allow(clippy::too_many_arguments)]
+    pub fn imu_steps(
+        &self,
+        orientation: Orientation<'_, glam::Quat>,
+        gyro: &[glam::Vec3],
+        accel: &[glam::Vec3],
+        mag: Option<&[glam::Vec3]>,
+        cfg: &ImuConfig,
+        steps: &[f64],
+        track: &mut ImuTrack<glam::Quat, glam::Vec3>,
+    ) -> Result<()> {
+        self.refuse_steps_on_gpu()?;
+        crate::imu::f32::process_steps_into(orientation, gyro, accel, mag, cfg, steps, track)
+    }
+
+    /// An orientation filter with each sample's own time step, on the CPU: see
+    /// [`crate::filter::f32::run_steps`].
+    ///
+    /// # Errors
+    /// As [`crate::filter::f32::run_steps`]; per-sample steps on the GPU
+    /// ([`Error::InvalidParameter`]: use [`F32::cpu`]).
+    pub fn filter_steps(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, glam::Vec3>,
+        steps: &[f64],
+        states: &mut [FilterState<glam::Quat, glam::Vec3>],
+        out: &mut [glam::Quat],
+    ) -> Result<()> {
+        self.refuse_steps_on_gpu()?;
+        crate::filter::f32::run_steps(cfg, batch, steps, states, out)
+    }
+
+    /// Per-sample steps are CPU work: the GPU kernels take one even dt, and a silent fallback
+    /// would hide where the time goes, so the caller picks [`F32::cpu`].
+    fn refuse_steps_on_gpu(&self) -> Result<()> {
+        match self.gpu {
+            Some(_) => Err(Error::InvalidParameter {
+                name: "steps",
+                reason: "per-sample time steps run on the CPU engine only (the GPU kernels take \
+                         one even dt): call them on `engine.f32().cpu()`"
+                    .into(),
+            }),
+            None => Ok(()),
+        }
+    }
+
     /// Integrates body- or world-frame angular rates (rad/s) into orientations from `initial`:
     /// [`F32::gyro_to_delta`] then [`F32::prefix_product`], in one pass on the GPU and in place
     /// in `out` on the CPU (no increments buffer).
@@ -279,6 +361,72 @@ impl F32<'_> {
 }
 
 impl F64 {
+    /// Whether the calls run on the GPU: never (the GPU kernels are f32).
+    pub fn on_gpu(&self) -> bool {
+        false
+    }
+
+    /// This facade (the f64 operations always run on the CPU engine).
+    pub fn cpu(&self) -> F64 {
+        F64
+    }
+
+    /// Integrates angular rates (rad/s) with each sample's own time step `steps[k]` (seconds):
+    /// `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)` (body) or `exp(ω_k·dt_k) ⊗ q_{k−1}` (world).
+    ///
+    /// # Errors
+    /// As [`F64::integrate_gyro`]; a bad step ([`crate::imu::check_steps`]).
+    pub fn integrate_gyro_steps(
+        &self,
+        omega: &[glam::DVec3],
+        steps: &[f64],
+        initial: glam::DQuat,
+        frame: Frame,
+        out: &mut [glam::DQuat],
+    ) -> Result<()> {
+        check_len("steps", steps.len(), "omega", omega.len())?;
+        crate::imu::check_steps(steps, omega.len())?;
+        let mut scaled = vec![glam::DVec3::ZERO; omega.len()];
+        crate::imu::f64::scale_rates(omega, steps, &mut scaled);
+        crate::cpu::f64::gyro_to_delta(&scaled, 1.0, out)?;
+        crate::cpu::f64::prefix_product_in_place(out, initial, frame)
+    }
+
+    /// The IMU pipeline with each sample's own time step: see
+    /// [`crate::imu::f64::process_steps`].
+    ///
+    /// # Errors
+    /// As [`crate::imu::f64::process_steps`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn imu_steps(
+        &self,
+        orientation: Orientation<'_, glam::DQuat>,
+        gyro: &[glam::DVec3],
+        accel: &[glam::DVec3],
+        mag: Option<&[glam::DVec3]>,
+        cfg: &ImuConfig,
+        steps: &[f64],
+        track: &mut ImuTrack<glam::DQuat, glam::DVec3>,
+    ) -> Result<()> {
+        crate::imu::f64::process_steps_into(orientation, gyro, accel, mag, cfg, steps, track)
+    }
+
+    /// An orientation filter with each sample's own time step: see
+    /// [`crate::filter::f64::run_steps`].
+    ///
+    /// # Errors
+    /// As [`crate::filter::f64::run_steps`].
+    pub fn filter_steps(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, glam::DVec3>,
+        steps: &[f64],
+        states: &mut [FilterState<glam::DQuat, glam::DVec3>],
+        out: &mut [glam::DQuat],
+    ) -> Result<()> {
+        crate::filter::f64::run_steps(cfg, batch, steps, states, out)
+    }
+
     /// Integrates body- or world-frame angular rates (rad/s) into orientations from `initial`,
     /// in place in `out` (no increments buffer).
     ///

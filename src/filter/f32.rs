@@ -20,4 +20,4 @@ type V = Vec3;
 mod step;
 
 pub(crate) use step::check_states;
-pub use step::{gradient, run};
+pub use step::{gradient, run, run_steps};

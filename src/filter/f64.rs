@@ -19,4 +19,4 @@ type V = DVec3;
 #[path = "step.rs"]
 mod step;
 
-pub use step::{gradient, run};
+pub use step::{gradient, run, run_steps};

@@ -55,7 +55,8 @@ fn field_reference(p: &Gains, q: Q, m: V) -> V {
 }
 
 /// One sample: the state advanced by gyro `g`, accelerometer `a`, magnetometer `m`.
-fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
+/// `dt`: the step from the previous sample to this one.
+fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>, dt: Real) {
     let q = s.q;
     let an = a.length();
     let unit_m = m.and_then(|m| {
@@ -72,10 +73,10 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
                 grad += gradient(q, b, q.conjugate() * b - m);
             }
         }
-        let mut next = q * cpu::rotvec_to_quat_row(g * p.dt);
+        let mut next = q * cpu::rotvec_to_quat_row(g * dt);
         let gn = grad.length();
         if gn > 0.0 {
-            next -= grad * (p.gain * p.dt / gn);
+            next -= grad * (p.gain * dt / gn);
         }
         s.q = next.normalize();
     } else {
@@ -89,12 +90,12 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
             }
         }
         if p.ki > 0.0 {
-            s.integral += e * (p.ki * p.dt);
+            s.integral += e * (p.ki * dt);
         } else {
             s.integral = V::ZERO;
         }
         let w = g + e * p.gain + s.integral;
-        s.q = (q * cpu::rotvec_to_quat_row(w * p.dt)).normalize();
+        s.q = (q * cpu::rotvec_to_quat_row(w * dt)).normalize();
     }
 }
 
@@ -110,6 +111,34 @@ fn step(p: &Gains, s: &mut FilterState<Q, V>, g: V, a: V, m: Option<V>) {
 pub fn run(
     cfg: &FilterConfig,
     batch: &Batch<'_, V>,
+    states: &mut [FilterState<Q, V>],
+    out: &mut [Q],
+) -> Result<()> {
+    run_with(cfg, batch, None, states, out)
+}
+
+/// [`run`] with each sample's own time step (timestamps not evenly spaced): `steps` packed as
+/// the inputs, `steps[i]` the step from the previous sample of its recording to sample i (for a
+/// recording's first sample, the step before it); `cfg.dt` is not used.
+///
+/// # Errors
+/// As [`run`]; `steps` of another length than the inputs, or a step not finite and above 0.
+pub fn run_steps(
+    cfg: &FilterConfig,
+    batch: &Batch<'_, V>,
+    steps: &[f64],
+    states: &mut [FilterState<Q, V>],
+    out: &mut [Q],
+) -> Result<()> {
+    crate::imu::check_steps(steps, batch.accel.len())?;
+    run_with(cfg, batch, Some(steps), states, out)
+}
+
+/// The runner, with `cfg.dt` for every sample (`steps` None) or each sample's own step.
+fn run_with(
+    cfg: &FilterConfig,
+    batch: &Batch<'_, V>,
+    steps: Option<&[f64]>,
     states: &mut [FilterState<Q, V>],
     out: &mut [Q],
 ) -> Result<()> {
@@ -150,7 +179,8 @@ pub fn run(
                 if let Some(field) = field {
                     return Err(Error::in_recording(r, Error::NonFinite { field, row: k }));
                 }
-                step(&p, &mut s, g, a, m);
+                let dt = steps.map_or(p.dt, |t| t[i] as Real);
+                step(&p, &mut s, g, a, m, dt);
                 *o = s.q;
             }
             *state = s;

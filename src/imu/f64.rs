@@ -36,7 +36,8 @@ pub type Facade<'a> = crate::engine::F64;
 #[path = "pipeline.rs"]
 mod pipeline;
 
-pub use pipeline::{process, process_into, process_many};
+pub(crate) use pipeline::scale_rates;
+pub use pipeline::{process, process_into, process_many, process_steps, process_steps_into};
 
 // Streaming, loaded here and in the other precision's file.
 #[allow(clippy::duplicate_mod)]

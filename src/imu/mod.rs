@@ -9,6 +9,11 @@
 //! sample 0: `v_k = v_{k−1} + dt/2·(a_{k−1} + a_k)`, `p_k = p_{k−1} + dt/2·(v_{k−1} + v_k)`; and
 //! the earth-frame magnetic field `q_k ⊗ m_k ⊗ q_k*` when a magnetometer is given.
 //!
+//! Timestamps that are not evenly spaced: [`f32::process_steps`] and [`f64::process_steps`] take
+//! each sample's own step, dt replaced by `dt_k = t_k − t_{k−1}` (k ≥ 1) and `dt_0 = t_1 − t_0`:
+//! `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)`, `v_k = v_{k−1} + dt_k/2·(a_{k−1} + a_k)`,
+//! `p_k = p_{k−1} + dt_k/2·(v_{k−1} + v_k)`. The GPU engine takes an even step only.
+//!
 //! One pipeline in two precisions, [`mod@f32`] and [`mod@f64`] (the same source, `pipeline.rs`,
 //! loaded as both): the parallel gyro scan, the parallel rotation, then gravity removal and both
 //! trapezoid sums fused into two parallel passes accumulated in f64 blocks, so that position stays
@@ -16,7 +21,7 @@
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
-use crate::error::{Error, Result, check_finite, check_positive};
+use crate::error::{Error, Result, check_finite, check_len, check_positive};
 
 pub mod f32;
 pub mod f64;
@@ -170,6 +175,25 @@ impl ImuConfig {
 /// [`Error::InvalidParameter`] naming `dt`.
 pub fn check_time_step(dt: f64) -> Result<()> {
     check_positive("dt", dt)
+}
+
+/// Checks per-sample time steps as every pipeline, stream and filter does: one per sample
+/// (`n`), each finite and above 0.
+///
+/// # Errors
+/// [`Error::LengthMismatch`]; [`Error::InvalidParameter`] naming `steps` and the row.
+pub fn check_steps(steps: &[f64], n: usize) -> Result<()> {
+    check_len("steps", steps.len(), "accel", n)?;
+    match steps.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+        Some(k) => Err(Error::InvalidParameter {
+            name: "steps",
+            reason: format!(
+                "row {k}: {} is not a finite time step above 0 (timestamps must increase)",
+                steps[k]
+            ),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Checks the settings every pipeline shares: a finite, positive dt; finite gravity, v0, p0.

@@ -23,6 +23,8 @@ struct Seam {
     q_before: Quat,
     velocity: Vec3,
     position: Vec3,
+    /// The sample's own time step (the one before it).
+    step: f64,
 }
 
 /// The IMU pipeline over a recording that arrives in chunks.
@@ -40,6 +42,7 @@ pub struct ImuStream {
     mag: Vec<Vec3>,
     quats: Vec<Quat>,
     filtered: Vec<Quat>,
+    steps: Vec<f64>,
     track: ImuTrack<Quat, Vec3>,
 }
 
@@ -70,6 +73,7 @@ impl ImuStream {
             mag: Vec::new(),
             quats: Vec::new(),
             filtered: Vec::new(),
+            steps: Vec::new(),
             track: ImuTrack::default(),
         })
     }
@@ -96,7 +100,30 @@ impl ImuStream {
         mag: Option<&[Vec3]>,
         quats: Option<&[Quat]>,
     ) -> Result<ImuRows<'_, Quat, Vec3>> {
+        self.push_steps(engine, gyro, accel, mag, quats, None)
+    }
+
+    /// [`ImuStream::push`] with each sample's own time step (`steps[k]`: t_k − t_{k−1}, seconds;
+    /// for the recording's first sample, t_1 − t_0), or the configuration's dt (`None`): chunks
+    /// of either kind may follow one another. Per-sample steps run on the CPU engine (on a GPU
+    /// facade they are refused: pass `engine.cpu()`).
+    ///
+    /// # Errors
+    /// As [`ImuStream::push`]; `steps` of another length than `accel`, a step not finite and
+    /// above 0 (its row counted from the start of the recording).
+    pub fn push_steps(
+        &mut self,
+        engine: Facade<'_>,
+        gyro: &[Vec3],
+        accel: &[Vec3],
+        mag: Option<&[Vec3]>,
+        quats: Option<&[Quat]>,
+        steps: Option<&[f64]>,
+    ) -> Result<ImuRows<'_, Quat, Vec3>> {
         let n = accel.len();
+        if let Some(s) = steps {
+            check_chunk_steps(s, "accel", n, self.samples)?;
+        }
         let given = matches!(self.source, StreamOrientation::Given);
         match (given, quats) {
             (true, Some(q)) => check_len("quats", q.len(), "accel", n)?,
@@ -135,12 +162,16 @@ impl ImuStream {
                 accel,
                 mag,
             };
-            e.filter(fc, &batch, std::slice::from_mut(state), &mut self.filtered)
-                .map_err(|err| match err {
-                    Error::InRecording { source, .. } => *source,
-                    other => other,
-                })
-                .map_err(|err| err.map_row(|r| r + base))?;
+            let state = std::slice::from_mut(state);
+            match steps {
+                Some(s) => e.filter_steps(fc, &batch, s, state, &mut self.filtered),
+                None => e.filter(fc, &batch, state, &mut self.filtered),
+            }
+            .map_err(|err| match err {
+                Error::InRecording { source, .. } => *source,
+                other => other,
+            })
+            .map_err(|err| err.map_row(|r| r + base))?;
         }
         // This chunk's samples, the previous chunk's last one first.
         let skip = usize::from(self.seam.is_some());
@@ -165,6 +196,18 @@ impl ImuStream {
             cfg.v0 = widen(s.velocity);
             cfg.p0 = widen(s.position);
         }
+        // Each sample's step, the seam's own first, when this chunk or the seam is not on the
+        // configuration's dt (the seam's orientation is recomputed with its own step).
+        let seam_step = self.seam.map(|s| s.step);
+        let uneven = steps.is_some() || seam_step.is_some_and(|s| s != self.cfg.dt);
+        if uneven {
+            self.steps.clear();
+            self.steps.extend(seam_step);
+            match steps {
+                Some(s) => self.steps.extend_from_slice(s),
+                None => self.steps.resize(n + skip, self.cfg.dt),
+            }
+        }
         let orientation = match orientation_rows {
             Some(_) => Orientation::Given(&self.quats[..]),
             None => Orientation::Gyro,
@@ -174,14 +217,26 @@ impl ImuStream {
         } else {
             &self.gyro
         };
-        e.imu(
-            orientation,
-            gyro_rows,
-            &self.accel,
-            mag.map(|_| &self.mag[..]),
-            &cfg,
-            &mut self.track,
-        )
+        let mag_rows = mag.map(|_| &self.mag[..]);
+        match uneven {
+            true => e.imu_steps(
+                orientation,
+                gyro_rows,
+                &self.accel,
+                mag_rows,
+                &cfg,
+                &self.steps,
+                &mut self.track,
+            ),
+            false => e.imu(
+                orientation,
+                gyro_rows,
+                &self.accel,
+                mag_rows,
+                &cfg,
+                &mut self.track,
+            ),
+        }
         .map_err(|err| err.map_row(|r| (r + base).saturating_sub(skip)))?;
         let m = n + skip;
         let t = &self.track;
@@ -201,6 +256,7 @@ impl ImuStream {
             },
             velocity: t.velocity[m - 1],
             position: t.position[m - 1],
+            step: steps.map_or(self.cfg.dt, |s| s[n - 1]),
         });
         self.samples += n;
         Ok(ImuRows {
@@ -210,6 +266,22 @@ impl ImuStream {
             position: &t.position[skip..],
             mag: t.mag.as_deref().map(|m| &m[skip..]),
         })
+    }
+}
+
+/// Checks a chunk's steps, rows counted from the recording's start (`base`).
+fn check_chunk_steps(steps: &[f64], other: &'static str, n: usize, base: usize) -> Result<()> {
+    check_len("steps", steps.len(), other, n)?;
+    match steps.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
+        Some(k) => Err(Error::InvalidParameter {
+            name: "steps",
+            reason: format!(
+                "row {}: {} is not a finite time step above 0 (timestamps must increase)",
+                base + k,
+                steps[k]
+            ),
+        }),
+        None => Ok(()),
     }
 }
 
@@ -273,6 +345,30 @@ impl GyroStream {
         let base = self.samples;
         engine
             .integrate_gyro(omega, self.dt, self.q, self.frame, out)
+            .map_err(|e| e.map_row(|r| r + base))?;
+        if let Some(last) = out.last() {
+            self.q = *last;
+        }
+        self.samples += omega.len();
+        Ok(())
+    }
+
+    /// [`GyroStream::push`] with each rate's own time step `steps[k]` (seconds) instead of the
+    /// stream's dt. Per-sample steps run on the CPU engine (pass `engine.cpu()` from a GPU one).
+    ///
+    /// # Errors
+    /// As [`GyroStream::push`]; `steps` of another length, a step not finite and above 0.
+    pub fn push_steps(
+        &mut self,
+        engine: Facade<'_>,
+        omega: &[Vec3],
+        steps: &[f64],
+        out: &mut [Quat],
+    ) -> Result<()> {
+        let base = self.samples;
+        check_chunk_steps(steps, "omega", omega.len(), base)?;
+        engine
+            .integrate_gyro_steps(omega, steps, self.q, self.frame, out)
             .map_err(|e| e.map_row(|r| r + base))?;
         if let Some(last) = out.last() {
             self.q = *last;
