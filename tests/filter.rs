@@ -278,3 +278,66 @@ fn bad_input_is_named_by_recording_and_row() {
         Err(Error::InvalidParameter { name: "dt", .. })
     ));
 }
+
+#[test]
+fn uneven_steps_are_each_samples_own_dt() {
+    let n = 3000;
+    let rec = filter_recording(n, DT, 0.1, BIAS, NOISE, 9);
+    // ±20 % around DT.
+    let steps: Vec<f64> = (0..n)
+        .map(|k| DT * (1.0 + 0.2 * (((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0)))
+        .collect();
+    for kind in [
+        FilterKind::MADGWICK,
+        FilterKind::Mahony { kp: 0.5, ki: 0.1 },
+    ] {
+        let cfg = FilterConfig::new(kind, DT, EarthFrame::Enu);
+        let batch = Batch {
+            offsets: &[0, n],
+            gyro: &rec.gyro,
+            accel: &rec.accel,
+            mag: Some(&rec.mag),
+        };
+        let mut got = vec![DQuat::IDENTITY; n];
+        let mut state = [FilterState::<DQuat, DVec3>::new(DQuat::IDENTITY)];
+        f64f::run_steps(&cfg, &batch, &steps, &mut state, &mut got).unwrap();
+        // The reference loop: one sample at a time, each with a filter of its own dt.
+        let mut s = [FilterState::<DQuat, DVec3>::new(DQuat::IDENTITY)];
+        for k in 0..n {
+            let one = FilterConfig::new(kind, steps[k], EarthFrame::Enu);
+            let b = Batch {
+                offsets: &[0, 1],
+                gyro: &rec.gyro[k..=k],
+                accel: &rec.accel[k..=k],
+                mag: Some(&rec.mag[k..=k]),
+            };
+            let mut q = [DQuat::IDENTITY];
+            f64f::run(&one, &b, &mut s, &mut q).unwrap();
+            assert!((q[0] - got[k]).length() < 1e-12, "{kind:?} row {k}");
+        }
+        assert!((state[0].q - s[0].q).length() < 1e-12);
+        // The steps matter: the even DT gives another orientation.
+        let even = run64(&cfg, &rec, true, DQuat::IDENTITY);
+        let apart = (even[n - 1] - got[n - 1]).length();
+        assert!(apart > 1e-6, "{kind:?}: {apart}");
+        // f32 follows.
+        let (g32, a32, m32) = (v32(&rec.gyro), v32(&rec.accel), v32(&rec.mag));
+        let b32 = Batch {
+            offsets: &[0, n],
+            gyro: &g32,
+            accel: &a32,
+            mag: Some(&m32),
+        };
+        let mut out32 = vec![Quat::IDENTITY; n];
+        let mut st32 = [FilterState::<Quat, Vec3>::new(Quat::IDENTITY)];
+        f32f::run_steps(&cfg, &b32, &steps, &mut st32, &mut out32).unwrap();
+        let worst32 = (0..n)
+            .map(|k| (out32[k].as_dquat() - got[k]).length())
+            .fold(0.0, f64::max);
+        assert!(worst32 < 1e-3, "{kind:?} f32: {worst32}");
+        let mut bad = steps.clone();
+        bad[77] = f64::NAN;
+        let e = f64f::run_steps(&cfg, &batch, &bad, &mut state, &mut got).unwrap_err();
+        assert!(e.to_string().contains("row 77"), "{e}");
+    }
+}

@@ -303,3 +303,191 @@ fn a_failed_chunk_changes_nothing_and_the_stream_goes_on() {
         assert!(worst_vec(&positions, &want.position) < 1e-9, "{source:?}");
     }
 }
+
+/// Each sample's own step, ±20 % around 10 ms (the step before sample 0 is sample 1's).
+fn uneven_steps() -> Vec<f64> {
+    let mut steps: Vec<f64> = (1..N)
+        .map(|k| 0.01 * (1.0 + 0.2 * (((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0)))
+        .collect();
+    steps.insert(0, steps[0]);
+    steps
+}
+
+#[test]
+fn imu_stream_with_uneven_steps_in_chunks_equals_one_call() {
+    let (gyro, accel, mag, quats) = signals();
+    let steps = uneven_steps();
+    let engine = Engine::cpu();
+    let e = engine.f64();
+    let sources = [
+        StreamOrientation::Gyro,
+        StreamOrientation::Given,
+        StreamOrientation::Filter(FilterKind::MADGWICK),
+        StreamOrientation::Filter(FilterKind::Mahony { kp: 0.5, ki: 0.1 }),
+    ];
+    for source in sources {
+        // One call: the filter (if any) then the pipeline, both with the per-sample steps.
+        let filtered;
+        let orientation = match source {
+            StreamOrientation::Gyro => Orientation::Gyro,
+            StreamOrientation::Given => Orientation::Given(&quats[..]),
+            StreamOrientation::Filter(kind) => {
+                let fc = quatflux::filter::FilterConfig::new(kind, cfg().dt, cfg().frame);
+                let mut state = [quatflux::filter::FilterState::<DQuat, DVec3>::new(
+                    cfg().initial,
+                )];
+                let mut out = vec![DQuat::IDENTITY; N];
+                let batch = quatflux::filter::Batch {
+                    offsets: &[0, N],
+                    gyro: &gyro,
+                    accel: &accel,
+                    mag: Some(&mag),
+                };
+                e.filter_steps(&fc, &batch, &steps, &mut state, &mut out)
+                    .unwrap();
+                filtered = out;
+                Orientation::Given(&filtered[..])
+            }
+        };
+        let mut want = ImuTrack::default();
+        e.imu_steps(
+            orientation,
+            &gyro,
+            &accel,
+            Some(&mag),
+            &cfg(),
+            &steps,
+            &mut want,
+        )
+        .unwrap();
+        let mut even = ImuTrack::default();
+        e.imu(orientation, &gyro, &accel, Some(&mag), &cfg(), &mut even)
+            .unwrap();
+        assert!(
+            worst_vec(&even.position, &want.position) > 1e-3,
+            "{source:?}: the steps must matter"
+        );
+        for chunk in [1, 7, N] {
+            let mut stream = imu::f64::ImuStream::new(cfg(), source).unwrap();
+            let (mut q, mut p) = (Vec::new(), Vec::new());
+            for start in (0..N).step_by(chunk) {
+                let end = (start + chunk).min(N);
+                let given = matches!(source, StreamOrientation::Given);
+                let rows = stream
+                    .push_steps(
+                        e,
+                        if given { &[] } else { &gyro[start..end] },
+                        &accel[start..end],
+                        Some(&mag[start..end]),
+                        given.then(|| &quats[start..end]),
+                        Some(&steps[start..end]),
+                    )
+                    .unwrap();
+                q.extend_from_slice(rows.orientation);
+                p.extend_from_slice(rows.position);
+            }
+            let what = format!("{source:?}, chunks of {chunk}");
+            assert!(worst_quat(&q, &want.orientation) < 1e-9, "{what}: q");
+            assert!(worst_vec(&p, &want.position) < 1e-9, "{what}: p");
+        }
+    }
+}
+
+#[test]
+fn even_and_uneven_chunks_mix_in_one_stream() {
+    let (gyro, accel, _, _) = signals();
+    // Chunks of 100 samples: even (dt) and uneven ones by turns.
+    let mut steps = uneven_steps();
+    for (c, chunk) in steps.chunks_mut(100).enumerate() {
+        if c % 2 == 0 {
+            chunk.fill(cfg().dt);
+        }
+    }
+    let e = Engine::cpu();
+    let mut want = ImuTrack::default();
+    e.f64()
+        .imu_steps(
+            Orientation::Gyro,
+            &gyro,
+            &accel,
+            None,
+            &cfg(),
+            &steps,
+            &mut want,
+        )
+        .unwrap();
+    let mut stream = imu::f64::ImuStream::new(cfg(), StreamOrientation::Gyro).unwrap();
+    let mut p = Vec::new();
+    for (c, start) in (0..N).step_by(100).enumerate() {
+        let r = start..start + 100;
+        let s = (c % 2 == 1).then(|| &steps[r.clone()]);
+        let rows = stream
+            .push_steps(e.f64(), &gyro[r.clone()], &accel[r], None, None, s)
+            .unwrap();
+        p.extend_from_slice(rows.position);
+    }
+    assert!(worst_vec(&p, &want.position) < 1e-9);
+}
+
+#[test]
+fn gyro_stream_with_uneven_steps_in_chunks_equals_one_call() {
+    let (gyro, _, _, _) = signals();
+    let steps = uneven_steps();
+    let engine = Engine::cpu();
+    let (g32, want32) = {
+        let g: Vec<Vec3> = gyro.iter().map(|v| v.as_vec3()).collect();
+        let mut w = vec![Quat::IDENTITY; N];
+        engine
+            .f32()
+            .integrate_gyro_steps(&g, &steps, cfg().initial.as_quat(), Frame::Body, &mut w)
+            .unwrap();
+        (g, w)
+    };
+    for frame in [Frame::Body, Frame::World] {
+        let mut want = vec![DQuat::IDENTITY; N];
+        engine
+            .f64()
+            .integrate_gyro_steps(&gyro, &steps, cfg().initial, frame, &mut want)
+            .unwrap();
+        // The reference: q_k = q_{k−1} ⊗ exp(ω_k·dt_k) (body) or exp(ω_k·dt_k) ⊗ q_{k−1} (world).
+        let mut q = cfg().initial;
+        for k in 0..N {
+            let dq = DQuat::from_scaled_axis(gyro[k] * steps[k]);
+            q = match frame {
+                Frame::Body => q * dq,
+                Frame::World => dq * q,
+            }
+            .normalize();
+            assert!(worst_quat(&[want[k]], &[q]) < 1e-9, "{frame:?} row {k}");
+        }
+        for chunk in [1, 7, N] {
+            let mut stream = imu::f64::GyroStream::new(cfg().initial, 0.01, frame).unwrap();
+            let mut got = vec![DQuat::NAN; N];
+            for ((g, s), o) in gyro
+                .chunks(chunk)
+                .zip(steps.chunks(chunk))
+                .zip(got.chunks_mut(chunk))
+            {
+                stream.push_steps(engine.f64(), g, s, o).unwrap();
+            }
+            let worst = worst_quat(&got, &want);
+            assert!(worst < 1e-9, "{frame:?}, chunks of {chunk}: {worst}");
+        }
+    }
+    // f32 follows f64 to its rounding.
+    let mut want = vec![DQuat::IDENTITY; N];
+    engine
+        .f64()
+        .integrate_gyro_steps(&gyro, &steps, cfg().initial, Frame::Body, &mut want)
+        .unwrap();
+    let up: Vec<DQuat> = want32.iter().map(|q| q.as_dquat()).collect();
+    assert!(worst_quat(&up, &want) < 1e-4);
+    let mut stream = imu::f32::GyroStream::new(cfg().initial.as_quat(), 0.01, Frame::Body).unwrap();
+    let mut bad = steps.clone();
+    bad[5] = -1.0;
+    let mut out = vec![Quat::IDENTITY; N];
+    let err = stream
+        .push_steps(engine.f32(), &g32, &bad, &mut out)
+        .unwrap_err();
+    assert!(err.to_string().contains("row 5"), "{err}");
+}
