@@ -65,9 +65,13 @@ pub struct ImuArgs {
     /// Orientations CSV (qx,qy,qz,qw rows) for --orientation given without --input.
     #[arg(long)]
     pub quats: Option<PathBuf>,
-    /// Sample period, seconds (default: from the log's t column).
+    /// Sample period, seconds (default: from the log's t column, each sample its own step where
+    /// the stamps are not evenly spaced).
     #[arg(long)]
     pub dt: Option<f64>,
+    /// Let --dt override a t column that is not evenly spaced.
+    #[arg(long, requires = "dt")]
+    pub force_dt: bool,
     /// Unit of the gyroscope's rates.
     #[arg(long, value_enum, default_value_t = GyroUnit::RadPerS)]
     pub gyro_unit: GyroUnit,
@@ -167,7 +171,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         }),
     };
     let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
-    let mut time_step = TimeStep::new(args.dt);
+    let mut time_step = TimeStep::new(args.dt, args.force_dt);
     let (gyro_factor, accel_factor) = (args.gyro_unit.factor(), args.accel_unit.factor());
     let time_factor = args.time_unit.factor();
     // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
@@ -180,12 +184,15 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         .as_ref()
         .map_or(0.0, |s| s.first_seconds(time_factor));
     let mut rows = 0u64;
+    let mut cpu_note = false;
     by_precision!(ctx, p, m, imu_p, engine => {
         // The library's stream carries the pipeline (and the filter) across chunks; it is made
         // once the first chunk has given the time step. Every buffer is reused.
         let mut stream: Option<imu_p::ImuStream> = None;
         let mut bufs: Vec<Vec<m::Real>> = vec![Vec::new(); inputs.len()];
         let (mut times, mut time_rows) = (Vec::<f64>::new(), Vec::<f64>::new());
+        let mut steps = Vec::<f64>::new();
+        let mut uneven = false;
         let (mut gyro, mut accel, mut mag) = (Vec::<m::Vec3>::new(), Vec::<m::Vec3>::new(), Vec::<m::Vec3>::new());
         let mut quats = Vec::<m::Quat>::new();
         let mut out = Vec::<m::Real>::new();
@@ -217,7 +224,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                         );
                     }
                 }
-                time_step.observe(&times, inputs[0].source.path(), start)?;
+                uneven = time_step.observe(&times, inputs[0].source.path(), start, &mut steps)?;
             }
             let Some(dt) = time_step.step() else {
                 bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
@@ -253,13 +260,21 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             if let Some((i, c)) = layout.quats {
                 gather(&bufs[i], widths[i], c, &mut quats);
             }
+            // Per-sample steps run on the CPU engine (the GPU kernels take one even step): from
+            // the first uneven chunk on, the stream stays there.
+            if uneven && engine.on_gpu() && !cpu_note {
+                ctx.note("t is not evenly spaced: each sample's own step, on the CPU engine (the GPU kernels take one even step)".to_string());
+                cpu_note = true;
+            }
+            let e = if time_step.uneven() { engine.cpu() } else { engine };
             let track = stream
-                .push(
-                    engine,
+                .push_steps(
+                    e,
                     &gyro,
                     &accel,
                     layout.mag.map(|_| &mag[..]),
                     layout.quats.map(|_| &quats[..]),
+                    uneven.then_some(&steps[..]),
                 )
                 .map_err(|e| locate_imu_error(e, &inputs, &layout))?;
             out.clear();
@@ -285,9 +300,15 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     });
     progress.finish();
     sink.finish()?;
+    if let Some(note) = time_step.gap_note() {
+        ctx.note(note);
+    }
+    let step = match time_step.uneven() {
+        true => "each sample's own step from t".to_string(),
+        false => format!("dt {} s", time_step.step().unwrap_or(f64::NAN)),
+    };
     ctx.note(format!(
-        "reprocessed {rows} samples ({frame:?} frame, dt {} s) into {}",
-        time_step.step().unwrap_or(f64::NAN),
+        "reprocessed {rows} samples ({frame:?} frame, {step}) into {}",
         args.out.display()
     ));
     Ok(())
