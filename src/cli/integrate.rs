@@ -11,7 +11,10 @@ use clap::{Args, ValueEnum};
 
 use super::context::check_columns;
 use super::context::{Context, by_precision};
-use super::imu::units::{self, GyroUnit};
+use super::imu::inputs::{times_column, times_expect};
+use super::imu::stamps::IntegerStamps;
+use super::imu::time_step::TimeStep;
+use super::imu::units::{self, GyroUnit, TimeUnit};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::{List, parse_columns, parse_initial};
 use quatflux::Frame;
@@ -35,9 +38,19 @@ pub struct IntegrateArgs {
     /// Unit of the rates.
     #[arg(long, value_enum, default_value_t = GyroUnit::RadPerS)]
     pub gyro_unit: GyroUnit,
-    /// Sample period in seconds.
+    /// Sample period in seconds (with --times: forces one even step).
+    #[arg(long, required_unless_present = "times")]
+    pub dt: Option<f64>,
+    /// Timestamps (one t column, in --time-unit), one per rate: each sample's own step where they
+    /// are not evenly spaced.
     #[arg(long)]
-    pub dt: f64,
+    pub times: Option<PathBuf>,
+    /// Unit of the --times column (integer timestamps are read exactly, the first subtracted).
+    #[arg(long, value_enum, default_value_t = TimeUnit::S)]
+    pub time_unit: TimeUnit,
+    /// Let --dt override --times that are not evenly spaced.
+    #[arg(long, requires = "dt")]
+    pub force_dt: bool,
     /// Output CSV of orientations.
     #[arg(long)]
     pub out: PathBuf,
@@ -55,13 +68,40 @@ pub struct IntegrateArgs {
 
 /// Runs `quatflux integrate`.
 pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
-    io::check_output(&args.out, &[&args.gyro])?;
+    let mut paths = vec![args.gyro.as_path()];
+    paths.extend(args.times.as_deref());
+    io::check_output(&args.out, &paths)?;
     ctx.require_on_invalid_error("integrate")?;
-    quatflux::imu::check_time_step(args.dt)?;
+    if let Some(dt) = args.dt {
+        quatflux::imu::check_time_step(dt)?;
+    }
     let initial = ctx.order.to_xyzw(args.initial);
     let expect = Expect::vectors("angular rates", "g");
-    check_columns(&args.columns, &[("gyro", &expect)])?;
+    check_columns(
+        &args.columns,
+        &[("gyro", &expect), ("times", &times_expect())],
+    )?;
     let gyro = ctx.open_input(&args.gyro, &expect, "gyro", &args.columns)?;
+    let mut times = match &args.times {
+        Some(path) => {
+            let source = ctx.open_input(path, &times_expect(), "times", &args.columns)?;
+            let stamps = match times_column(path, source.header()) {
+                Some(c) => IntegerStamps::open(path, c)?,
+                None => None,
+            };
+            Some(Times {
+                source,
+                stamps,
+                factor: args.time_unit.factor(),
+                step: TimeStep::new(args.dt, args.force_dt),
+                base: None,
+                raw: Vec::new(),
+                seconds: Vec::new(),
+                steps: Vec::new(),
+            })
+        }
+        None => None,
+    };
     let frame = match args.frame {
         FrameArg::Body => Frame::Body,
         FrameArg::World => Frame::World,
@@ -73,14 +113,42 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         kind: RowKind::Values,
         field: "gyro",
     }];
+    // An error reading --times, handed out of the library's callback.
+    let mut times_error: Option<anyhow::Error> = None;
+    let mut cpu_note = false;
     let done = by_precision!(ctx, p, m, imu, engine => {
-        // The orientation carried from chunk to chunk, in the library's stream.
+        // The orientation carried from chunk to chunk, in the library's stream (made on the
+        // first chunk, once --times has given the step).
         let initial = m::Quat::from_array(initial.map(|x| x as m::Real));
-        let mut stream = imu::GyroStream::new(initial, args.dt as m::Real, frame)?;
+        let mut stream: Option<imu::GyroStream> = None;
         let (mut rs, mut os, mut scaled) = (Vec::new(), Vec::new(), Vec::<m::Vec3>::new());
         let factor = args.gyro_unit.factor();
         let mut first = true;
-        stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
+        let mut row = 0u64;
+        let result = stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
+            let uneven = match &mut times {
+                Some(t) => match t.next(n, row) {
+                    Ok(u) => u,
+                    Err(e) => {
+                        times_error = Some(e);
+                        return Err(quatflux::Error::InvalidParameter {
+                            name: "times",
+                            reason: "unreadable".into(),
+                        });
+                    }
+                },
+                None => false,
+            };
+            row += n as u64;
+            let dt = match (args.dt, &times) {
+                (Some(dt), _) => dt,
+                (None, Some(t)) => t.step.step().unwrap_or(f64::NAN),
+                (None, None) => f64::NAN,
+            };
+            if stream.is_none() {
+                stream = Some(imu::GyroStream::new(initial, dt as m::Real, frame)?);
+            }
+            let stream = stream.as_mut().expect("made above");
             let mut rates: &[m::Vec3] = rows_of(&bufs[0], &mut rs);
             if std::mem::take(&mut first)
                 && let Some(m) = units::median_norm(&bufs[0], 3, [0, 1, 2], factor)
@@ -95,9 +163,39 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
                 units::scale::<_, m::Real>(&mut scaled, factor);
                 rates = &scaled;
             }
-            fill_rows(out, n, &mut os, |res| stream.push(engine, rates, res))
-        })?
+            let ever = times.as_ref().is_some_and(|t| t.step.uneven());
+            if uneven && engine.on_gpu() && !cpu_note {
+                ctx.note("--times are not evenly spaced: each sample's own step, on the CPU engine (the GPU kernels take one even step)");
+                cpu_note = true;
+            }
+            let e = if ever { engine.cpu() } else { engine };
+            match (&times, uneven) {
+                (Some(t), true) => {
+                    fill_rows(out, n, &mut os, |res| stream.push_steps(e, rates, &t.steps, res))
+                }
+                _ => fill_rows(out, n, &mut os, |res| stream.push(e, rates, res)),
+            }
+        });
+        match (result, times_error.take()) {
+            (Err(_), Some(e)) => return Err(e),
+            (result, _) => result?,
+        }
     });
+    if let Some(t) = &mut times {
+        // As many timestamps as rates.
+        let mut rest = Vec::<f64>::new();
+        if t.source.read_as(1, &mut rest)? > 0 {
+            anyhow::bail!(
+                "{}: more timestamps than the {} rows of {}",
+                t.source.path().display(),
+                done.rows,
+                args.gyro.display()
+            );
+        }
+        if let Some(note) = t.step.gap_note() {
+            ctx.note(note);
+        }
+    }
     sink.finish()?;
     ctx.note(format!(
         "integrated {} samples into {}",
@@ -105,4 +203,58 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         args.out.display()
     ));
     Ok(())
+}
+
+/// The `--times` of `integrate`, read in step with the rates.
+struct Times {
+    source: io::Source,
+    stamps: Option<IntegerStamps>,
+    /// Seconds per unit.
+    factor: f64,
+    step: TimeStep,
+    /// The first timestamp, subtracted from integer timestamps before scaling.
+    base: Option<f64>,
+    raw: Vec<f64>,
+    seconds: Vec<f64>,
+    steps: Vec<f64>,
+}
+
+impl Times {
+    /// Reads the next `n` timestamps (`start`: the data row of the first) into steps; returns
+    /// whether this chunk runs on them (not evenly spaced, no --dt forcing one step).
+    fn next(&mut self, n: usize, start: u64) -> Result<bool> {
+        let path = self.source.path().to_path_buf();
+        match &mut self.stamps {
+            Some(s) => {
+                s.read(n, self.factor, start, &mut self.seconds)?;
+                // The integer reader stays in step with the rows it hands out.
+                self.source.read_as(n, &mut self.raw)?;
+            }
+            None => {
+                let got = self.source.read_as(n, &mut self.raw)?;
+                if got != n {
+                    anyhow::bail!(
+                        "{}: {} timestamps for {} rates",
+                        path.display(),
+                        start + got as u64,
+                        start + n as u64
+                    );
+                }
+                // Integer timestamps lose nothing scaled after the first is subtracted.
+                let t0 = self.raw[0];
+                let base = *self
+                    .base
+                    .get_or_insert(if t0.fract() == 0.0 && self.factor != 1.0 {
+                        t0
+                    } else {
+                        0.0
+                    });
+                self.seconds.clear();
+                self.seconds
+                    .extend(self.raw.iter().map(|&t| (t - base) * self.factor));
+            }
+        }
+        self.step
+            .observe(&self.seconds, &path, start, &mut self.steps)
+    }
 }

@@ -522,3 +522,138 @@ fn a_gap_in_the_stamps_is_reported() {
     assert!(!note.contains("gap(s)"), "{note}");
     assert!(note.contains("dt 0.01"), "{note}");
 }
+
+#[test]
+fn times_files_give_integrate_and_separate_file_imu_their_own_steps() {
+    use glam::{DQuat, DVec3};
+    let d = dir("times");
+    let n = 500usize;
+    let mut stamps = vec![1_700_000_000_000_000_000i64];
+    for k in 1..n {
+        let jitter = ((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0;
+        stamps.push(stamps[k - 1] + (10_000_000.0 * (1.0 + 0.2 * jitter)).round() as i64);
+    }
+    let t: Vec<f64> = stamps
+        .iter()
+        .map(|s| (s - stamps[0]) as f64 * 1e-9)
+        .collect();
+    let gyro: Vec<[f64; 3]> = t
+        .iter()
+        .map(|&s| [0.3 * s.sin(), 0.2, -0.4 + 0.1 * s.cos()])
+        .collect();
+    let accel: Vec<[f64; 3]> = t.iter().map(|&s| [0.1 * s, 0.0, 9.81]).collect();
+    let rows = |v: &[[f64; 3]], head: &str| {
+        v.iter().fold(format!("{head}\n"), |s, r| {
+            s + &format!("{:?},{:?},{:?}\n", r[0], r[1], r[2])
+        })
+    };
+    let g = write(&d.join("g.csv"), &rows(&gyro, "gx,gy,gz"));
+    let a = write(&d.join("a.csv"), &rows(&accel, "ax,ay,az"));
+    let times = write(
+        &d.join("t.csv"),
+        &stamps
+            .iter()
+            .fold(String::from("t\n"), |s, x| s + &format!("{x}\n")),
+    );
+    // integrate: q_k = q_{k−1} ⊗ exp(ω_k·dt_k).
+    let out = d.join("q.csv");
+    ok(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&times),
+        "--time-unit",
+        "ns",
+        "--precision",
+        "f64",
+        "--chunk-rows",
+        "77",
+        "--out",
+        p(&out),
+    ]));
+    let got = csv(&out);
+    assert_eq!(got.len(), n);
+    let mut q = DQuat::IDENTITY;
+    for k in 0..n {
+        let dt = if k == 0 { t[1] - t[0] } else { t[k] - t[k - 1] };
+        q = (q * DQuat::from_scaled_axis(DVec3::from_array(gyro[k]) * dt)).normalize();
+        let w = q.to_array();
+        let diff = (0..4).map(|i| (got[k][i] - w[i]).abs()).fold(0.0, f64::max);
+        let flip = (0..4).map(|i| (got[k][i] + w[i]).abs()).fold(0.0, f64::max);
+        assert!(
+            diff.min(flip) < 1e-9,
+            "integrate row {k}: {:?} vs {w:?}",
+            got[k]
+        );
+    }
+    // --dt with uneven --times is refused, unless --force-dt.
+    let e = err(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&times),
+        "--time-unit",
+        "ns",
+        "--dt",
+        "0.01",
+        "--out",
+        p(&d.join("x.csv")),
+    ]));
+    assert!(e.contains("t.csv: line") && e.contains("--force-dt"), "{e}");
+    // Separate-file imu with --times gives what the one log with a t column gives.
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..n {
+        let (g, a) = (gyro[k], accel[k]);
+        log += &format!(
+            "{},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            stamps[k], g[0], g[1], g[2], a[0], a[1], a[2]
+        );
+    }
+    let log = write(&d.join("log.csv"), &log);
+    let (one, two) = (d.join("one.csv"), d.join("two.csv"));
+    let common = ["--time-unit", "ns", "--precision", "f64"];
+    let mut args = vec!["imu", "--input", p(&log), "--out", p(&one)];
+    args.extend(common);
+    ok(&run_cpu(&args));
+    let mut args = vec![
+        "imu",
+        "--gyro",
+        p(&g),
+        "--accel",
+        p(&a),
+        "--times",
+        p(&times),
+        "--out",
+        p(&two),
+    ];
+    args.extend(common);
+    let o = run_cpu(&args);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("each sample's own step"));
+    let (one, two) = (csv(&one), csv(&two));
+    assert_eq!(one.len(), n);
+    for (k, (x, y)) in one.iter().zip(&two).enumerate() {
+        assert!(max_diff(x, y) < 1e-12, "row {k}: {x:?} vs {y:?}");
+    }
+    // A times file shorter than the rates is refused.
+    let short = write(
+        &d.join("short.csv"),
+        &stamps[..n - 1]
+            .iter()
+            .fold(String::from("t\n"), |s, x| s + &format!("{x}\n")),
+    );
+    let e = err(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&short),
+        "--time-unit",
+        "ns",
+        "--out",
+        p(&d.join("y.csv")),
+    ]));
+    assert!(e.contains("short.csv"), "{e}");
+}

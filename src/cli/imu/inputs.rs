@@ -137,6 +137,7 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     let gyro = Expect::vectors("gyroscope rows", "g");
     let mag = Expect::vectors("magnetometer rows", "m");
     let quats = crate::cli::context::quats_expect();
+    let times = times_expect();
     check_columns(
         &args.columns,
         &[
@@ -144,6 +145,7 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
             ("gyro", &gyro),
             ("mag", &mag),
             ("quats", &quats),
+            ("times", &times),
         ],
     )?;
     let mut inputs = vec![Input {
@@ -187,12 +189,34 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     } else {
         None
     };
+    let time = match &args.times {
+        Some(path) => Some((add(&mut inputs, path, &times, "times", "t")?, 0)),
+        None => None,
+    };
     let layout = ImuLayout {
-        time: None,
+        time,
         gyro,
         accel: (0, [0, 1, 2]),
         mag,
         quats,
     };
     Ok((inputs, layout))
+}
+
+/// A timestamps file (`--times`): one `t` column (also named `time` or `timestamp`).
+pub fn times_expect() -> Expect {
+    Expect::named("timestamps", &[&["t", "time", "timestamp"]])
+}
+
+/// The CSV column of a timestamps file's `t` (by its header), for reading integer stamps
+/// exactly; `None` for another format or a file without such a header.
+pub fn times_column(path: &Path, header: &[String]) -> Option<usize> {
+    if !matches!(io::Format::of(path), Ok(io::Format::Csv)) {
+        return None;
+    }
+    header.iter().position(|h| {
+        ["t", "time", "timestamp"]
+            .iter()
+            .any(|n| h.eq_ignore_ascii_case(n))
+    })
 }

@@ -1,9 +1,9 @@
 //! `quatflux imu`: an IMU log reprocessed into orientation, earth-frame acceleration, velocity,
 //! position and magnetic field, chunk by chunk with the state carried across.
 
-mod inputs;
-mod stamps;
-mod time_step;
+pub mod inputs;
+pub mod stamps;
+pub mod time_step;
 pub mod units;
 
 use std::path::{Path, PathBuf};
@@ -65,6 +65,10 @@ pub struct ImuArgs {
     /// Orientations CSV (qx,qy,qz,qw rows) for --orientation given without --input.
     #[arg(long)]
     pub quats: Option<PathBuf>,
+    /// Timestamps (one t column, in --time-unit) for the separate sensor files: each sample's
+    /// own step where they are not evenly spaced.
+    #[arg(long, conflicts_with = "input")]
+    pub times: Option<PathBuf>,
     /// Sample period, seconds (default: from the log's t column, each sample its own step where
     /// the stamps are not evenly spaced).
     #[arg(long)]
@@ -118,11 +122,18 @@ pub struct ImuArgs {
 
 /// Runs `quatflux imu`.
 pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
-    let paths: Vec<&Path> = [&args.input, &args.gyro, &args.accel, &args.mag, &args.quats]
-        .into_iter()
-        .flatten()
-        .map(|p| p.as_path())
-        .collect();
+    let paths: Vec<&Path> = [
+        &args.input,
+        &args.gyro,
+        &args.accel,
+        &args.mag,
+        &args.quats,
+        &args.times,
+    ]
+    .into_iter()
+    .flatten()
+    .map(|p| p.as_path())
+    .collect();
     io::check_output(&args.out, &paths)?;
     ctx.require_on_invalid_error("imu")?;
     if let Some(dt) = args.dt {
@@ -175,8 +186,14 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     let (gyro_factor, accel_factor) = (args.gyro_unit.factor(), args.accel_unit.factor());
     let time_factor = args.time_unit.factor();
     // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
-    let mut stamps = match (&args.input, layout.time) {
-        (Some(path), Some((_, c))) => IntegerStamps::open(path, c)?,
+    let mut stamps = match (&args.input, &args.times, layout.time) {
+        (Some(path), _, Some((_, c))) => IntegerStamps::open(path, c)?,
+        (None, Some(path), Some((i, _))) => {
+            match inputs::times_column(path, inputs[i].source.header()) {
+                Some(c) => IntegerStamps::open(path, c)?,
+                None => None,
+            }
+        }
         _ => None,
     };
     let mut time_base = 0.0;
@@ -224,7 +241,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                         );
                     }
                 }
-                uneven = time_step.observe(&times, inputs[0].source.path(), start, &mut steps)?;
+                uneven = time_step.observe(&times, inputs[i].source.path(), start, &mut steps)?;
             }
             let Some(dt) = time_step.step() else {
                 bail!("give --dt SECONDS (no evenly spaced t column to read it from)");
