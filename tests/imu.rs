@@ -639,3 +639,58 @@ fn per_sample_steps_equal_to_dt_are_the_uniform_pipeline_and_bad_steps_are_named
     .unwrap_err();
     assert!(matches!(e, Error::LengthMismatch { .. }), "{e}");
 }
+
+#[test]
+fn per_sample_steps_are_refused_on_a_gpu_facade_and_run_on_its_cpu_twin() {
+    // Only where a GPU adapter (a software one included) is found.
+    let Ok(engine) = quatflux::Engine::new(quatflux::Backend::Gpu) else {
+        eprintln!("no GPU adapter: the refusal is not checked here");
+        return;
+    };
+    let log = jittered(100);
+    let (g32, a32): (Vec<Vec3>, Vec<Vec3>) = (
+        log.gyro.iter().map(|v| v.as_vec3()).collect(),
+        log.accel.iter().map(|v| v.as_vec3()).collect(),
+    );
+    let cfg = ImuConfig::default();
+    let mut track = quatflux::imu::ImuTrack::default();
+    let f = engine.f32();
+    assert!(f.on_gpu());
+    let e = f
+        .imu_steps(
+            Orientation::Gyro,
+            &g32,
+            &a32,
+            None,
+            &cfg,
+            &log.steps,
+            &mut track,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("CPU engine only"), "{e}");
+    let mut out = vec![Quat::IDENTITY; 100];
+    let e = f
+        .integrate_gyro_steps(
+            &g32,
+            &log.steps,
+            Quat::IDENTITY,
+            quatflux::Frame::Body,
+            &mut out,
+        )
+        .unwrap_err();
+    assert!(e.to_string().contains("CPU engine only"), "{e}");
+    let cpu = f.cpu();
+    assert!(!cpu.on_gpu());
+    cpu.imu_steps(
+        Orientation::Gyro,
+        &g32,
+        &a32,
+        None,
+        &cfg,
+        &log.steps,
+        &mut track,
+    )
+    .unwrap();
+    let want = per_sample_reference(&log, &cfg);
+    assert_track_near_f64(&track, &want, "the CPU twin of a GPU facade");
+}
