@@ -657,3 +657,44 @@ fn times_files_give_integrate_and_separate_file_imu_their_own_steps() {
     ]));
     assert!(e.contains("short.csv"), "{e}");
 }
+
+#[test]
+fn uneven_stamps_on_the_gpu_backend_run_on_the_cpu_engine_with_a_note() {
+    let d = dir("jitter-gpu");
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    let mut t = 0.0;
+    for k in 0..300 {
+        t += 0.01 * (1.0 + 0.2 * (((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0));
+        log += &format!("{t},0.1,0.2,0.3,0,0.1,9.8\n");
+    }
+    let input = write(&d.join("log.csv"), &log);
+    let (gpu, cpu) = (d.join("gpu.csv"), d.join("cpu.csv"));
+    let args = |backend: &'static str, out: &Path| {
+        run(&[
+            "imu",
+            "--input",
+            p(&input),
+            "--out",
+            p(out),
+            "--precision",
+            "f32",
+            "--backend",
+            backend,
+            "--chunk-rows",
+            "100",
+        ])
+    };
+    let o = args("gpu", &gpu);
+    if String::from_utf8_lossy(&o.stderr).contains("no GPU adapter found") {
+        // No adapter here: the CPU engine's run is the other tests'.
+        return;
+    }
+    ok(&o);
+    let note = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        note.contains("on the CPU engine (the GPU kernels take one even step)"),
+        "{note}"
+    );
+    ok(&args("cpu", &cpu));
+    assert_eq!(csv(&gpu), csv(&cpu));
+}
