@@ -107,7 +107,12 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         FrameArg::World => Frame::World,
     };
     let p = ctx.precision(&[&gyro])?;
-    let mut sink = ctx.create_timed(&args.out, &ctx.quat_header(), &[4], p, args.dt)?;
+    // A TUM output's times come from --dt (t = (k+1)·dt); without it (times from --times only)
+    // the output has no time column to give, and a TUM output is refused.
+    let mut sink = match args.dt {
+        Some(dt) => ctx.create_timed(&args.out, &ctx.quat_header(), &[4], p, dt)?,
+        None => ctx.create(&args.out, &ctx.quat_header(), &[4], p)?,
+    };
     let mut inputs = [Input {
         source: gyro,
         kind: RowKind::Values,
