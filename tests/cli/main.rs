@@ -17,6 +17,7 @@ mod numpy;
 mod pipes;
 mod rotate;
 mod streaming;
+mod timestamps;
 mod units;
 
 use std::path::{Path, PathBuf};

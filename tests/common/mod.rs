@@ -208,3 +208,61 @@ pub fn heading_error(truth: DQuat, est: DQuat) -> f64 {
     let (a, b) = (flat(truth), flat(est));
     a.cross(b).length().atan2(a.dot(b))
 }
+
+/// The f32 bounds of `an_analytic_motion_is_recovered_by_both_paths` (10 s at 1 kHz, see there
+/// for where they come from): orientation (rad), acceleration (m/s²), velocity (m/s), position (m).
+/// The magnetometer's field (|m| ≈ 0.6 µT) turns with the orientation error: 2e-4 µT.
+pub const F32_BOUNDS: [f64; 5] = [2e-4, 2e-3, 1e-2, 3e-2, 2e-4];
+
+/// `track` holds exactly `want`'s rows (lengths equal, magnetometer present exactly when it is in
+/// `want`) within [`F32_BOUNDS`].
+pub fn assert_track_near_f64(
+    track: &quatflux::imu::ImuTrack<Quat, Vec3>,
+    want: &quatflux::imu::ImuTrack<DQuat, DVec3>,
+    what: &str,
+) {
+    let n = want.position.len();
+    let lengths = [
+        track.orientation.len(),
+        track.accel.len(),
+        track.velocity.len(),
+        track.position.len(),
+    ];
+    assert_eq!(lengths, [n; 4], "{what}: the track's lengths");
+    assert_eq!(
+        track.mag.as_ref().map(Vec::len),
+        want.mag.as_ref().map(Vec::len),
+        "{what}: the magnetometer's rows"
+    );
+    let q_err = (0..n)
+        .map(|k| angle_between(track.orientation[k].as_dquat(), want.orientation[k]))
+        .fold(0.0, |m, e| if e.is_nan() || e > m { e } else { m });
+    let up = |v: &[Vec3]| v.iter().map(|x| x.as_dvec3()).collect::<Vec<DVec3>>();
+    // A NaN (an element never written) fails the bound: NaN < x is false.
+    let diff = |got: &[Vec3], want: &[DVec3]| {
+        up(got)
+            .iter()
+            .zip(want)
+            .map(|(g, w)| (*g - *w).length())
+            .fold(0.0, |m, e| if e.is_nan() || e > m { e } else { m })
+    };
+    let errors = [
+        ("orientation", q_err),
+        ("accel", diff(&track.accel, &want.accel)),
+        ("velocity", diff(&track.velocity, &want.velocity)),
+        ("position", diff(&track.position, &want.position)),
+        (
+            "mag",
+            match (&track.mag, &want.mag) {
+                (Some(g), Some(w)) => diff(g, w),
+                _ => 0.0,
+            },
+        ),
+    ];
+    for ((name, err), bound) in errors.into_iter().zip(F32_BOUNDS) {
+        assert!(
+            err < bound,
+            "{what}: {name} off by {err:e} (bound {bound:e})"
+        );
+    }
+}

@@ -1,0 +1,372 @@
+//! Real timestamps through the command: jittered nanosecond stamps giving each sample its own
+//! step, gaps reported, `--times` files, uneven stamps on the GPU backend.
+
+use std::path::Path;
+
+use crate::{csv, dir, err, max_diff, ok, p, run, run_cpu, write};
+
+/// The per-sample rules written out in f64 over a log of `t` (s), gyro (rad/s), accel (m/s²):
+/// rows of q (x, y, z, w), a, v, p.
+fn per_sample_track(t: &[f64], gyro: &[[f64; 3]], accel: &[[f64; 3]]) -> Vec<[f64; 13]> {
+    use glam::{DQuat, DVec3};
+    let (mut q, mut v, mut p) = (DQuat::IDENTITY, DVec3::ZERO, DVec3::ZERO);
+    let mut a_prev = DVec3::ZERO;
+    let mut rows = Vec::new();
+    for k in 0..t.len() {
+        let dt = if k == 0 { t[1] - t[0] } else { t[k] - t[k - 1] };
+        q = (q * DQuat::from_scaled_axis(DVec3::from_array(gyro[k]) * dt)).normalize();
+        let a = q * DVec3::from_array(accel[k]) - DVec3::new(0.0, 0.0, 9.80665);
+        if k > 0 {
+            let v_next = v + (a_prev + a) * (0.5 * dt);
+            p += (v + v_next) * (0.5 * dt);
+            v = v_next;
+        }
+        a_prev = a;
+        let mut row = [0.0; 13];
+        row[..4].copy_from_slice(&q.to_array());
+        row[4..7].copy_from_slice(&a.to_array());
+        row[7..10].copy_from_slice(&v.to_array());
+        row[10..].copy_from_slice(&p.to_array());
+        rows.push(row);
+    }
+    rows
+}
+
+#[test]
+fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
+    let d = dir("jitter");
+    let n = 2000usize;
+    // ±20 % jitter around 10 ms, epoch nanoseconds; gyro in °/s, accelerometer in g.
+    let mut stamps = vec![1_700_000_000_000_000_000i64];
+    for k in 1..n {
+        let jitter = ((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0;
+        stamps.push(stamps[k - 1] + (10_000_000.0 * (1.0 + 0.2 * jitter)).round() as i64);
+    }
+    let t: Vec<f64> = stamps
+        .iter()
+        .map(|s| (s - stamps[0]) as f64 * 1e-9)
+        .collect();
+    let gyro_dps = |s: f64| [20.0 * (0.7 * s).sin(), 10.0, 30.0 * (1.3 * s).cos() - 5.0];
+    let accel_g = |s: f64| [0.05 * s.cos(), -0.02, 1.0 + 0.01 * (2.0 * s).sin()];
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..n {
+        let (g, a) = (gyro_dps(t[k]), accel_g(t[k]));
+        log += &format!(
+            "{},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            stamps[k], g[0], g[1], g[2], a[0], a[1], a[2]
+        );
+    }
+    let input = write(&d.join("log.csv"), &log);
+    let gyro: Vec<[f64; 3]> = t
+        .iter()
+        .map(|&s| gyro_dps(s).map(|x| x * (std::f64::consts::PI / 180.0)))
+        .collect();
+    let accel: Vec<[f64; 3]> = t.iter().map(|&s| accel_g(s).map(|x| x * 9.80665)).collect();
+    let want = per_sample_track(&t, &gyro, &accel);
+    // f64 within 1e-9 (relative to each vector's size); f32 within the library's f32 bounds.
+    for (precision, bounds) in [("f64", [1e-9; 4]), ("f32", [2e-4, 2e-3, 1e-2, 3e-2])] {
+        let out = d.join(format!("{precision}.csv"));
+        let o = run_cpu(&[
+            "imu",
+            "--input",
+            p(&input),
+            "--out",
+            p(&out),
+            "--time-unit",
+            "ns",
+            "--gyro-unit",
+            "deg/s",
+            "--accel-unit",
+            "g",
+            "--precision",
+            precision,
+            "--chunk-rows",
+            "333",
+        ]);
+        ok(&o);
+        let note = String::from_utf8_lossy(&o.stderr);
+        assert!(note.contains("each sample's own step"), "{note}");
+        let rows = csv(&out);
+        assert_eq!(rows.len(), n);
+        let mut worst = [0.0f64; 4];
+        for (k, (got, want)) in rows.iter().zip(&want).enumerate() {
+            // t as written: the first stamp in seconds plus the exact offset.
+            // (f32 output holds an epoch time to 128 s only: checked in f64.)
+            if precision == "f64" {
+                assert!((got[0] - (1.7e9 + t[k])).abs() < 1e-6, "t row {k}");
+            }
+            let q = &got[1..5];
+            // |q − w| (or |q + w|, the same rotation): about half the angle between them.
+            let dist = |sign: f64| {
+                q.iter()
+                    .zip(&want[..4])
+                    .map(|(a, b)| (a - sign * b).powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            };
+            worst[0] = worst[0].max(dist(1.0).min(dist(-1.0)));
+            for (i, range) in [(1, 4..7), (2, 7..10), (3, 10..13)] {
+                let (g, w) = (&got[range.start + 1..range.end + 1], &want[range]);
+                let diff = g
+                    .iter()
+                    .zip(w)
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    .sqrt();
+                let size = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+                let e = if precision == "f64" {
+                    diff / (1.0 + size)
+                } else {
+                    diff
+                };
+                worst[i] = worst[i].max(e);
+            }
+        }
+        for (i, name) in ["q", "a", "v", "p"].iter().enumerate() {
+            assert!(
+                worst[i] < bounds[i],
+                "{precision} {name}: {:e} (bound {:e})",
+                worst[i],
+                bounds[i]
+            );
+        }
+    }
+    // The even step of the mean (what --dt --force-dt gives) is metres away.
+    let out = d.join("forced.csv");
+    let mean = t[n - 1] / (n - 1) as f64;
+    let o = run_cpu(&[
+        "imu",
+        "--input",
+        p(&input),
+        "--out",
+        p(&out),
+        "--time-unit",
+        "ns",
+        "--gyro-unit",
+        "deg/s",
+        "--accel-unit",
+        "g",
+        "--precision",
+        "f64",
+        "--dt",
+        &mean.to_string(),
+        "--force-dt",
+    ]);
+    ok(&o);
+    let last = &csv(&out)[n - 1];
+    let off = (0..3)
+        .map(|i| (last[11 + i] - want[n - 1][10 + i]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert!(
+        off > 0.1,
+        "--force-dt lands {off} m from the per-sample track"
+    );
+}
+
+#[test]
+fn a_gap_in_the_stamps_is_reported() {
+    let d = dir("gap");
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    let mut t = 0.0;
+    for k in 0..40 {
+        // Row 20 (line 22) comes 100 ms after row 19: ten steps.
+        t += if k == 20 { 0.1 } else { 0.01 };
+        log += &format!("{t},0,0,0.1,0,0,9.80665\n");
+    }
+    let input = write(&d.join("log.csv"), &log);
+    let o = run_cpu(&["imu", "--input", p(&input), "--out", p(&d.join("o.csv"))]);
+    ok(&o);
+    let note = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        note.contains("1 gap(s) longer than 5× the median step"),
+        "{note}"
+    );
+    assert!(note.contains("the first at line 22"), "{note}");
+    // No gap, no note.
+    let even: String = (0..40).fold(String::from("t,gx,gy,gz,ax,ay,az\n"), |s, k| {
+        s + &format!("{},0,0,0.1,0,0,9.80665\n", k as f64 * 0.01)
+    });
+    let even = write(&d.join("even.csv"), &even);
+    let o = run_cpu(&["imu", "--input", p(&even), "--out", p(&d.join("e.csv"))]);
+    ok(&o);
+    let note = String::from_utf8_lossy(&o.stderr);
+    assert!(!note.contains("gap(s)"), "{note}");
+    assert!(note.contains("dt 0.01"), "{note}");
+}
+
+#[test]
+fn times_files_give_integrate_and_separate_file_imu_their_own_steps() {
+    use glam::{DQuat, DVec3};
+    let d = dir("times");
+    let n = 500usize;
+    let mut stamps = vec![1_700_000_000_000_000_000i64];
+    for k in 1..n {
+        let jitter = ((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0;
+        stamps.push(stamps[k - 1] + (10_000_000.0 * (1.0 + 0.2 * jitter)).round() as i64);
+    }
+    let t: Vec<f64> = stamps
+        .iter()
+        .map(|s| (s - stamps[0]) as f64 * 1e-9)
+        .collect();
+    let gyro: Vec<[f64; 3]> = t
+        .iter()
+        .map(|&s| [0.3 * s.sin(), 0.2, -0.4 + 0.1 * s.cos()])
+        .collect();
+    let accel: Vec<[f64; 3]> = t.iter().map(|&s| [0.1 * s, 0.0, 9.81]).collect();
+    let rows = |v: &[[f64; 3]], head: &str| {
+        v.iter().fold(format!("{head}\n"), |s, r| {
+            s + &format!("{:?},{:?},{:?}\n", r[0], r[1], r[2])
+        })
+    };
+    let g = write(&d.join("g.csv"), &rows(&gyro, "gx,gy,gz"));
+    let a = write(&d.join("a.csv"), &rows(&accel, "ax,ay,az"));
+    let times = write(
+        &d.join("t.csv"),
+        &stamps
+            .iter()
+            .fold(String::from("t\n"), |s, x| s + &format!("{x}\n")),
+    );
+    // integrate: q_k = q_{k−1} ⊗ exp(ω_k·dt_k).
+    let out = d.join("q.csv");
+    ok(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&times),
+        "--time-unit",
+        "ns",
+        "--precision",
+        "f64",
+        "--chunk-rows",
+        "77",
+        "--out",
+        p(&out),
+    ]));
+    let got = csv(&out);
+    assert_eq!(got.len(), n);
+    let mut q = DQuat::IDENTITY;
+    for k in 0..n {
+        let dt = if k == 0 { t[1] - t[0] } else { t[k] - t[k - 1] };
+        q = (q * DQuat::from_scaled_axis(DVec3::from_array(gyro[k]) * dt)).normalize();
+        let w = q.to_array();
+        let diff = (0..4).map(|i| (got[k][i] - w[i]).abs()).fold(0.0, f64::max);
+        let flip = (0..4).map(|i| (got[k][i] + w[i]).abs()).fold(0.0, f64::max);
+        assert!(
+            diff.min(flip) < 1e-9,
+            "integrate row {k}: {:?} vs {w:?}",
+            got[k]
+        );
+    }
+    // --dt with uneven --times is refused, unless --force-dt.
+    let e = err(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&times),
+        "--time-unit",
+        "ns",
+        "--dt",
+        "0.01",
+        "--out",
+        p(&d.join("x.csv")),
+    ]));
+    assert!(e.contains("t.csv: line") && e.contains("--force-dt"), "{e}");
+    // Separate-file imu with --times gives what the one log with a t column gives.
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..n {
+        let (g, a) = (gyro[k], accel[k]);
+        log += &format!(
+            "{},{:?},{:?},{:?},{:?},{:?},{:?}\n",
+            stamps[k], g[0], g[1], g[2], a[0], a[1], a[2]
+        );
+    }
+    let log = write(&d.join("log.csv"), &log);
+    let (one, two) = (d.join("one.csv"), d.join("two.csv"));
+    let common = ["--time-unit", "ns", "--precision", "f64"];
+    let mut args = vec!["imu", "--input", p(&log), "--out", p(&one)];
+    args.extend(common);
+    ok(&run_cpu(&args));
+    let mut args = vec![
+        "imu",
+        "--gyro",
+        p(&g),
+        "--accel",
+        p(&a),
+        "--times",
+        p(&times),
+        "--out",
+        p(&two),
+    ];
+    args.extend(common);
+    let o = run_cpu(&args);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("each sample's own step"));
+    let (one, two) = (csv(&one), csv(&two));
+    assert_eq!(one.len(), n);
+    for (k, (x, y)) in one.iter().zip(&two).enumerate() {
+        assert!(max_diff(x, y) < 1e-12, "row {k}: {x:?} vs {y:?}");
+    }
+    // A times file shorter than the rates is refused.
+    let short = write(
+        &d.join("short.csv"),
+        &stamps[..n - 1]
+            .iter()
+            .fold(String::from("t\n"), |s, x| s + &format!("{x}\n")),
+    );
+    let e = err(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&short),
+        "--time-unit",
+        "ns",
+        "--out",
+        p(&d.join("y.csv")),
+    ]));
+    assert!(e.contains("short.csv"), "{e}");
+}
+
+#[test]
+fn uneven_stamps_on_the_gpu_backend_run_on_the_cpu_engine_with_a_note() {
+    let d = dir("jitter-gpu");
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    let mut t = 0.0;
+    for k in 0..300 {
+        t += 0.01 * (1.0 + 0.2 * (((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0));
+        log += &format!("{t},0.1,0.2,0.3,0,0.1,9.8\n");
+    }
+    let input = write(&d.join("log.csv"), &log);
+    let (gpu, cpu) = (d.join("gpu.csv"), d.join("cpu.csv"));
+    let args = |backend: &'static str, out: &Path| {
+        run(&[
+            "imu",
+            "--input",
+            p(&input),
+            "--out",
+            p(out),
+            "--precision",
+            "f32",
+            "--backend",
+            backend,
+            "--chunk-rows",
+            "100",
+        ])
+    };
+    let o = args("gpu", &gpu);
+    if String::from_utf8_lossy(&o.stderr).contains("no GPU adapter found") {
+        // No adapter here: the CPU engine's run is the other tests'.
+        return;
+    }
+    ok(&o);
+    let note = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        note.contains("on the CPU engine (the GPU kernels take one even step)"),
+        "{note}"
+    );
+    ok(&args("cpu", &cpu));
+    assert_eq!(csv(&gpu), csv(&cpu));
+}
