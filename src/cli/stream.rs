@@ -456,3 +456,48 @@ pub fn stream_rows<T: Real>(
     }
     Ok(done)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rows_of_and_fill_rows_give_the_same_rows_from_a_misaligned_buffer() {
+        // Values one f32 into an allocation: never 16-byte aligned, so glam's Quat view is copied.
+        let values: Vec<f32> = (0..33).map(|i| i as f32).collect();
+        let (aligned, shifted) = (&values[..32], &values[1..33]);
+        let mut scratch = Vec::new();
+        let direct: Vec<glam::Quat> = rows_of::<f32, glam::Quat>(aligned, &mut scratch).to_vec();
+        assert_eq!(direct[1], glam::Quat::from_xyzw(4.0, 5.0, 6.0, 7.0));
+        let copied: Vec<glam::Quat> = rows_of::<f32, glam::Quat>(shifted, &mut scratch).to_vec();
+        assert_eq!(copied.len(), 8);
+        assert_eq!(copied[1], glam::Quat::from_xyzw(5.0, 6.0, 7.0, 8.0));
+        // fill_rows writes what the closure wrote, through the scratch when it must.
+        let mut out: Vec<f32> = Vec::with_capacity(40);
+        let mut rows: Vec<glam::Quat> = Vec::new();
+        let n = fill_rows(&mut out, 3, &mut rows, |r: &mut [glam::Quat]| {
+            for (i, q) in r.iter_mut().enumerate() {
+                *q = glam::Quat::from_xyzw(i as f32, 0.5, -1.0, 2.0);
+            }
+            Ok(r.len())
+        })
+        .unwrap();
+        assert_eq!(n, 3);
+        assert_eq!(&out[8..12], &[2.0, 0.5, -1.0, 2.0]);
+    }
+
+    #[test]
+    #[should_panic(expected = "not whole rows")]
+    fn rows_of_refuses_a_partial_row() {
+        let values = [0.0f32; 7];
+        let _ = rows_of::<f32, glam::Quat>(&values, &mut Vec::new());
+    }
+
+    #[test]
+    fn a_chain_row_with_a_zero_quaternion_is_invalid() {
+        let row = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0f32];
+        assert!(!row_ok(RowKind::Quats, &row));
+        assert!(row_ok(RowKind::Values, &row));
+        assert!(row_ok(RowKind::Quats, &row[..4]));
+    }
+}
