@@ -5,7 +5,7 @@
 //! cannot drift apart, and an operation added to the table is on both. The library never prints: what a front-end may want to show (the engine chosen, why a
 //! software adapter was passed over) is in [`Engine::notes`] and goes to the `log` facade.
 
-use crate::error::{Error, Result, check_len};
+use crate::error::{Error, Result};
 use crate::filter::{Batch, FilterConfig, FilterState};
 use crate::gpu::{Gpu, GpuOptions};
 use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
@@ -229,12 +229,7 @@ impl F32<'_> {
         out: &mut [glam::Quat],
     ) -> Result<()> {
         self.refuse_steps_on_gpu()?;
-        check_len("steps", steps.len(), "omega", omega.len())?;
-        crate::imu::check_steps(steps, omega.len())?;
-        let mut scaled = vec![glam::Vec3::ZERO; omega.len()];
-        crate::imu::f32::scale_rates(omega, steps, &mut scaled);
-        crate::cpu::f32::gyro_to_delta(&scaled, 1.0, out)?;
-        crate::cpu::f32::prefix_product_in_place(out, initial, frame)
+        crate::imu::f32::integrate_steps(omega, steps, initial, frame, out)
     }
 
     /// The IMU pipeline with each sample's own time step, on the CPU: see
@@ -390,12 +385,7 @@ impl F64 {
         frame: Frame,
         out: &mut [glam::DQuat],
     ) -> Result<()> {
-        check_len("steps", steps.len(), "omega", omega.len())?;
-        crate::imu::check_steps(steps, omega.len())?;
-        let mut scaled = vec![glam::DVec3::ZERO; omega.len()];
-        crate::imu::f64::scale_rates(omega, steps, &mut scaled);
-        crate::cpu::f64::gyro_to_delta(&scaled, 1.0, out)?;
-        crate::cpu::f64::prefix_product_in_place(out, initial, frame)
+        crate::imu::f64::integrate_steps(omega, steps, initial, frame, out)
     }
 
     /// The IMU pipeline with each sample's own time step: see

@@ -36,8 +36,9 @@ pub type Facade<'a> = crate::engine::F64;
 #[path = "pipeline.rs"]
 mod pipeline;
 
-pub(crate) use pipeline::scale_rates;
-pub use pipeline::{process, process_into, process_many, process_steps, process_steps_into};
+pub use pipeline::{
+    integrate_steps, process, process_into, process_many, process_steps, process_steps_into,
+};
 
 // Streaming, loaded here and in the other precision's file.
 #[allow(clippy::duplicate_mod)]

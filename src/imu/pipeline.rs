@@ -241,3 +241,25 @@ pub fn process_many(recordings: &[Recording<'_, Quat, Vec3>]) -> Result<Vec<ImuT
         })
         .collect()
 }
+
+/// Integrates rates (rad/s) with each sample's own step (seconds) into orientations from
+/// `initial`, in place in `out`: `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)` (body) or `exp(ω_k·dt_k) ⊗ q_{k−1}`
+/// (world).
+///
+/// # Errors
+/// Mismatched lengths; a step that is not finite and above 0, or a rate that is not finite,
+/// named by row; a zero-norm `initial`.
+pub fn integrate_steps(
+    omega: &[Vec3],
+    steps: &[f64],
+    initial: Quat,
+    frame: Frame,
+    out: &mut [Quat],
+) -> Result<()> {
+    check_len("steps", steps.len(), "omega", omega.len())?;
+    check_steps(steps, omega.len())?;
+    let mut scaled = vec![Vec3::ZERO; omega.len()];
+    scale_rates(omega, steps, &mut scaled);
+    cpu::gyro_to_delta(&scaled, 1.0, out)?;
+    cpu::prefix_product_in_place(out, initial, frame)
+}
