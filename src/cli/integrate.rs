@@ -85,10 +85,7 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
     let mut times = match &args.times {
         Some(path) => {
             let source = ctx.open_input(path, &times_expect(), "times", &args.columns)?;
-            let stamps = match times_column(path, source.header()) {
-                Some(c) => IntegerStamps::open(path, c)?,
-                None => None,
-            };
+            let stamps = IntegerStamps::open(path, &source, times_column(&source))?;
             Some(Times {
                 source,
                 stamps,
@@ -107,11 +104,11 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         FrameArg::World => Frame::World,
     };
     let p = ctx.precision(&[&gyro])?;
-    // A TUM output's times come from --dt (t = (k+1)·dt); without it (times from --times only)
-    // the output has no time column to give, and a TUM output is refused.
-    let mut sink = match args.dt {
-        Some(dt) => ctx.create_timed(&args.out, &ctx.quat_header(), &[4], p, dt)?,
-        None => ctx.create(&args.out, &ctx.quat_header(), &[4], p)?,
+    // A TUM output's times come from --dt (t = (k+1)·dt); with --times (whose stamps it would
+    // not carry) the output has no time column to give, and a TUM output is refused.
+    let mut sink = match (args.dt, &args.times) {
+        (Some(dt), None) => ctx.create_timed(&args.out, &ctx.quat_header(), &[4], p, dt)?,
+        _ => ctx.create(&args.out, &ctx.quat_header(), &[4], p)?,
     };
     let mut inputs = [Input {
         source: gyro,
@@ -151,6 +148,15 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
                 (None, None) => f64::NAN,
             };
             if stream.is_none() {
+                // The step's plausibility, as `imu` checks it (a t column in ns read as seconds
+                // would otherwise integrate with steps of days).
+                if let Err(e) = units::check_step(dt, args.dt.is_none(), args.time_unit) {
+                    times_error = Some(e);
+                    return Err(quatflux::Error::InvalidParameter {
+                        name: "dt",
+                        reason: "implausible".into(),
+                    });
+                }
                 stream = Some(imu::GyroStream::new(initial, dt as m::Real, frame)?);
             }
             let stream = stream.as_mut().expect("made above");

@@ -33,6 +33,8 @@ impl Default for CsvOptions {
 pub(super) struct CsvRows {
     reader: Box<csv::Reader<Box<dyn Read + Send>>>,
     record: csv::ByteRecord,
+    /// The field delimiter used, and whether the first line is a header.
+    pub(super) layout: (u8, bool),
     /// The file column of each value of a row, in the expected order.
     cols: Vec<usize>,
     /// The header's column names, for the fields-count message.
@@ -161,6 +163,7 @@ pub(super) fn open(
     let rows = CsvRows {
         reader: Box::new(csv),
         record: csv::ByteRecord::new(),
+        layout: (delimiter, options.header),
         cols,
         file_header: if options.header {
             header

@@ -236,6 +236,15 @@ impl Source {
         self.columns.as_deref()
     }
 
+    /// For a CSV file, its field delimiter and whether its first line is a header (what a second
+    /// reader of the same file must use); `None` for another format.
+    pub fn csv_layout(&self) -> Option<(u8, bool)> {
+        match &self.rows_in {
+            RowsIn::Csv(c) => Some(c.layout),
+            _ => None,
+        }
+    }
+
     /// Rows read so far.
     pub fn rows_read(&self) -> u64 {
         self.next_row

@@ -370,3 +370,145 @@ fn uneven_stamps_on_the_gpu_backend_run_on_the_cpu_engine_with_a_note() {
     ok(&args("cpu", &cpu));
     assert_eq!(csv(&gpu), csv(&cpu));
 }
+
+#[test]
+fn times_files_are_read_exactly_whatever_their_layout_and_refused_without_their_unit() {
+    let d = dir("times-layout");
+    let n = 300usize;
+    let mut stamps = vec![1_700_000_000_000_000_000i64];
+    for k in 1..n {
+        let jitter = ((k * 7919 + 13) % 1000) as i64 - 500;
+        stamps.push(stamps[k - 1] + 10_000_000 + jitter * 4_000);
+    }
+    let gyro = (0..n).fold(String::from("gx,gy,gz\n"), |s, k| {
+        s + &format!("{},0.2,-0.1\n", 0.3 * (k as f64 * 0.01).sin())
+    });
+    let g = write(&d.join("g.csv"), &gyro);
+    // The same stamps as a plain column, after a pandas index and another stamp column with `;`,
+    // and headerless.
+    let plain = stamps
+        .iter()
+        .fold(String::from("t\n"), |s, x| s + &format!("{x}\n"));
+    let indexed = stamps
+        .iter()
+        .enumerate()
+        .fold(String::from(";timestamp;t\n"), |s, (i, x)| {
+            s + &format!("{i};{};{x}\n", x + 123_456_789)
+        });
+    let bare = stamps
+        .iter()
+        .fold(String::new(), |s, x| s + &format!("{x}\n"));
+    let mut outs = Vec::new();
+    for (name, text, extra) in [
+        ("plain", plain, &[][..]),
+        ("indexed", indexed, &[][..]),
+        ("bare", bare, &["--no-header"][..]),
+    ] {
+        let times = write(&d.join(format!("t-{name}.csv")), &text);
+        let out = d.join(format!("q-{name}.csv"));
+        let mut args = vec![
+            "integrate",
+            "--gyro",
+            p(&g),
+            "--times",
+            p(&times),
+            "--time-unit",
+            "ns",
+            "--precision",
+            "f64",
+            "--out",
+            p(&out),
+        ];
+        args.extend(extra);
+        if name == "bare" {
+            // Headerless: the gyroscope file too.
+            let bare_g = write(&d.join("g-bare.csv"), gyro.split_once('\n').unwrap().1);
+            args[2] = p(&bare_g);
+            ok(&run_cpu(&args));
+            outs.push(crate::csv(&out));
+            continue;
+        }
+        ok(&run_cpu(&args));
+        outs.push(crate::csv(&out));
+    }
+    for (name, got) in ["indexed", "bare"].iter().zip(&outs[1..]) {
+        assert_eq!(got.len(), n, "{name}");
+        for (k, (a, b)) in outs[0].iter().zip(got).enumerate() {
+            assert!(max_diff(a, b) < 1e-12, "{name} row {k}: {a:?} vs {b:?}");
+        }
+    }
+    // Nanoseconds read as seconds: refused, naming the unit.
+    let times = write(
+        &d.join("t-plain2.csv"),
+        &stamps
+            .iter()
+            .fold(String::from("t\n"), |s, x| s + &format!("{x}\n")),
+    );
+    let e = err(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&times),
+        "--out",
+        p(&d.join("bad.csv")),
+    ]));
+    assert!(e.contains("--time-unit ns"), "{e}");
+    // A TUM output cannot carry --times's stamps: refused.
+    let e = err(&run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&g),
+        "--times",
+        p(&times),
+        "--time-unit",
+        "ns",
+        "--dt",
+        "0.01",
+        "--force-dt",
+        "--out",
+        p(&d.join("q.tum")),
+        "--format-out",
+        "tum",
+    ]));
+    assert!(
+        e.to_lowercase().contains("tum") || e.contains("time"),
+        "{e}"
+    );
+}
+
+#[test]
+fn an_f32_track_of_epoch_stamps_counts_its_t_from_the_first_sample() {
+    let d = dir("epoch-f32");
+    let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    for k in 0..200u64 {
+        log += &format!(
+            "{},0.1,0.2,0.3,0,0,9.81\n",
+            1_700_000_000_000_000_000u64 + k * 10_000_000
+        );
+    }
+    let l = write(&d.join("log.csv"), &log);
+    let out = d.join("track.csv");
+    let o = run_cpu(&[
+        "imu",
+        "--input",
+        p(&l),
+        "--time-unit",
+        "ns",
+        "--precision",
+        "f32",
+        "--out",
+        p(&out),
+    ]);
+    ok(&o);
+    let note = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        note.contains("t is written from the first sample"),
+        "{note}"
+    );
+    let rows = crate::csv(&out);
+    assert_eq!(rows.len(), 200);
+    for (k, r) in rows.iter().enumerate() {
+        assert!((r[0] - k as f64 * 0.01).abs() < 1e-6, "row {k}: t {}", r[0]);
+    }
+}

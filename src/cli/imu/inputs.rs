@@ -7,7 +7,7 @@ use anyhow::{Result, bail};
 use super::{ImuArgs, OrientationArg};
 use crate::cli::context::{Context, check_columns};
 use crate::cli::stream::{Input, RowKind};
-use quatflux::io::{self, Expect};
+use quatflux::io::{self, Expect, Source};
 
 /// Where each sensor's columns are in the inputs: (input index, first column or column list).
 pub struct ImuLayout {
@@ -208,15 +208,8 @@ pub fn times_expect() -> Expect {
     Expect::named("timestamps", &[&["t", "time", "timestamp"]])
 }
 
-/// The CSV column of a timestamps file's `t` (by its header), for reading integer stamps
-/// exactly; `None` for another format or a file without such a header.
-pub fn times_column(path: &Path, header: &[String]) -> Option<usize> {
-    if !matches!(io::Format::of(path), Ok(io::Format::Csv)) {
-        return None;
-    }
-    header.iter().position(|h| {
-        ["t", "time", "timestamp"]
-            .iter()
-            .any(|n| h.eq_ignore_ascii_case(n))
-    })
+/// The file column of a timestamps file's `t` (the column its header named, or the first read
+/// by position), for reading integer stamps exactly.
+pub fn times_column(source: &Source) -> usize {
+    source.file_columns().map_or(0, |c| c[0])
 }

@@ -187,12 +187,10 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     let time_factor = args.time_unit.factor();
     // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
     let mut stamps = match (&args.input, &args.times, layout.time) {
-        (Some(path), _, Some((_, c))) => IntegerStamps::open(path, c)?,
+        (Some(path), _, Some((i, c))) => IntegerStamps::open(path, &inputs[i].source, c)?,
         (None, Some(path), Some((i, _))) => {
-            match inputs::times_column(path, inputs[i].source.header()) {
-                Some(c) => IntegerStamps::open(path, c)?,
-                None => None,
-            }
+            let source = &inputs[i].source;
+            IntegerStamps::open(path, source, inputs::times_column(source))?
         }
         _ => None,
     };
@@ -202,6 +200,8 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         .map_or(0.0, |s| s.first_seconds(time_factor));
     let mut rows = 0u64;
     let mut cpu_note = false;
+    // What the output's t column counts from (0: the stamps as they are).
+    let mut t_origin = 0.0;
     by_precision!(ctx, p, m, imu_p, engine => {
         // The library's stream carries the pipeline (and the filter) across chunks; it is made
         // once the first chunk has given the time step. Every buffer is reused.
@@ -261,6 +261,17 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                 {
                     ctx.note(w);
                 }
+                // An f32 output cannot resolve steps of epoch times (1.4e9 s: 128 s apart): its
+                // t column is then written from the first sample, said in a note.
+                if std::mem::size_of::<m::Real>() == 4 && layout.time.is_some() {
+                    let first = t_offset + times[0];
+                    if first.abs() >= (1u64 << 24) as f64 * dt {
+                        t_origin = first;
+                        ctx.note(format!(
+                            "t is written from the first sample ({first} s = 0): float32 cannot hold epoch times to the step; --precision f64 keeps them"
+                        ));
+                    }
+                }
                 let cfg = ImuConfig { dt, ..base };
                 stream = Some(imu_p::ImuStream::new(cfg, source).map_err(|e| anyhow::anyhow!("{e}"))?);
             }
@@ -297,7 +308,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             out.clear();
             for k in 0..n {
                 let t = match layout.time {
-                    Some(_) => t_offset + times[k],
+                    Some(_) => t_offset + times[k] - t_origin,
                     None => (start + k as u64) as f64 * dt,
                 };
                 out.push(<m::Real as Element>::from_f64(t));

@@ -6,6 +6,7 @@ use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result, bail};
+use quatflux::io::Source;
 
 /// The largest integer below which every integer is an `f64` (2^53): a `t` column of smaller
 /// integers, read as `f64`, loses nothing, and neither does subtracting the first.
@@ -24,13 +25,18 @@ pub struct IntegerStamps {
 }
 
 impl IntegerStamps {
-    /// Opens the `t` column (`column`) of `path` when its first data row is an integer that
-    /// `f64` cannot hold exactly; `None` otherwise (the log's own reader is then exact).
-    pub fn open(path: &Path, column: usize) -> Result<Option<IntegerStamps>> {
+    /// Opens file column `column` of the CSV `source` (at `path`) when its first data row is an
+    /// integer that `f64` cannot hold exactly; `None` otherwise (the source's own reader is then
+    /// exact) or for another format.
+    pub fn open(path: &Path, source: &Source, column: usize) -> Result<Option<IntegerStamps>> {
+        let Some((delimiter, header)) = source.csv_layout() else {
+            return Ok(None);
+        };
         let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-        // The log reader's settings, so that both see the same records.
+        // The source's own settings (delimiter, header), so that both see the same records.
         let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
+            .has_headers(header)
+            .delimiter(delimiter)
             .flexible(true)
             .trim(csv::Trim::All)
             .from_reader(BufReader::with_capacity(1 << 16, file));
