@@ -304,7 +304,9 @@ impl Sink {
                     return Err(FileError::new(
                         &self.path,
                         format!(
-                            "an NPY output to a pipe is held in memory until its row count is                              known (NPY's header holds it), and this one is over the {} MiB                              limit: write it to a file, or stream it as raw f32/f64 or CSV",
+                            "an NPY output to a pipe is held in memory until its row count is known (NPY's header \
+                             holds it), and this one is over the {} MiB limit: write it to a file, or \
+                             stream it as raw f32/f64 or CSV",
                             self.limit >> 20
                         ),
                     ));
