@@ -256,8 +256,10 @@ fn match_columns(
             .flatten()
             .any(|n| h.eq_ignore_ascii_case(n))
     };
-    if !renamed && !expect.order_by_name() && !header.iter().any(known) {
-        // None of the names: the columns are read by position when their count fits.
+    if !renamed && !expect.order_by_name() && !expect.exact_case && !header.iter().any(known) {
+        // None of the names: the columns are read by position when their count fits. Never for
+        // quaternions or Euler angles, whose order (`w` first? `roll,pitch,yaw` for `ZYX`?) would
+        // be a guess.
         return Ok(None);
     }
     let aliases: Vec<&str> = expect

@@ -5,10 +5,32 @@ use crate::{close, dir, p, run, table, write};
 #[test]
 fn convert_euler_to_scalar_first_quaternions_and_back() {
     let d = dir("convert");
+    // Names the command cannot place are refused (for ZYX, is `roll,pitch,yaw` Z first?); mapped
+    // with --columns, or named as the command writes them, they are read.
     let e = write(&d.join("e.csv"), "yaw,pitch,roll\n-60,90,30\n10,20,30\n");
     let q = d.join("q.csv");
+    let refused = run(&[
+        "convert",
+        "--from",
+        "euler:ZYX",
+        "--to",
+        "quat",
+        "--degrees",
+        "--input",
+        p(&e),
+        "--out",
+        p(&q),
+    ]);
+    assert!(!refused.status.success(), "unknown Euler names are refused");
+    let msg = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        msg.contains("angle1_Z"),
+        "the expected names are given: {msg}"
+    );
     let o = run(&[
         "convert",
+        "--columns",
+        "angle1_Z=yaw,angle2_Y=pitch,angle3_X=roll",
         "--from",
         "euler:ZYX",
         "--to",
