@@ -183,12 +183,23 @@ pub fn check_time_step(dt: f64) -> Result<()> {
 /// # Errors
 /// [`Error::LengthMismatch`]; [`Error::InvalidParameter`] naming `steps` and the row.
 pub fn check_steps(steps: &[f64], n: usize) -> Result<()> {
-    check_len("steps", steps.len(), "accel", n)?;
+    check_steps_at(steps, "accel", n, 0)
+}
+
+/// [`check_steps`] for `n` samples of input `other` whose first is row `base` of the recording.
+pub(crate) fn check_steps_at(
+    steps: &[f64],
+    other: &'static str,
+    n: usize,
+    base: usize,
+) -> Result<()> {
+    check_len("steps", steps.len(), other, n)?;
     match steps.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
         Some(k) => Err(Error::InvalidParameter {
             name: "steps",
             reason: format!(
-                "row {k}: {} is not a finite time step above 0 (timestamps must increase)",
+                "row {}: {} is not a finite time step above 0 (timestamps must increase)",
+                base + k,
                 steps[k]
             ),
         }),

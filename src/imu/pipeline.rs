@@ -256,8 +256,7 @@ pub fn integrate_steps(
     frame: Frame,
     out: &mut [Quat],
 ) -> Result<()> {
-    check_len("steps", steps.len(), "omega", omega.len())?;
-    check_steps(steps, omega.len())?;
+    crate::imu::check_steps_at(steps, "omega", omega.len(), 0)?;
     let mut scaled = vec![Vec3::ZERO; omega.len()];
     scale_rates(omega, steps, &mut scaled);
     cpu::gyro_to_delta(&scaled, 1.0, out)?;

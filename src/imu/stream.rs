@@ -122,7 +122,7 @@ impl ImuStream {
     ) -> Result<ImuRows<'_, Quat, Vec3>> {
         let n = accel.len();
         if let Some(s) = steps {
-            check_chunk_steps(s, "accel", n, self.samples)?;
+            crate::imu::check_steps_at(s, "accel", n, self.samples)?;
         }
         let given = matches!(self.source, StreamOrientation::Given);
         match (given, quats) {
@@ -269,22 +269,6 @@ impl ImuStream {
     }
 }
 
-/// Checks a chunk's steps, rows counted from the recording's start (`base`).
-fn check_chunk_steps(steps: &[f64], other: &'static str, n: usize, base: usize) -> Result<()> {
-    check_len("steps", steps.len(), other, n)?;
-    match steps.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
-        Some(k) => Err(Error::InvalidParameter {
-            name: "steps",
-            reason: format!(
-                "row {}: {} is not a finite time step above 0 (timestamps must increase)",
-                base + k,
-                steps[k]
-            ),
-        }),
-        None => Ok(()),
-    }
-}
-
 /// `buf` = the seam's sample (if any) followed by `rows`, reusing its memory.
 fn fill<T: Copy>(buf: &mut Vec<T>, seam: Option<T>, rows: &[T]) {
     buf.clear();
@@ -366,7 +350,7 @@ impl GyroStream {
         out: &mut [Quat],
     ) -> Result<()> {
         let base = self.samples;
-        check_chunk_steps(steps, "omega", omega.len(), base)?;
+        crate::imu::check_steps_at(steps, "omega", omega.len(), base)?;
         engine
             .integrate_gyro_steps(omega, steps, self.q, self.frame, out)
             .map_err(|e| e.map_row(|r| r + base))?;
