@@ -97,6 +97,8 @@ pub struct Context {
     pub format_in: Option<io::Format>,
     /// `--format-out`: the format of an output `-` or without a known extension.
     pub format_out: Option<io::Format>,
+    /// `--compression`: the codec of a Parquet or Arrow output.
+    pub compression: Option<io::Codec>,
     /// Standard input's first bytes, kept for a second opening of `-`, made on first use.
     pub stdin: OnceCell<Arc<Mutex<Kept>>>,
     /// The f32 engine (`--backend`), made on first use.
@@ -284,6 +286,10 @@ impl Context {
             Sink::create_as(path, format, header, dims, dtype(p))?
         };
         sink.set_durable(self.fsync);
+        if let Some(codec) = self.compression {
+            sink.set_codec(codec)
+                .map_err(|e| anyhow::anyhow!("{e} (--compression)"))?;
+        }
         Ok(sink)
     }
 
@@ -331,7 +337,7 @@ fn format_of(
     if io::is_stdio(path) {
         return given.ok_or_else(|| {
             anyhow::anyhow!(
-                "{stdio} (-) has no name to tell its format: give {option} csv|npy|f32|f64|tum"
+                "{stdio} (-) has no name to tell its format: give {option} csv|npy|f32|f64|tum|arrow|arrows"
             )
         });
     }

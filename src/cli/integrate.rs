@@ -11,7 +11,7 @@ use clap::{Args, ValueEnum};
 
 use super::context::check_columns;
 use super::context::{Context, by_precision};
-use super::imu::inputs::{times_column, times_expect};
+use super::imu::inputs::times_expect;
 use super::imu::stamps::IntegerStamps;
 use super::imu::time_step::TimeStep;
 use super::imu::units::{self, GyroUnit, TimeUnit};
@@ -85,11 +85,11 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
     let mut times = match &args.times {
         Some(path) => {
             let source = ctx.open_input(path, &times_expect(), "times", &args.columns)?;
-            let stamps = IntegerStamps::open(path, &source, times_column(&source))?;
+            let stamps = IntegerStamps::open(path, &source, 0)?;
             Some(Times {
+                factor: units::time_factor(args.time_unit, &source, 0)?,
                 source,
                 stamps,
-                factor: args.time_unit.factor(),
                 step: TimeStep::new(args.dt, args.force_dt),
                 base: None,
                 raw: Vec::new(),

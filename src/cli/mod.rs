@@ -82,7 +82,8 @@ pub struct Cli {
     #[arg(long, global = true, value_name = "CHAR", value_parser = parse_delimiter)]
     pub delimiter: Option<u8>,
     /// Format of the input given as - (standard input; only one input may be -) and of inputs
-    /// whose name has no known extension (traj.txt): csv, npy, f32, f64 (raw) or tum.
+    /// whose name has no known extension (traj.txt): csv, npy, f32, f64 (raw), tum, arrow or
+    /// arrows (Parquet needs a file: its schema is at its end).
     #[arg(long, global = true, value_enum, value_name = "FORMAT")]
     pub format_in: Option<FormatArg>,
     /// Format of the output when it is - (standard output) or its name has no known extension.
@@ -90,6 +91,23 @@ pub struct Cli {
     /// held in memory until the end (its header holds the row count), up to 1 GiB.
     #[arg(long, global = true, value_enum, value_name = "FORMAT")]
     pub format_out: Option<FormatArg>,
+    /// Compression of a Parquet or Arrow output [default: snappy for Parquet, as pandas and Spark
+    /// write it; none for Arrow].
+    #[arg(long, global = true, value_enum, value_name = "CODEC")]
+    pub compression: Option<CodecArg>,
+}
+
+/// A compression codec named on the command line.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CodecArg {
+    /// Uncompressed.
+    None,
+    /// Snappy (Parquet only).
+    Snappy,
+    /// Zstandard.
+    Zstd,
+    /// LZ4.
+    Lz4,
 }
 
 /// A file format named on the command line.
@@ -105,6 +123,12 @@ pub enum FormatArg {
     F64,
     /// TUM trajectory: t tx ty tz qx qy qz qw lines, space-separated, # comments.
     Tum,
+    /// Apache Parquet (a file; for an input, also a folder of them).
+    Parquet,
+    /// Arrow IPC (Feather v2): the file format, and to a pipe the stream format.
+    Arrow,
+    /// Arrow IPC stream format.
+    Arrows,
 }
 
 impl FormatArg {
@@ -117,6 +141,9 @@ impl FormatArg {
             FormatArg::F32 => Format::Raw(Dtype::F32),
             FormatArg::F64 => Format::Raw(Dtype::F64),
             FormatArg::Tum => Format::Tum,
+            FormatArg::Parquet => Format::Parquet,
+            FormatArg::Arrow => Format::Arrow,
+            FormatArg::Arrows => Format::ArrowStream,
         }
     }
 }
@@ -231,6 +258,12 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         shape: cli.shape.map(|s| s.0),
         format_in: cli.format_in.map(FormatArg::format),
         format_out: cli.format_out.map(FormatArg::format),
+        compression: cli.compression.map(|c| match c {
+            CodecArg::None => quatflux::io::Codec::None,
+            CodecArg::Snappy => quatflux::io::Codec::Snappy,
+            CodecArg::Zstd => quatflux::io::Codec::Zstd,
+            CodecArg::Lz4 => quatflux::io::Codec::Lz4,
+        }),
         stdin: OnceCell::new(),
         engine: OnceCell::new(),
     };

@@ -186,7 +186,7 @@ pub(super) fn open(
 ///
 /// # Errors
 /// A needed column missing (naming those expected and those found), or named twice.
-fn match_columns(
+pub(super) fn match_columns(
     path: &Path,
     header: &[String],
     expect: &Expect,

@@ -9,7 +9,10 @@
 //! - `.f32` / `.f64`: raw little-endian floats, no header: the shape comes from what the command
 //!   reads (3 values per vector, …) or from an explicit shape (`-1,K,4`);
 //! - `.tum`: a TUM trajectory (evo, the TUM RGB-D tools): `t tx ty tz qx qy qz qw` lines
-//!   separated by spaces, `#` comment lines, no header.
+//!   separated by spaces, `#` comment lines, no header;
+//! - `.parquet` (or a folder of them, a dataset read in order of the file names) and Arrow IPC
+//!   (`.arrow`/`.feather` files, `.arrows` streams): named columns, as in a CSV header, read a
+//!   record batch at a time (cargo feature `arrow`, on by default).
 //!
 //! A file of another name, and a pipe (`-`: standard input or output, see [`is_stdio`]), is
 //! read with [`Source::open_as`] / [`Source::from_stream`] and written with [`Sink::create_as`]
@@ -23,11 +26,16 @@
 //! Every error is a [`FileError`] naming the file and, where it applies, the row and the column.
 //!
 //! Layout: `shape` (what a command expects, and how a file's shape fits it), `csv`, `npy`, `npz`,
-//! `raw`, `tum` (one file per format), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
+//! `raw`, `tum` (one file per format), `columnar` (Parquet and Arrow IPC), `source` ([`Source`]), `sink` ([`Sink`]), `element` ([`Element`]),
 //! `fuzz` (the readers on arbitrary bytes).
 
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "arrow")]
+mod columnar;
+#[cfg(not(feature = "arrow"))]
+#[path = "columnar/off.rs"]
+mod columnar;
 mod csv;
 mod element;
 mod fuzz;
@@ -39,6 +47,7 @@ mod sink;
 mod source;
 mod tum;
 
+pub use columnar::ROW_GROUP_BYTES;
 pub use element::Element;
 #[doc(hidden)]
 pub use fuzz::read_all_for_fuzzing;
@@ -83,6 +92,26 @@ pub enum Format {
     Raw(Dtype),
     /// A TUM trajectory (`.tum`): `t tx ty tz qx qy qz qw` lines separated by spaces.
     Tum,
+    /// Apache Parquet (`.parquet`, `.pq`), or a folder of Parquet files (a dataset).
+    Parquet,
+    /// The Arrow IPC file format (`.arrow`, `.feather`: Feather v2); to a pipe it is written in
+    /// the stream format, which needs no seeking.
+    Arrow,
+    /// The Arrow IPC stream format (`.arrows`).
+    ArrowStream,
+}
+
+/// How the values of a Parquet or Arrow output are compressed ([`Sink::set_codec`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Codec {
+    /// Uncompressed (Arrow IPC's default).
+    None,
+    /// Snappy (Parquet's default, as pandas, Spark and polars read it; not in Arrow IPC).
+    Snappy,
+    /// Zstandard, level 1 in Parquet.
+    Zstd,
+    /// LZ4 (Parquet's raw LZ4, Arrow's LZ4 frame).
+    Lz4,
 }
 
 impl Format {
@@ -90,10 +119,14 @@ impl Format {
     /// `file.npz`, is NPY).
     ///
     /// # Errors
-    /// An extension that is none of `.csv`, `.npy`, `.npz`, `.f32`, `.f64`, `.tum`.
+    /// An extension that is none of `.csv`, `.npy`, `.npz`, `.f32`, `.f64`, `.tum`, `.parquet`,
+    /// `.pq`, `.arrow`, `.feather`, `.arrows` (a folder is a Parquet dataset).
     pub fn of(path: &Path) -> Result<Format, FileError> {
         if npz::split(path).is_some() {
             return Ok(Format::Npy);
+        }
+        if path.is_dir() {
+            return Ok(Format::Parquet);
         }
         let ext = path
             .extension()
@@ -105,11 +138,14 @@ impl Format {
             Some("f32") => Ok(Format::Raw(Dtype::F32)),
             Some("f64") => Ok(Format::Raw(Dtype::F64)),
             Some("tum") => Ok(Format::Tum),
+            Some("parquet" | "pq") => Ok(Format::Parquet),
+            Some("arrow" | "feather") => Ok(Format::Arrow),
+            Some("arrows") => Ok(Format::ArrowStream),
             _ => Err(FileError::new(
                 path,
                 "unknown format: the file name must end in .csv, .npy, .npz (or .npz:ARRAY), .f32 \
-                 (raw little-endian float32), .f64 or .tum (a TUM trajectory), or the format be \
-                 given",
+                 (raw little-endian float32), .f64, .tum (a TUM trajectory), .parquet, .arrow \
+                 (or .feather) or .arrows (an Arrow stream), or the format be given",
             )),
         }
     }

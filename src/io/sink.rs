@@ -5,8 +5,9 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 
+use super::columnar::{ColumnSink, Table};
 use super::tum::{self, Field};
-use super::{Dtype, Element, FileError, Format, is_stdio, npy, raw};
+use super::{Codec, Dtype, Element, FileError, Format, is_stdio, npy, raw};
 
 /// The most bytes of data an NPY output to a stream holds in memory by default (1 GiB): its
 /// header, written first, holds the row count, known only at the end.
@@ -106,6 +107,7 @@ enum RowsOut {
         out: Out,
         fields: [Field; 8],
     },
+    Columns(Box<ColumnSink>),
 }
 
 impl Sink {
@@ -220,6 +222,26 @@ impl Sink {
                 let fields = tum::layout(path, header)?;
                 (RowsOut::Tum { out, fields }, dtype)
             }
+            Format::Parquet | Format::Arrow | Format::ArrowStream => {
+                let width: usize = dims.iter().product();
+                if header.len() != width {
+                    return Err(FileError::new(
+                        path,
+                        format!(
+                            "{} column names for rows of {width} values: a table names every column",
+                            header.len()
+                        ),
+                    ));
+                }
+                // A pipe cannot be sought: Arrow goes to it in the stream format.
+                let table = match format {
+                    Format::Parquet => Table::Parquet,
+                    Format::Arrow if tmp.is_some() => Table::IpcFile,
+                    _ => Table::IpcStream,
+                };
+                let sink = ColumnSink::new(table, out, header, dtype).map_err(|e| fail(&e))?;
+                (RowsOut::Columns(Box::new(sink)), dtype)
+            }
         };
         Ok(Sink {
             path: path.to_path_buf(),
@@ -253,6 +275,23 @@ impl Sink {
     /// written first, holds the row count); beyond it a write is refused.
     pub fn set_memory_limit(&mut self, bytes: u64) {
         self.limit = bytes;
+    }
+
+    /// How a Parquet or Arrow output's values are compressed (Parquet: snappy unless set, as
+    /// pandas writes it; Arrow: uncompressed unless set); before the first rows.
+    ///
+    /// # Errors
+    /// Another format, rows already written, or snappy for Arrow (which has zstd and lz4).
+    pub fn set_codec(&mut self, codec: Codec) -> Result<(), FileError> {
+        match &mut self.rows_out {
+            RowsOut::Columns(c) => c
+                .set_codec(codec)
+                .map_err(|e| FileError::new(&self.path, e)),
+            _ => Err(FileError::new(
+                &self.path,
+                "only Parquet and Arrow outputs are compressed",
+            )),
+        }
     }
 
     /// The precision values are written in.
@@ -315,6 +354,7 @@ impl Sink {
             RowsOut::Npy { out, .. } | RowsOut::Raw(out) => {
                 raw::write_values(out, values, self.dtype, &mut self.bytes).map_err(|e| fail(&e))?
             }
+            RowsOut::Columns(c) => c.write_as(values).map_err(|e| fail(&e))?,
             RowsOut::Tum { out, fields } => {
                 let times = match (fields[0], self.times) {
                     (Field::Time, None) => {
@@ -357,6 +397,7 @@ impl Sink {
             RowsOut::Raw(mut out) | RowsOut::Tum { mut out, .. } => {
                 out.flush().map_err(|e| fail(&e))?
             }
+            RowsOut::Columns(c) => c.finish().map_err(|e| fail(&e))?,
             RowsOut::Npy {
                 mut out,
                 dims,

@@ -4,6 +4,7 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
+use super::columnar::{self, ColumnRows, ReadError};
 pub use super::csv::CsvOptions;
 use super::csv::CsvRows;
 use super::raw::BinaryRows;
@@ -25,12 +26,13 @@ pub struct Source {
     rows_in: RowsIn,
 }
 
-/// Where the rows come from: CSV records, TUM lines, or binary values after an NPY header or
-/// from the start of a raw file.
+/// Where the rows come from: CSV records, TUM lines, binary values after an NPY header or
+/// from the start of a raw file, or the record batches of a Parquet or Arrow table.
 enum RowsIn {
     Csv(CsvRows),
     Tum(TumRows),
     Binary(BinaryRows),
+    Columns(ColumnRows),
 }
 
 impl Source {
@@ -124,6 +126,18 @@ impl Source {
         shape: Option<&[i64]>,
         options: &CsvOptions,
     ) -> Result<Source, FileError> {
+        // Parquet and Arrow files are read where they are: a Parquet footer is at the end.
+        let opened = match format {
+            Format::Parquet => Some(columnar::open_parquet(path, expect, shape, options)?),
+            Format::Arrow | Format::ArrowStream => {
+                Some(columnar::open_ipc_file(path, expect, shape, options)?)
+            }
+            _ => None,
+        };
+        if let Some(opened) = opened {
+            let len = std::fs::metadata(path).map_or(0, |m| m.len());
+            return Ok(Source::of_columns(path, format, opened, Some(len)));
+        }
         let file = File::open(path).map_err(|e| FileError::io(path, "cannot open", e))?;
         let len = file
             .metadata()
@@ -131,6 +145,28 @@ impl Source {
             .len();
         let reader: Box<dyn Read + Send> = Box::new(BufReader::with_capacity(1 << 20, file));
         Source::from_reader_with(path, reader, len, format, expect, shape, options)
+    }
+
+    /// The Parquet or Arrow table `opened`, of `len` bytes when known.
+    fn of_columns(
+        path: &Path,
+        format: Format,
+        opened: columnar::Opened,
+        len: Option<u64>,
+    ) -> Source {
+        let selected = opened.selected;
+        Source {
+            path: path.to_path_buf(),
+            format,
+            width: selected.names.len(),
+            dims: selected.dims,
+            rows: opened.count,
+            columns: selected.by_name.then_some(selected.fields),
+            header: selected.names,
+            next_row: 0,
+            len: len.unwrap_or(0),
+            rows_in: RowsIn::Columns(opened.rows),
+        }
     }
 
     /// The table of `format` in `reader`, of `len` bytes when known.
@@ -145,6 +181,17 @@ impl Source {
     ) -> Result<Source, FileError> {
         let mut columns = None;
         let (rows_in, header, dims, rows) = match format {
+            Format::Parquet => {
+                return Err(FileError::new(
+                    path,
+                    "a Parquet table cannot be read from a stream (its schema is in its footer, \
+                     at the end): save it to a file, or stream Arrow IPC (arrows)",
+                ));
+            }
+            Format::Arrow | Format::ArrowStream => {
+                let opened = columnar::open_ipc_stream(path, reader, expect, shape, options)?;
+                return Ok(Source::of_columns(path, format, opened, len));
+            }
             Format::Csv => {
                 let opened = csv::open(path, reader, expect, shape, options)?;
                 columns = opened.columns;
@@ -196,11 +243,70 @@ impl Source {
         self.format
     }
 
-    /// The storage precision of an NPY or raw file; `None` for CSV and TUM.
+    /// The storage precision of an NPY or raw file, and of a Parquet or Arrow table's columns
+    /// read (`F32` when all are floats of at most 32 bits); `None` for CSV and TUM.
     pub fn dtype(&self) -> Option<Dtype> {
         match &self.rows_in {
             RowsIn::Csv(_) | RowsIn::Tum(_) => None,
             RowsIn::Binary(b) => Some(b.dtype()),
+            RowsIn::Columns(c) => Some(c.dtype()),
+        }
+    }
+
+    /// Seconds per unit of value `k` of a row when its column holds Arrow timestamps or
+    /// durations (which carry their unit); `None` for any other column or format.
+    pub fn column_unit(&self, k: usize) -> Option<f64> {
+        match &self.rows_in {
+            RowsIn::Columns(c) => c.unit(k),
+            _ => None,
+        }
+    }
+
+    /// Whether value `k` of a row is stored as integers (a Parquet or Arrow integer, timestamp
+    /// or duration column), which [`Source::read_integers`] reads exactly.
+    pub fn is_integer(&self, k: usize) -> bool {
+        match &self.rows_in {
+            RowsIn::Columns(c) => c.integer(k),
+            _ => false,
+        }
+    }
+
+    /// Reads up to `max_rows` values of a one-value row of integers (see
+    /// [`Source::is_integer`]) into `out` (cleared first), exactly: epoch nanoseconds keep every
+    /// nanosecond, where `f64` keeps 256 ns. Returns the number read, 0 at the end.
+    ///
+    /// # Errors
+    /// A row of more than one value, or not of integers; a null value; a read failure.
+    pub fn read_integers(
+        &mut self,
+        max_rows: usize,
+        out: &mut Vec<i64>,
+    ) -> Result<usize, FileError> {
+        out.clear();
+        let first = self.next_row;
+        let rows = match &mut self.rows_in {
+            RowsIn::Columns(c) if self.width == 1 && c.integer(0) => {
+                match c.read_integers(first, max_rows, out) {
+                    Ok(rows) => rows,
+                    Err(e) => return Err(self.place_error(e)),
+                }
+            }
+            _ => {
+                return Err(FileError::new(
+                    &self.path,
+                    "integers are read from a Parquet or Arrow column of integers or timestamps only",
+                ));
+            }
+        };
+        self.next_row += rows as u64;
+        Ok(rows)
+    }
+
+    /// A columnar read error placed in this file.
+    fn place_error(&self, e: ReadError) -> FileError {
+        match e {
+            ReadError::At { row, column, msg } => self.error_at(row, Some(column), msg),
+            ReadError::File(e) => e,
         }
     }
 
@@ -266,6 +372,11 @@ impl Source {
             RowsIn::Csv(c) => c.position(),
             RowsIn::Tum(t) => t.position(),
             RowsIn::Binary(b) => b.position(self.next_row, self.width),
+            // Rows decoded so far, as a share of the file.
+            RowsIn::Columns(_) => match self.rows {
+                Some(n) if n > 0 => (self.len as f64 * self.next_row as f64 / n as f64) as u64,
+                _ => 0,
+            },
         }
     }
 
@@ -288,7 +399,7 @@ impl Source {
             header: self.header.clone(),
             line0: match &self.rows_in {
                 RowsIn::Csv(c) => c.line0(),
-                RowsIn::Tum(_) | RowsIn::Binary(_) => 0,
+                RowsIn::Tum(_) | RowsIn::Binary(_) | RowsIn::Columns(_) => 0,
             },
         }
     }
@@ -318,6 +429,10 @@ impl Source {
         let rows = match &mut self.rows_in {
             RowsIn::Csv(c) => c.read_as(&self.path, &self.header, first, max_rows, out)?,
             RowsIn::Tum(t) => t.read_as(&self.path, first, max_rows, out)?,
+            RowsIn::Columns(c) => match c.read_as(first, max_rows, out) {
+                Ok(rows) => rows,
+                Err(e) => return Err(self.place_error(e)),
+            },
             RowsIn::Binary(b) if self.rows.is_none() => {
                 b.read_rows_as(&self.path, first, max_rows, self.width, out)?
             }

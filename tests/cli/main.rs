@@ -6,6 +6,7 @@ mod common;
 
 mod backends;
 mod bench;
+mod columnar;
 mod columns;
 mod convert;
 mod errors;

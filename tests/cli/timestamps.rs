@@ -32,11 +32,11 @@ fn per_sample_track(t: &[f64], gyro: &[[f64; 3]], accel: &[[f64; 3]]) -> Vec<[f6
     rows
 }
 
-#[test]
-fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
-    let d = dir("jitter");
-    let n = 2000usize;
-    // ±20 % jitter around 10 ms, epoch nanoseconds; gyro in °/s, accelerometer in g.
+/// The jittered log of these tests (and of tests/data/columnar/jitter_log*.parquet, written by
+/// tests/data/make_columnar_fixtures.py from the same formulas): ±20 % jitter around 10 ms,
+/// epoch nanoseconds; gyro in °/s, accelerometer in g. Returns the stamps, t (s from the
+/// first), and the log as CSV.
+pub(crate) fn jitter_log(n: usize) -> (Vec<i64>, Vec<f64>, String) {
     let mut stamps = vec![1_700_000_000_000_000_000i64];
     for k in 1..n {
         let jitter = ((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0;
@@ -46,8 +46,6 @@ fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
         .iter()
         .map(|s| (s - stamps[0]) as f64 * 1e-9)
         .collect();
-    let gyro_dps = |s: f64| [20.0 * (0.7 * s).sin(), 10.0, 30.0 * (1.3 * s).cos() - 5.0];
-    let accel_g = |s: f64| [0.05 * s.cos(), -0.02, 1.0 + 0.01 * (2.0 * s).sin()];
     let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
     for k in 0..n {
         let (g, a) = (gyro_dps(t[k]), accel_g(t[k]));
@@ -56,24 +54,48 @@ fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
             stamps[k], g[0], g[1], g[2], a[0], a[1], a[2]
         );
     }
-    let input = write(&d.join("log.csv"), &log);
+    (stamps, t, log)
+}
+
+/// The jittered log's gyro rates (°/s) at `s` seconds.
+fn gyro_dps(s: f64) -> [f64; 3] {
+    [20.0 * (0.7 * s).sin(), 10.0, 30.0 * (1.3 * s).cos() - 5.0]
+}
+
+/// The jittered log's specific force (g) at `s` seconds.
+fn accel_g(s: f64) -> [f64; 3] {
+    [0.05 * s.cos(), -0.02, 1.0 + 0.01 * (2.0 * s).sin()]
+}
+
+/// The jittered log's track by the per-sample rules, from its converted values.
+pub(crate) fn jitter_track(t: &[f64]) -> Vec<[f64; 13]> {
     let gyro: Vec<[f64; 3]> = t
         .iter()
         .map(|&s| gyro_dps(s).map(|x| x * (std::f64::consts::PI / 180.0)))
         .collect();
     let accel: Vec<[f64; 3]> = t.iter().map(|&s| accel_g(s).map(|x| x * 9.80665)).collect();
-    let want = per_sample_track(&t, &gyro, &accel);
-    // f64 within 1e-9 (relative to each vector's size); f32 within the library's f32 bounds.
+    per_sample_track(t, &gyro, &accel)
+}
+
+/// Runs `imu` on the jittered log `input` (with `extra` options) in both precisions and checks
+/// the track against `want`: f64 within 1e-9 (relative to each vector's size), f32 within the
+/// library's f32 bounds.
+pub(crate) fn check_jitter_track(
+    input: &Path,
+    extra: &[&str],
+    t: &[f64],
+    want: &[[f64; 13]],
+    tag: &str,
+) {
+    let n = t.len();
     for (precision, bounds) in [("f64", [1e-9; 4]), ("f32", [2e-4, 2e-3, 1e-2, 3e-2])] {
-        let out = d.join(format!("{precision}.csv"));
-        let o = run_cpu(&[
+        let out = input.with_file_name(format!("{tag}-{precision}.csv"));
+        let mut args = vec![
             "imu",
             "--input",
-            p(&input),
+            p(input),
             "--out",
             p(&out),
-            "--time-unit",
-            "ns",
             "--gyro-unit",
             "deg/s",
             "--accel-unit",
@@ -82,18 +104,20 @@ fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
             precision,
             "--chunk-rows",
             "333",
-        ]);
+        ];
+        args.extend(extra);
+        let o = run_cpu(&args);
         ok(&o);
         let note = String::from_utf8_lossy(&o.stderr);
-        assert!(note.contains("each sample's own step"), "{note}");
+        assert!(note.contains("each sample's own step"), "{tag}: {note}");
         let rows = csv(&out);
         assert_eq!(rows.len(), n);
         let mut worst = [0.0f64; 4];
-        for (k, (got, want)) in rows.iter().zip(&want).enumerate() {
+        for (k, (got, want)) in rows.iter().zip(want).enumerate() {
             // t as written: the first stamp in seconds plus the exact offset.
             // (f32 output holds an epoch time to 128 s only: checked in f64.)
             if precision == "f64" {
-                assert!((got[0] - (1.7e9 + t[k])).abs() < 1e-6, "t row {k}");
+                assert!((got[0] - (1.7e9 + t[k])).abs() < 1e-6, "{tag}: t row {k}");
             }
             let q = &got[1..5];
             // |q − w| (or |q + w|, the same rotation): about half the angle between them.
@@ -125,12 +149,22 @@ fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
         for (i, name) in ["q", "a", "v", "p"].iter().enumerate() {
             assert!(
                 worst[i] < bounds[i],
-                "{precision} {name}: {:e} (bound {:e})",
+                "{tag} {precision} {name}: {:e} (bound {:e})",
                 worst[i],
                 bounds[i]
             );
         }
     }
+}
+
+#[test]
+fn jittered_nanosecond_stamps_give_each_sample_its_own_step() {
+    let d = dir("jitter");
+    let n = 2000usize;
+    let (_, t, log) = jitter_log(n);
+    let input = write(&d.join("log.csv"), &log);
+    let want = jitter_track(&t);
+    check_jitter_track(&input, &["--time-unit", "ns"], &t, &want, "csv");
     // The even step of the mean (what --dt --force-dt gives) is metres away.
     let out = d.join("forced.csv");
     let mean = t[n - 1] / (n - 1) as f64;

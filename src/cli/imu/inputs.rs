@@ -7,7 +7,7 @@ use anyhow::{Result, bail};
 use super::{ImuArgs, OrientationArg};
 use crate::cli::context::{Context, check_columns};
 use crate::cli::stream::{Input, RowKind};
-use quatflux::io::{self, Expect, Source};
+use quatflux::io::{self, Expect};
 
 /// Where each sensor's columns are in the inputs: (input index, first column or column list).
 pub struct ImuLayout {
@@ -22,9 +22,16 @@ pub struct ImuLayout {
 pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
     let given = args.orientation == OrientationArg::Given;
     if let Some(path) = &args.input {
-        if io::Format::of(path)? != io::Format::Csv {
+        // A log's columns are found by name: a format without names cannot hold one.
+        let named = [
+            io::Format::Csv,
+            io::Format::Parquet,
+            io::Format::Arrow,
+            io::Format::ArrowStream,
+        ];
+        if !named.contains(&io::Format::of(path)?) {
             bail!(
-                "{}: an IMU log is a CSV file with a header naming its columns; for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
+                "{}: an IMU log is a table naming its columns (CSV with a header, Parquet or Arrow); for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
                 path.display()
             );
         }
@@ -206,10 +213,4 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
 /// A timestamps file (`--times`): one `t` column (also named `time` or `timestamp`).
 pub fn times_expect() -> Expect {
     Expect::named("timestamps", &[&["t", "time", "timestamp"]])
-}
-
-/// The file column of a timestamps file's `t` (the column its header named, or the first read
-/// by position), for reading integer stamps exactly.
-pub fn times_column(source: &Source) -> usize {
-    source.file_columns().map_or(0, |c| c[0])
 }

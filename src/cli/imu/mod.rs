@@ -184,14 +184,14 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
     let mut time_step = TimeStep::new(args.dt, args.force_dt);
     let (gyro_factor, accel_factor) = (args.gyro_unit.factor(), args.accel_unit.factor());
-    let time_factor = args.time_unit.factor();
+    let time_factor = match layout.time {
+        Some((i, c)) => units::time_factor(args.time_unit, &inputs[i].source, c)?,
+        None => args.time_unit.factor(),
+    };
     // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
     let mut stamps = match (&args.input, &args.times, layout.time) {
         (Some(path), _, Some((i, c))) => IntegerStamps::open(path, &inputs[i].source, c)?,
-        (None, Some(path), Some((i, _))) => {
-            let source = &inputs[i].source;
-            IntegerStamps::open(path, source, inputs::times_column(source))?
-        }
+        (None, Some(path), Some((i, _))) => IntegerStamps::open(path, &inputs[i].source, 0)?,
         _ => None,
     };
     let mut time_base = 0.0;

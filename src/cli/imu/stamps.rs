@@ -6,29 +6,47 @@ use std::io::BufReader;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result, bail};
-use quatflux::io::Source;
+use quatflux::io::{CsvOptions, Expect, Source};
 
 /// The largest integer below which every integer is an `f64` (2^53): a `t` column of smaller
 /// integers, read as `f64`, loses nothing, and neither does subtracting the first.
 const EXACT_IN_F64: i64 = 1 << 53;
 
-/// A CSV log's `t` column read a second time, as integers (the log's reader parses every field
-/// as a float, which keeps only 256 ns of a timestamp of 1.4e18 ns).
+/// A `t` column read a second time, as integers (the log's reader reads every value as a
+/// float, which keeps only 256 ns of a timestamp of 1.4e18 ns): a CSV column's fields, or a
+/// Parquet or Arrow column of integers or timestamps.
 pub struct IntegerStamps {
     path: PathBuf,
-    reader: csv::Reader<BufReader<File>>,
-    record: csv::ByteRecord,
-    column: usize,
+    rows: StampRows,
     first: i64,
     /// Whether the first data row, read at opening, is still to be handed out.
     pending: bool,
 }
 
+/// Where the integers come from.
+enum StampRows {
+    Csv {
+        reader: Box<csv::Reader<BufReader<File>>>,
+        record: csv::ByteRecord,
+        column: usize,
+    },
+    Columns {
+        source: Box<Source>,
+        /// Integers read ahead, and the next to hand out.
+        buf: Vec<i64>,
+        at: usize,
+    },
+}
+
 impl IntegerStamps {
-    /// Opens file column `column` of the CSV `source` (at `path`) when its first data row is an
-    /// integer that `f64` cannot hold exactly; `None` otherwise (the source's own reader is then
-    /// exact) or for another format.
-    pub fn open(path: &Path, source: &Source, column: usize) -> Result<Option<IntegerStamps>> {
+    /// Opens value `k` of the rows of `source` (at `path`) when its first row is an integer that
+    /// `f64` cannot hold exactly; `None` otherwise (the source's own reader is then exact) or
+    /// for a format without integers.
+    pub fn open(path: &Path, source: &Source, k: usize) -> Result<Option<IntegerStamps>> {
+        if source.is_integer(k) {
+            return IntegerStamps::open_column(path, source, k);
+        }
+        let column = source.file_columns().map_or(k, |c| c[k]);
         let Some((delimiter, header)) = source.csv_layout() else {
             return Ok(None);
         };
@@ -52,10 +70,35 @@ impl IntegerStamps {
         }
         Ok(Some(IntegerStamps {
             path: path.to_path_buf(),
-            reader,
-            record,
-            column,
+            rows: StampRows::Csv {
+                reader: Box::new(reader),
+                record,
+                column,
+            },
             first,
+            pending: true,
+        }))
+    }
+
+    /// Opens the integer column of value `k` of the Parquet or Arrow `source` a second time.
+    fn open_column(path: &Path, source: &Source, k: usize) -> Result<Option<IntegerStamps>> {
+        let name = source.header()[k].as_str();
+        let expect = Expect::named("timestamps", &[&[name]]);
+        let mut again = Source::open_with(path, &expect, None, &CsvOptions::default())?;
+        let mut buf = Vec::new();
+        if again.read_integers(STAMP_ROWS, &mut buf)? == 0
+            || buf[0].unsigned_abs() < EXACT_IN_F64 as u64
+        {
+            return Ok(None);
+        }
+        Ok(Some(IntegerStamps {
+            path: path.to_path_buf(),
+            first: buf[0],
+            rows: StampRows::Columns {
+                source: Box::new(again),
+                buf,
+                at: 1,
+            },
             pending: true,
         }))
     }
@@ -70,22 +113,10 @@ impl IntegerStamps {
     pub fn read(&mut self, n: usize, factor: f64, start: u64, out: &mut Vec<f64>) -> Result<()> {
         out.clear();
         for k in 0..n {
-            let line = start + k as u64 + 2;
             let value = if std::mem::take(&mut self.pending) {
                 self.first
             } else {
-                if !self.reader.read_byte_record(&mut self.record)? {
-                    bail!("{}: line {line}: the log ended early", self.path.display());
-                }
-                let field = self.record.get(self.column).unwrap_or_default();
-                match parse_integer(field) {
-                    Some(v) => v,
-                    None => bail!(
-                        "{}: line {line}, column t: {:?} is not an integer, like the first timestamp (integer timestamps are read exactly)",
-                        self.path.display(),
-                        String::from_utf8_lossy(field)
-                    ),
-                }
+                self.next(start + k as u64)?
             };
             // Exact in i64, then one rounding to f64 (nanoseconds after the first: exact to
             // 2^53 ns, 104 days).
@@ -94,6 +125,46 @@ impl IntegerStamps {
         Ok(())
     }
 }
+
+impl IntegerStamps {
+    /// The timestamp of data row `row` (0-based), the next one.
+    fn next(&mut self, row: u64) -> Result<i64> {
+        let path = self.path.display();
+        match &mut self.rows {
+            StampRows::Csv {
+                reader,
+                record,
+                column,
+            } => {
+                let line = row + 2;
+                if !reader.read_byte_record(record)? {
+                    bail!("{path}: line {line}: the log ended early");
+                }
+                let field = record.get(*column).unwrap_or_default();
+                match parse_integer(field) {
+                    Some(v) => Ok(v),
+                    None => bail!(
+                        "{path}: line {line}, column t: {:?} is not an integer, like the first timestamp (integer timestamps are read exactly)",
+                        String::from_utf8_lossy(field)
+                    ),
+                }
+            }
+            StampRows::Columns { source, buf, at } => {
+                if *at == buf.len() {
+                    *at = 0;
+                    if source.read_integers(STAMP_ROWS, buf)? == 0 {
+                        bail!("{path}: row {row}: the table ended early");
+                    }
+                }
+                *at += 1;
+                Ok(buf[*at - 1])
+            }
+        }
+    }
+}
+
+/// Integers read ahead from a Parquet or Arrow column.
+const STAMP_ROWS: usize = 1 << 16;
 
 /// A field of decimal digits (an optional sign) as an integer.
 fn parse_integer(field: &[u8]) -> Option<i64> {

@@ -85,6 +85,26 @@ impl TimeUnit {
     }
 }
 
+/// Seconds per unit of value `k` of `source`'s rows, a time column: the unit of an Arrow
+/// timestamp or duration column (which carries it), else `--time-unit`'s.
+///
+/// # Errors
+/// A `--time-unit` other than the default that contradicts the column's own unit.
+pub fn time_factor(unit: TimeUnit, source: &quatflux::io::Source, k: usize) -> Result<f64> {
+    let Some(own) = source.column_unit(k) else {
+        return Ok(unit.factor());
+    };
+    if unit != TimeUnit::S && unit.factor() != own {
+        bail!(
+            "{}: column {} holds timestamps of {own} s each (its type says so), but --time-unit says {}: drop --time-unit",
+            source.path().display(),
+            source.header()[k],
+            unit.name()
+        );
+    }
+    Ok(own)
+}
+
 /// The shortest and longest time steps a log can plausibly have, seconds (1 MHz to 0.1 Hz).
 pub const STEP_RANGE: (f64, f64) = (1e-6, 10.0);
 
