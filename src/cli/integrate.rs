@@ -266,6 +266,6 @@ impl Times {
             }
         }
         self.step
-            .observe(&self.seconds, &path, start, &mut self.steps)
+            .observe(&self.seconds, &self.source.place(), 0, start, &mut self.steps)
     }
 }

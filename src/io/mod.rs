@@ -121,7 +121,7 @@ impl Format {
 pub struct FileError {
     /// The file.
     pub path: PathBuf,
-    /// Where in it (`line 5 (data row 4), column gx`, `row 12`), when it applies.
+    /// Where in it (`line 5 (data row 4), column gx`, `data row 13 (index 12)`), when it applies.
     pub at: Option<String>,
     /// The 0-based data row, when it applies.
     pub row: Option<u64>,

@@ -132,7 +132,7 @@ impl BinaryRows {
         out.clear();
         let fail = |e: std::io::Error| FileError {
             path: path.to_path_buf(),
-            at: Some(format!("row {row}")),
+            at: Some(super::source::binary_row(row)),
             row: Some(row),
             msg: format!("truncated or unreadable: {e}"),
         };
@@ -184,7 +184,7 @@ impl BinaryRows {
                         let at = row + (rows + got / row_bytes) as u64;
                         return Err(FileError {
                             path: path.to_path_buf(),
-                            at: Some(format!("row {at}")),
+                            at: Some(super::source::binary_row(at)),
                             row: Some(at),
                             msg: format!("cannot read: {e}"),
                         });
@@ -202,7 +202,7 @@ impl BinaryRows {
                 let at = row + rows as u64;
                 return Err(FileError {
                     path: path.to_path_buf(),
-                    at: Some(format!("row {at}")),
+                    at: Some(super::source::binary_row(at)),
                     row: Some(at),
                     msg: format!(
                         "truncated: the input ends {} bytes into a row of {row_bytes} bytes",

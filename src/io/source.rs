@@ -359,17 +359,23 @@ impl Place {
         &self.path
     }
 
-    /// Where data row `row` (0-based) and column `column` are, in words.
+    /// Where data row `row` (0-based) and column `column` are, in words: data rows counted from
+    /// 1 in every format (`line 14 (data row 13)` in a CSV, `data row 13 (index 12)` in a
+    /// binary file, whose readers index from 0).
     pub fn at(&self, row: u64, column: Option<usize>) -> String {
         let col = column
             .and_then(|c| self.header.get(c))
-            .map(|c| format!(", column {c}"))
+            // A binary file's columns are named by position already (`column 2`).
+            .map(|c| match c.starts_with("column ") {
+                true => format!(", {c}"),
+                false => format!(", column {c}"),
+            })
             .unwrap_or_default();
         match self.format {
             Format::Csv => format!("line {} (data row {}){col}", row + self.line0, row + 1),
             // Comment lines may come between TUM rows: the row is counted, not its line.
             Format::Tum => format!("data row {}{col}", row + 1),
-            _ => format!("row {row}{col}"),
+            _ => format!("{}{col}", binary_row(row)),
         }
     }
 
@@ -382,4 +388,10 @@ impl Place {
             msg: msg.into(),
         }
     }
+}
+
+/// Row `row` (0-based) of a binary file in words: its data row counted from 1, as in a CSV, and
+/// the 0-based index that numpy gives it (`data row 13 (index 12)`).
+pub(super) fn binary_row(row: u64) -> String {
+    format!("data row {} (index {row})", row + 1)
 }

@@ -404,3 +404,77 @@ fn invalid_rows_follow_the_policy() {
     let h = std::f64::consts::FRAC_1_SQRT_2;
     assert!(max_diff(&rows[1], &[0.0, 0.0, h, h]) < 1e-12, "{rows:?}");
 }
+
+#[test]
+fn a_bad_row_has_the_same_data_row_in_csv_npy_and_raw() {
+    // Index 12 (data row 13) holds a NaN; the CSV also says its line (a header, then row 1).
+    let d = dir("row-numbers");
+    let mut v: Vec<f64> = (0..60).map(|k| k as f64 * 0.5).collect();
+    v[12 * 3 + 1] = f64::NAN;
+    let mut text = String::from("x,y,z\n");
+    for r in v.chunks(3) {
+        text.push_str(&format!("{},{},{}\n", r[0], r[1], r[2]));
+    }
+    write(&d.join("v.csv"), &text);
+    write_npy(&d.join("v.npy"), "<f8", "(20, 3)", &f64_bytes(&v));
+    std::fs::write(d.join("v.f64"), f64_bytes(&v)).unwrap();
+    write(&d.join("q.csv"), "qx,qy,qz,qw\n0,0,0,1\n");
+    let rotate = |vectors: &str| {
+        err(&run_cpu(&[
+            "rotate",
+            "--quats",
+            p(&d.join("q.csv")),
+            "--vectors",
+            p(&d.join(vectors)),
+            "--out",
+            p(&d.join("out.csv")),
+            "--chunk-rows",
+            "5",
+        ]))
+    };
+    let e = rotate("v.csv");
+    assert!(
+        e.contains("v.csv: line 14 (data row 13): vectors is not finite"),
+        "{e}"
+    );
+    for name in ["v.npy", "v.f64"] {
+        let e = rotate(name);
+        let want = format!("{name}: data row 13 (index 12): vectors is not finite");
+        assert!(e.contains(&want), "{e}");
+    }
+    // Timestamps that stop increasing at index 12: the same data row from a CSV and an NPY.
+    let mut t: Vec<f64> = (0..20).map(|k| k as f64 * 0.01).collect();
+    t[12] = t[11];
+    let mut text = String::from("t\n");
+    for x in &t {
+        text.push_str(&format!("{x}\n"));
+    }
+    write(&d.join("t.csv"), &text);
+    write_npy(&d.join("t.npy"), "<f8", "(20, 1)", &f64_bytes(&t));
+    let mut g = String::from("gx,gy,gz\n");
+    for _ in 0..20 {
+        g.push_str("0,0,1\n");
+    }
+    write(&d.join("g.csv"), &g);
+    let integrate = |times: &str| {
+        err(&run_cpu(&[
+            "integrate",
+            "--gyro",
+            p(&d.join("g.csv")),
+            "--times",
+            p(&d.join(times)),
+            "--out",
+            p(&d.join("out.csv")),
+        ]))
+    };
+    let e = integrate("t.csv");
+    assert!(
+        e.contains("t.csv: line 14 (data row 13), column t: t 0.11 s does not increase"),
+        "{e}"
+    );
+    let e = integrate("t.npy");
+    assert!(
+        e.contains("t.npy: data row 13 (index 12), column 0: t 0.11 s does not increase"),
+        "{e}"
+    );
+}

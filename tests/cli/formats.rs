@@ -289,12 +289,12 @@ const BAD_NPY: &[(&str, Made, &str, &str)] = &[
         "out.csv",
         "shape (5, 4) does not fit vectors: expected (N, 3)",
     ),
-    // NaN in an NPY file: named by row.
+    // NaN in an NPY file: named by its data row, counted from 1, and its 0-based index.
     (
         "nan.npy",
         Made::Rows(&[1.0, 2.0, 3.0, 4.0, f64::NAN, 6.0]),
         "o.npy",
-        "nan.npy: row 1: vectors is not finite",
+        "nan.npy: data row 2 (index 1): vectors is not finite",
     ),
 ];
 

@@ -108,7 +108,7 @@ fn fortran_order_npy_reads_as_its_c_order_twin() {
         }
         assert_eq!(outs[0], outs[1], "{descr}");
     }
-    // A bad row is numbered as in C order (row 2 of the vectors, whatever the layout).
+    // A bad row is numbered as in C order (index 2 of the vectors, whatever the layout).
     let mut v: Vec<f64> = (0..12).map(|k| k as f64).collect();
     v[2 * 3 + 1] = f64::NAN;
     let path = d.join("nan.npy");
@@ -128,7 +128,7 @@ fn fortran_order_npy_reads_as_its_c_order_twin() {
         "--out",
         p(&d.join("n.csv")),
     ]));
-    assert!(e.contains("nan.npy: row 2: vectors is not finite"), "{e}");
+    assert!(e.contains("nan.npy: data row 3 (index 2): vectors is not finite"), "{e}");
     // Over the 1 GiB held in memory: refused before reading, naming the fix (a sparse file).
     let big = d.join("big.npy");
     write_npy_order(&big, "<f8", true, "(44739243, 3)", &[]);
@@ -208,7 +208,7 @@ fn npz_archives_give_their_named_or_only_array() {
         ),
         (
             "nan.npz:vectors",
-            "nan.npz:vectors: row 1: vectors is not finite",
+            "nan.npz:vectors: data row 2 (index 1): vectors is not finite",
         ),
     ] {
         let (o, out) = rotate(&q, &fixture(vectors), "x.csv");

@@ -241,7 +241,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                         );
                     }
                 }
-                uneven = time_step.observe(&times, inputs[i].source.path(), start, &mut steps)?;
+                uneven = time_step.observe(&times, &inputs[i].source.place(), c, start, &mut steps)?;
             }
             let Some(dt) = time_step.step() else {
                 bail!("give --dt SECONDS (no evenly spaced t column to read it from)");

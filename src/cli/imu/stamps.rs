@@ -3,10 +3,10 @@
 
 use std::fs::File;
 use std::io::BufReader;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context as _, Result, bail};
-use quatflux::io::Source;
+use anyhow::{Context as _, Result};
+use quatflux::io::{Place, Source};
 
 /// The largest integer below which every integer is an `f64` (2^53): a `t` column of smaller
 /// integers, read as `f64`, loses nothing, and neither does subtracting the first.
@@ -15,24 +15,29 @@ const EXACT_IN_F64: i64 = 1 << 53;
 /// A CSV log's `t` column read a second time, as integers (the log's reader parses every field
 /// as a float, which keeps only 256 ns of a timestamp of 1.4e18 ns).
 pub struct IntegerStamps {
-    path: PathBuf,
+    /// Where the source's rows are, for messages (a spooled standard input is named so).
+    place: Place,
     reader: csv::Reader<BufReader<File>>,
     record: csv::ByteRecord,
     column: usize,
+    /// The value of the source's rows that `column` holds, for messages.
+    value: usize,
     first: i64,
     /// Whether the first data row, read at opening, is still to be handed out.
     pending: bool,
 }
 
 impl IntegerStamps {
-    /// Opens file column `column` of the CSV `source` (at `path`) when its first data row is an
-    /// integer that `f64` cannot hold exactly; `None` otherwise (the source's own reader is then
-    /// exact) or for another format.
-    pub fn open(path: &Path, source: &Source, column: usize) -> Result<Option<IntegerStamps>> {
+    /// Opens file column `column` of the CSV `source`, read again from `file` (its path, or
+    /// where standard input was spooled), when its first data row is an integer that `f64`
+    /// cannot hold exactly; `None` otherwise (the source's own reader is then exact) or for
+    /// another format.
+    pub fn open(file: &Path, source: &Source, column: usize) -> Result<Option<IntegerStamps>> {
         let Some((delimiter, header)) = source.csv_layout() else {
             return Ok(None);
         };
-        let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+        let name = source.path().display();
+        let file = File::open(file).with_context(|| format!("{name}: cannot open"))?;
         // The source's own settings (delimiter, header), so that both see the same records.
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(header)
@@ -50,11 +55,16 @@ impl IntegerStamps {
         if first.unsigned_abs() < EXACT_IN_F64 as u64 {
             return Ok(None);
         }
+        let value = source
+            .file_columns()
+            .and_then(|c| c.iter().position(|&f| f == column))
+            .unwrap_or(column);
         Ok(Some(IntegerStamps {
-            path: path.to_path_buf(),
+            place: source.place(),
             reader,
             record,
             column,
+            value,
             first,
             pending: true,
         }))
@@ -70,21 +80,28 @@ impl IntegerStamps {
     pub fn read(&mut self, n: usize, factor: f64, start: u64, out: &mut Vec<f64>) -> Result<()> {
         out.clear();
         for k in 0..n {
-            let line = start + k as u64 + 2;
+            let row = start + k as u64;
             let value = if std::mem::take(&mut self.pending) {
                 self.first
             } else {
                 if !self.reader.read_byte_record(&mut self.record)? {
-                    bail!("{}: line {line}: the log ended early", self.path.display());
+                    let e = self.place.error_at(row, None, "the log ended early");
+                    return Err(e.into());
                 }
                 let field = self.record.get(self.column).unwrap_or_default();
                 match parse_integer(field) {
                     Some(v) => v,
-                    None => bail!(
-                        "{}: line {line}, column t: {:?} is not an integer, like the first timestamp (integer timestamps are read exactly)",
-                        self.path.display(),
-                        String::from_utf8_lossy(field)
-                    ),
+                    None => {
+                        let e = self.place.error_at(
+                            row,
+                            Some(self.value),
+                            format!(
+                                "{:?} is not an integer, like the first timestamp (integer timestamps are read exactly)",
+                                String::from_utf8_lossy(field)
+                            ),
+                        );
+                        return Err(e.into());
+                    }
                 }
             };
             // Exact in i64, then one rounding to f64 (nanoseconds after the first: exact to

@@ -1,9 +1,8 @@
 //! The time steps of an IMU log's `t` column, read chunk by chunk: one even step when the stamps
 //! are evenly spaced, each sample's own step when they are not (loggers' jitter), gaps reported.
 
-use std::path::Path;
-
 use anyhow::{Result, bail};
+use quatflux::io::Place;
 
 /// Steps within this fraction of the first chunk's mean count as even (the rounding of decimal
 /// timestamps, not jitter): such a chunk runs on the even step, on any engine.
@@ -26,7 +25,8 @@ pub struct TimeStep {
     /// Whether some chunk so far had uneven steps.
     uneven: bool,
     gaps: u64,
-    first_gap: Option<u64>,
+    /// Where the first gap is, in words.
+    first_gap: Option<String>,
 }
 
 impl TimeStep {
@@ -55,19 +55,22 @@ impl TimeStep {
         self.uneven
     }
 
-    /// Reads one chunk's times (seconds; `start`: the 0-based data row of the first), refusing
-    /// a time that does not increase; `steps` gets each sample's own step (`t_k − t_{k−1}`, the
-    /// first sample's `t_1 − t_0`). Returns whether the chunk must run on those steps (they are
-    /// not even and no `--dt` forces one).
+    /// Reads one chunk's times (seconds; `start`: the 0-based data row of the first, `column`
+    /// the value of `place`'s rows that holds them), refusing a time that does not increase;
+    /// `steps` gets each sample's own step (`t_k − t_{k−1}`, the first sample's `t_1 − t_0`).
+    /// Returns whether the chunk must run on those steps (they are not even and no `--dt`
+    /// forces one).
     pub fn observe(
         &mut self,
         t: &[f64],
-        path: &Path,
+        place: &Place,
+        column: usize,
         start: u64,
         steps: &mut Vec<f64>,
     ) -> Result<bool> {
         steps.clear();
-        let line = |k: usize| start + k as u64 + 2;
+        // The file's own numbering (its line and data row, or data row and index).
+        let at = |k: usize| place.at(start + k as u64, Some(column));
         let mut prev = self.last;
         for (k, &tk) in t.iter().enumerate() {
             let d = match prev {
@@ -75,9 +78,9 @@ impl TimeStep {
                     let d = tk - tp;
                     if !(d > 0.0 && d.is_finite()) {
                         bail!(
-                            "{}: line {}: t {tk} s does not increase (the row before has {tp} s); timestamps must increase",
-                            path.display(),
-                            line(k)
+                            "{}: {}: t {tk} s does not increase (the row before has {tp} s); timestamps must increase",
+                            place.path().display(),
+                            at(k)
                         );
                     }
                     d
@@ -112,7 +115,7 @@ impl TimeStep {
         for (k, &d) in steps.iter().enumerate().skip(usize::from(start == 0)) {
             if d > GAP * median {
                 self.gaps += 1;
-                self.first_gap.get_or_insert(line(k));
+                self.first_gap.get_or_insert_with(|| at(k));
             }
         }
         let Some(k) = steps.iter().position(|d| (d - mean).abs() > EVEN * mean) else {
@@ -121,9 +124,9 @@ impl TimeStep {
         if self.given.is_some() {
             if !self.force {
                 bail!(
-                    "{}: line {}: t is not evenly spaced (a step of {} s; the first steps' mean is {mean} s) and --dt forces one step: drop --dt to give each sample its own step, or add --force-dt",
-                    path.display(),
-                    line(k),
+                    "{}: {}: t is not evenly spaced (a step of {} s; the first steps' mean is {mean} s) and --dt forces one step: drop --dt to give each sample its own step, or add --force-dt",
+                    place.path().display(),
+                    at(k),
                     steps[k]
                 );
             }
@@ -135,9 +138,9 @@ impl TimeStep {
 
     /// The note on gaps longer than [`GAP`] median steps, if there were any.
     pub fn gap_note(&self) -> Option<String> {
-        let line = self.first_gap?;
+        let at = self.first_gap.as_ref()?;
         Some(format!(
-            "t: {} gap(s) longer than {GAP}× the median step ({} s), the first at line {line}",
+            "t: {} gap(s) longer than {GAP}× the median step ({} s), the first at {at}",
             self.gaps,
             self.median.unwrap_or(f64::NAN)
         ))
