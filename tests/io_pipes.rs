@@ -99,7 +99,9 @@ fn raw_rows_stream_to_their_end_and_a_cut_row_is_named() {
     )
     .unwrap_err();
     assert!(
-        e.starts_with("the pipe: data row 7 (index 6): truncated: the input ends 10 bytes into a row of 12"),
+        e.starts_with(
+            "the pipe: data row 7 (index 6): truncated: the input ends 10 bytes into a row of 12"
+        ),
         "{e}"
     );
 }

@@ -7,7 +7,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Result, bail};
-use clap::Args;
+use clap::{Args, ValueEnum};
 
 use super::context::{Context, by_precision, check_columns, header};
 use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
@@ -33,10 +33,25 @@ pub struct ConvertArgs {
     /// Angles (Euler, rotation vector length, axis–angle angle) in degrees instead of radians.
     #[arg(long)]
     pub degrees: bool,
+    /// The NPY shape of --to matrix: 3x3 for (N, 3, 3), as numpy and scipy hold matrices, or 9
+    /// for (N, 9), each row-major [default: 3x3].
+    #[arg(long, value_enum)]
+    pub matrix_shape: Option<MatrixShape>,
     /// Input columns under other names: NAME=HEADER (qw=W), or INPUT.NAME=HEADER for one input
     /// (INPUT: the option's name, e.g. quats.qw=W).
     #[arg(long, default_value = "", value_parser = parse_columns)]
     pub columns: List<(String, String)>,
+}
+
+/// How a matrix output's rows are shaped (in NPY; a CSV row is `m00 … m22` either way).
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MatrixShape {
+    /// (N, 3, 3).
+    #[value(name = "3x3")]
+    Square,
+    /// (N, 9), row-major.
+    #[value(name = "9")]
+    Flat,
 }
 
 /// A rotation form of `convert`.
@@ -65,10 +80,11 @@ impl Form {
         })
     }
 
-    /// The columns of one row: its dimensions, rows first.
-    fn dims(self) -> Vec<usize> {
+    /// The columns of one row: its dimensions, rows first (a matrix's as `shape` says).
+    fn dims(self, shape: MatrixShape) -> Vec<usize> {
         match self {
             Form::Quat | Form::AxisAngle => vec![4],
+            Form::Matrix if shape == MatrixShape::Flat => vec![9],
             Form::Matrix => vec![3, 3],
             Form::Rotvec | Form::Euler(_) => vec![3],
         }
@@ -131,6 +147,10 @@ impl std::fmt::Display for Form {
 pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
     io::check_output(&args.out, &[&args.input])?;
     let (from, to) = (args.from, args.to);
+    if args.matrix_shape.is_some() && !matches!(to, Form::Matrix) {
+        bail!("--matrix-shape shapes a matrix output: it needs --to matrix (here --to {to})");
+    }
+    let dims = to.dims(args.matrix_shape.unwrap_or(MatrixShape::Square));
     let unit = if args.degrees {
         AngleUnit::Degrees
     } else {
@@ -140,8 +160,8 @@ pub fn convert(ctx: &Context, args: ConvertArgs) -> Result<()> {
     check_columns(&args.columns, &[("input", &expect)])?;
     let source = ctx.open_input(&args.input, &expect, "input", &args.columns)?;
     let p = ctx.precision(&[&source])?;
-    let mut sink = ctx.create(&args.out, &to.header(ctx), &to.dims(), p)?;
-    let width: usize = to.dims().iter().product();
+    let mut sink = ctx.create(&args.out, &to.header(ctx), &dims, p)?;
+    let width: usize = dims.iter().product();
     let mut inputs = [Input {
         source,
         kind: if matches!(from, Form::Quat) {

@@ -265,7 +265,12 @@ impl Times {
                     .extend(self.raw.iter().map(|&t| (t - base) * self.factor));
             }
         }
-        self.step
-            .observe(&self.seconds, &self.source.place(), 0, start, &mut self.steps)
+        self.step.observe(
+            &self.seconds,
+            &self.source.place(),
+            0,
+            start,
+            &mut self.steps,
+        )
     }
 }

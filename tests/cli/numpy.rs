@@ -128,7 +128,10 @@ fn fortran_order_npy_reads_as_its_c_order_twin() {
         "--out",
         p(&d.join("n.csv")),
     ]));
-    assert!(e.contains("nan.npy: data row 3 (index 2): vectors is not finite"), "{e}");
+    assert!(
+        e.contains("nan.npy: data row 3 (index 2): vectors is not finite"),
+        "{e}"
+    );
     // Over the 1 GiB held in memory: refused before reading, naming the fix (a sparse file).
     let big = d.join("big.npy");
     write_npy_order(&big, "<f8", true, "(44739243, 3)", &[]);

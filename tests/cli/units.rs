@@ -175,7 +175,12 @@ fn integer_timestamps_lose_nothing() {
         "--time-unit",
         "ns",
     ]));
-    assert!(e.contains("bad.csv: line 4 (data row 3), column t: \"1400000000002000123.5\" is not an integer"), "{e}");
+    assert!(
+        e.contains(
+            "bad.csv: line 4 (data row 3), column t: \"1400000000002000123.5\" is not an integer"
+        ),
+        "{e}"
+    );
 }
 
 #[test]
