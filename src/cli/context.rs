@@ -2,13 +2,14 @@
 //! flag, inputs and outputs (files and pipes), output headers and the progress bar.
 
 use std::cell::OnceCell;
-use std::io::Read;
-use std::path::Path;
+use std::fs::File;
+use std::io::{BufReader, Read};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context as _, Result, bail};
 
 use super::{OnInvalid, Precision};
 use quatflux::QuatOrder;
@@ -162,6 +163,46 @@ impl Context {
         input: &str,
         columns: &[(String, String)],
     ) -> Result<Source> {
+        self.open_source(path, expect, input, columns, None)
+    }
+
+    /// Opens an input as `open_input` does, for a handler that reads a CSV a second time (its
+    /// integer timestamps, exactly): returns the file to read it again from, `path` itself, or,
+    /// for a CSV on standard input (`-`), a copy of it spooled whole into the system's temporary
+    /// folder first and removed when the run ends; `None` for another format on standard input
+    /// (streamed, never read twice).
+    pub fn open_input_twice(
+        &self,
+        path: &Path,
+        expect: &Expect,
+        input: &str,
+        columns: &[(String, String)],
+    ) -> Result<(Source, Option<PathBuf>)> {
+        if !io::is_stdio(path) {
+            let source = self.open_input(path, expect, input, columns)?;
+            return Ok((source, Some(path.to_path_buf())));
+        }
+        if self.input_format(path)? != io::Format::Csv {
+            return Ok((self.open_input(path, expect, input, columns)?, None));
+        }
+        let spool = self.spool_stdin()?;
+        let file = File::open(&spool).with_context(|| format!("{STDIN}: cannot read its spool"))?;
+        let len = file.metadata().map_or(0, |m| m.len());
+        let reader: Box<dyn Read + Send> = Box::new(BufReader::with_capacity(1 << 20, file));
+        let source = self.open_source(path, expect, input, columns, Some((reader, len)))?;
+        Ok((source, Some(spool)))
+    }
+
+    /// Opens input `path`; standard input from `spooled` (a reader of its copy, and its length)
+    /// when it was spooled.
+    fn open_source(
+        &self,
+        path: &Path,
+        expect: &Expect,
+        input: &str,
+        columns: &[(String, String)],
+        spooled: Option<(Box<dyn Read + Send>, u64)>,
+    ) -> Result<Source> {
         let format = self.input_format(path)?;
         let raw = matches!(format, io::Format::Raw(_));
         let shape = if raw { self.shape.as_deref() } else { None };
@@ -172,7 +213,14 @@ impl Context {
         };
         let opened = if io::is_stdio(path) {
             let name = Path::new(STDIN);
-            Source::from_stream(name, self.stdin_reader()?, format, expect, shape, &options)
+            match spooled {
+                Some((reader, len)) => {
+                    Source::from_reader_with(name, reader, len, format, expect, shape, &options)
+                }
+                None => {
+                    Source::from_stream(name, self.stdin_reader()?, format, expect, shape, &options)
+                }
+            }
         } else if io::Format::of(path).is_ok() {
             Source::open_with(path, expect, shape, &options)
         } else {
@@ -204,7 +252,7 @@ impl Context {
     }
 
     /// The format of input `path`: its extension's, else `--format-in`'s (which `-` needs).
-    fn input_format(&self, path: &Path) -> Result<io::Format> {
+    pub fn input_format(&self, path: &Path) -> Result<io::Format> {
         format_of(path, self.format_in, STDIN, "--format-in")
     }
 
@@ -237,6 +285,39 @@ impl Context {
         Ok(Box::new(
             std::io::Cursor::new(again).chain(StdinReader { kept }),
         ))
+    }
+
+    /// Copies standard input whole into a temporary file (in the system's temporary folder:
+    /// `TMPDIR`), removed when the run ends; returns its path.
+    fn spool_stdin(&self) -> Result<PathBuf> {
+        // Spooled once: a second reader of the copy reads it again.
+        let kept = self.stdin.get_or_init(Default::default).clone();
+        if let Some(spool) = &kept.lock().expect("no reader panics holding it").spool {
+            return Ok(spool.to_path_buf());
+        }
+        let mut reader = self.stdin_reader()?;
+        let folder = std::env::temp_dir();
+        let fail = |what: &str, e: std::io::Error| {
+            anyhow::anyhow!(
+                "{STDIN}: cannot {what} its copy in {} (this command reads its CSV twice, so standard input is spooled there first): {e}; set TMPDIR to a folder with room, or save the input to a file",
+                folder.display()
+            )
+        };
+        let mut file = tempfile::Builder::new()
+            .prefix(".quatflux-stdin-")
+            .suffix(".csv")
+            .tempfile_in(&folder)
+            .map_err(|e| fail("make", e))?;
+        std::io::copy(&mut reader, file.as_file_mut()).map_err(|e| fail("write", e))?;
+        let spool = file.into_temp_path();
+        let path = spool.to_path_buf();
+        let mut state = kept.lock().expect("no reader panics holding it");
+        // Nothing of standard input is left to read again: its copy is the spool.
+        state.keeping = false;
+        state.overflow = true;
+        state.bytes = Vec::new();
+        state.spool = Some(spool);
+        Ok(path)
     }
 
     /// The output at `path` (see [`Sink::create`]; `-`: standard output), made durable with
@@ -359,6 +440,8 @@ pub struct Kept {
     /// More was read than `KEEP_LIMIT`: it cannot be read again.
     overflow: bool,
     openings: u32,
+    /// Where standard input was copied whole, removed when the run ends (with the context).
+    spool: Option<tempfile::TempPath>,
 }
 
 /// Standard input, what it reads kept while `Kept::keeping`.

@@ -84,8 +84,12 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
     let gyro = ctx.open_input(&args.gyro, &expect, "gyro", &args.columns)?;
     let mut times = match &args.times {
         Some(path) => {
-            let source = ctx.open_input(path, &times_expect(), "times", &args.columns)?;
-            let stamps = IntegerStamps::open(path, &source, times_column(&source))?;
+            let (source, again) =
+                ctx.open_input_twice(path, &times_expect(), "times", &args.columns)?;
+            let stamps = match again {
+                Some(file) => IntegerStamps::open(&file, &source, times_column(&source))?,
+                None => None,
+            };
             Some(Times {
                 source,
                 stamps,

@@ -16,6 +16,7 @@ mod integrate;
 mod numpy;
 mod pipes;
 mod rotate;
+mod spool;
 mod streaming;
 mod timestamps;
 mod units;

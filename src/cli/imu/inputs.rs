@@ -1,6 +1,6 @@
 //! Where the IMU inputs are: one CSV log with named columns, or one file per sensor.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
@@ -16,28 +16,29 @@ pub struct ImuLayout {
     pub accel: (usize, [usize; 3]),
     pub mag: Option<(usize, [usize; 3])>,
     pub quats: Option<(usize, [usize; 4])>,
+    /// The file the `t` column is read again from (its integer stamps, exactly; standard input
+    /// spooled), and its file column.
+    pub reread: Option<(PathBuf, usize)>,
 }
 
 /// Opens the IMU inputs: one CSV log with named columns, or one file per sensor.
 pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayout)> {
     let given = args.orientation == OrientationArg::Given;
     if let Some(path) = &args.input {
-        if io::Format::of(path)? != io::Format::Csv {
+        if ctx.input_format(path)? != io::Format::Csv {
             bail!(
                 "{}: an IMU log is a CSV file with a header naming its columns; for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
                 path.display()
             );
         }
-        let log = ctx.open(
-            path,
-            &Expect {
-                what: "IMU log columns".into(),
-                dims: vec![None],
-                single: false,
-                columns: Vec::new(),
-                exact_case: false,
-            },
-        )?;
+        let expect = Expect {
+            what: "IMU log columns".into(),
+            dims: vec![None],
+            single: false,
+            columns: Vec::new(),
+            exact_case: false,
+        };
+        let (log, again) = ctx.open_input_twice(path, &expect, "", &[])?;
         let log_names: Vec<&[&str]> = vec![
             &["t"],
             &["gx"],
@@ -120,6 +121,7 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
             accel,
             mag,
             quats,
+            reread: again.zip(time.map(|(_, c)| c)),
         };
         return Ok((
             vec![Input {
@@ -189,9 +191,18 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     } else {
         None
     };
-    let time = match &args.times {
-        Some(path) => Some((add(&mut inputs, path, &times, "times", "t")?, 0)),
-        None => None,
+    let (time, reread) = match &args.times {
+        Some(path) => {
+            let (source, again) = ctx.open_input_twice(path, &times, "times", &args.columns)?;
+            let column = times_column(&source);
+            inputs.push(Input {
+                source,
+                kind: RowKind::Values,
+                field: "t",
+            });
+            (Some((inputs.len() - 1, 0)), again.map(|f| (f, column)))
+        }
+        None => (None, None),
     };
     let layout = ImuLayout {
         time,
@@ -199,6 +210,7 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
         accel: (0, [0, 1, 2]),
         mag,
         quats,
+        reread,
     };
     Ok((inputs, layout))
 }

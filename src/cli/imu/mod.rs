@@ -186,12 +186,8 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     let (gyro_factor, accel_factor) = (args.gyro_unit.factor(), args.accel_unit.factor());
     let time_factor = args.time_unit.factor();
     // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
-    let mut stamps = match (&args.input, &args.times, layout.time) {
-        (Some(path), _, Some((i, c))) => IntegerStamps::open(path, &inputs[i].source, c)?,
-        (None, Some(path), Some((i, _))) => {
-            let source = &inputs[i].source;
-            IntegerStamps::open(path, source, inputs::times_column(source))?
-        }
+    let mut stamps = match (layout.time, &layout.reread) {
+        (Some((i, _)), Some((file, c))) => IntegerStamps::open(file, &inputs[i].source, *c)?,
         _ => None,
     };
     let mut time_base = 0.0;

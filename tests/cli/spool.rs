@@ -1,0 +1,235 @@
+//! Standard input for the inputs a command reads twice: the IMU log and `--times` (their integer
+//! timestamps are read a second time, exactly) are spooled into a temporary file and give the
+//! same output as from a file; the spool is removed, whatever the outcome.
+
+use std::io::Write;
+use std::path::Path;
+use std::process::{Output, Stdio};
+
+use crate::{bin, dir, ok, p, run_cpu, write};
+
+/// Runs the command on the CPU engine with `input` on its standard input and `tmp` as its
+/// temporary folder (`TMPDIR`).
+fn piped_in(args: &[&str], input: &[u8], tmp: &Path) -> Output {
+    let mut child = bin()
+        .args(args)
+        .args(["--backend", "cpu", "--quiet"])
+        .env("TMPDIR", tmp)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let input = input.to_vec();
+    // Written from a thread, so that a child that stops reading cannot block the test.
+    let writer = std::thread::spawn(move || {
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().unwrap();
+    writer.join().unwrap();
+    out
+}
+
+/// Arguments as the command takes them.
+fn strs(args: &[String]) -> Vec<&str> {
+    args.iter().map(String::as_str).collect()
+}
+
+/// The spools left in folder `d` (the command may make its runtime folder there too).
+fn left(d: &Path) -> Vec<String> {
+    std::fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|name| name.starts_with(".quatflux-stdin-"))
+        .collect()
+}
+
+/// `n` samples of a jittered log in epoch nanoseconds (beyond 2^53: read exactly only as
+/// integers): the stamps, the gyroscope rows, the accelerometer rows, as CSV lines.
+fn log(n: usize) -> (Vec<String>, Vec<String>, Vec<String>) {
+    let mut t = 1_700_000_000_000_000_000i64;
+    let (mut stamps, mut gyro, mut accel) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..n {
+        let jitter = ((k * 7919 + 13) % 1000) as i64 - 500;
+        t += 10_000_000 + jitter * 4000;
+        let s = k as f64 * 0.01;
+        stamps.push(t.to_string());
+        gyro.push(format!("{},{},{}", 0.3 * s.sin(), 0.1, 0.5 * s.cos()));
+        accel.push(format!(
+            "{},{},{}",
+            0.2 * s.cos(),
+            -0.1,
+            9.8 + 0.05 * s.sin()
+        ));
+    }
+    (stamps, gyro, accel)
+}
+
+/// A CSV file of `header` then `rows`.
+fn table(header: &str, rows: &[String]) -> String {
+    let mut text = format!("{header}\n");
+    for r in rows {
+        text.push_str(r);
+        text.push('\n');
+    }
+    text
+}
+
+#[test]
+fn an_imu_log_on_standard_input_is_spooled_and_read_as_from_a_file() {
+    let d = dir("spool-imu");
+    let tmp = d.join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let (stamps, gyro, accel) = log(500);
+    let rows: Vec<String> = (0..stamps.len())
+        .map(|k| format!("{},{},{}", stamps[k], gyro[k], accel[k]))
+        .collect();
+    let text = table("t,gx,gy,gz,ax,ay,az", &rows);
+    let file = write(&d.join("log.csv"), &text);
+    let (want, got) = (d.join("want.csv"), d.join("got.csv"));
+    let args = |input: &str, out: &Path| -> Vec<String> {
+        [
+            "imu",
+            "--input",
+            input,
+            "--time-unit",
+            "ns",
+            "--out",
+            p(out),
+            // Chunks of 64 rows (the rows cross many reads of the pipe), in both runs alike.
+            "--chunk-rows",
+            "64",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let a = args(p(&file), &want);
+    ok(&run_cpu(&strs(&a)));
+    let mut a = args("-", &got);
+    a.extend(["--format-in", "csv"].map(String::from));
+    let o = piped_in(&strs(&a), text.as_bytes(), &tmp);
+    ok(&o);
+    let want = std::fs::read_to_string(&want).unwrap();
+    assert_eq!(std::fs::read_to_string(&got).unwrap(), want);
+    assert_eq!(want.lines().count(), 501, "a header and every sample");
+    assert_eq!(left(&tmp), Vec::<String>::new(), "the spool is removed");
+    // A bad stamp is named in standard input's own lines, and the spool removed too.
+    let bad = text.replacen(&stamps[299], &format!("{}.5", stamps[299]), 1);
+    let o = piped_in(&strs(&a), bad.as_bytes(), &tmp);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("standard input: line 301 (data row 300), column t: \"")
+            && e.contains("is not an integer"),
+        "{e}"
+    );
+    assert_eq!(
+        left(&tmp),
+        Vec::<String>::new(),
+        "the spool is removed after an error"
+    );
+    // A temporary folder that cannot take the copy is refused, naming the fix.
+    let gone = d.join("no-such-folder");
+    let o = piped_in(&strs(&a), text.as_bytes(), &gone);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    let want = format!("standard input: cannot make its copy in {}", p(&gone));
+    assert!(e.contains(&want), "{e}");
+    assert!(
+        e.contains("set TMPDIR to a folder with room, or save the input to a file"),
+        "{e}"
+    );
+}
+
+#[test]
+fn times_on_standard_input_are_spooled_for_integrate_and_imu() {
+    let d = dir("spool-times");
+    let tmp = d.join("tmp");
+    std::fs::create_dir(&tmp).unwrap();
+    let (stamps, gyro, accel) = log(300);
+    let t = table("t", &stamps);
+    let (tf, gf, af) = (
+        write(&d.join("t.csv"), &t),
+        write(&d.join("g.csv"), &table("gx,gy,gz", &gyro)),
+        write(&d.join("a.csv"), &table("ax,ay,az", &accel)),
+    );
+    let (want, got) = (d.join("want.csv"), d.join("got.csv"));
+    let unit = ["--time-unit", "ns", "--format-in", "csv"];
+    // integrate: --times from a file, then from standard input.
+    let integrate = |times: &str, out: &Path| -> Vec<String> {
+        let mut a = vec![
+            "integrate",
+            "--gyro",
+            p(&gf),
+            "--times",
+            times,
+            "--out",
+            p(out),
+        ];
+        a.extend(unit);
+        a.into_iter().map(String::from).collect()
+    };
+    ok(&run_cpu(&strs(&integrate(p(&tf), &want))));
+    ok(&piped_in(&strs(&integrate("-", &got)), t.as_bytes(), &tmp));
+    assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
+    assert_eq!(left(&tmp), Vec::<String>::new(), "the spool is removed");
+    // imu with one file per sensor: --times, then --gyro, then --accel from standard input.
+    let imu = |times: &str, gyro: &str, accel: &str, out: &Path| -> Vec<String> {
+        let mut a: Vec<String> = ["imu", "--gyro", gyro, "--accel", accel, "--times", times]
+            .map(String::from)
+            .to_vec();
+        a.extend(["--out", p(out)].map(String::from));
+        a.extend(unit.map(String::from));
+        a
+    };
+    let want_imu = d.join("want-imu.csv");
+    let a = imu(p(&tf), p(&gf), p(&af), &want_imu);
+    ok(&run_cpu(&strs(&a)));
+    let want_imu = std::fs::read(&want_imu).unwrap();
+    for (which, input) in [
+        ("times", t.clone()),
+        ("gyro", std::fs::read_to_string(&gf).unwrap()),
+        ("accel", std::fs::read_to_string(&af).unwrap()),
+    ] {
+        let args = match which {
+            "times" => imu("-", p(&gf), p(&af), &got),
+            "gyro" => imu(p(&tf), "-", p(&af), &got),
+            _ => imu(p(&tf), p(&gf), "-", &got),
+        };
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        ok(&piped_in(&args, input.as_bytes(), &tmp));
+        assert_eq!(std::fs::read(&got).unwrap(), want_imu, "--{which} -");
+        assert_eq!(
+            left(&tmp),
+            Vec::<String>::new(),
+            "--{which} -: nothing left"
+        );
+    }
+    // An NPY of times streams (it is never read twice): nothing is spooled.
+    let secs: Vec<f64> = (0..300)
+        .map(|k| k as f64 * 0.01 + (k % 3) as f64 * 1e-4)
+        .collect();
+    let tn = d.join("t.npy");
+    crate::write_npy(&tn, "<f8", "(300, 1)", &crate::f64_bytes(&secs));
+    let integrate = |times: &str, out: &Path| -> Vec<String> {
+        let a = [p(&gf), times, p(out)];
+        let a = [
+            "integrate",
+            "--gyro",
+            a[0],
+            "--times",
+            a[1],
+            "--out",
+            a[2],
+            "--format-in",
+            "npy",
+        ];
+        a.map(String::from).to_vec()
+    };
+    ok(&run_cpu(&strs(&integrate(p(&tn), &want))));
+    let npy = std::fs::read(&tn).unwrap();
+    ok(&piped_in(&strs(&integrate("-", &got)), &npy, &tmp));
+    assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
+    assert_eq!(left(&tmp), Vec::<String>::new());
+}
