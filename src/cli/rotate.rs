@@ -83,8 +83,12 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
             })?
         })
     } else {
-        // Opened again: the look above may have read its first rows.
-        let quat_file = ctx.open_input(&args.quats, &quats_expect(), "quats", &args.columns)?;
+        // Opened again when the look above read its first rows (a file whose header gives the
+        // row count was not read: kept, so that a pipe of it is never read twice).
+        let quat_file = match quat_file.rows() {
+            Some(_) => quat_file,
+            None => ctx.open_input(&args.quats, &quats_expect(), "quats", &args.columns)?,
+        };
         let mut inputs = [
             Input {
                 source: quat_file,

@@ -233,3 +233,58 @@ fn times_on_standard_input_are_spooled_for_integrate_and_imu() {
     assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
     assert_eq!(left(&tmp), Vec::<String>::new());
 }
+
+#[test]
+fn rotate_reads_a_large_fortran_order_npy_from_standard_input_once() {
+    // 300,000 quaternions (9.6 MB, over the 8 MiB of standard input kept for a second reading):
+    // the header gives their count, so `rotate` needs no look at the rows and reads them once.
+    let d = dir("spool-rotate");
+    let n = 300_000usize;
+    let q = |i: usize| {
+        let f = i as f64;
+        let r = [
+            (f * 0.37).sin(),
+            (f * 0.11).cos(),
+            0.25,
+            1.0 + (f * 0.03).sin(),
+        ];
+        let s = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+        r.map(|x| x / s)
+    };
+    // Fortran order: every row's x, then every y, …
+    let fortran: Vec<f64> = (0..4).flat_map(|c| (0..n).map(move |i| q(i)[c])).collect();
+    let mut dict = format!("{{'descr': '<f8', 'fortran_order': True, 'shape': ({n}, 4), }}");
+    while (10 + dict.len() + 1) % 64 != 0 {
+        dict.push(' ');
+    }
+    dict.push('\n');
+    let mut npy = b"\x93NUMPY\x01\x00".to_vec();
+    npy.extend((dict.len() as u16).to_le_bytes());
+    npy.extend(dict.as_bytes());
+    npy.extend(crate::f64_bytes(&fortran));
+    let qf = d.join("q.npy");
+    std::fs::write(&qf, &npy).unwrap();
+    let v: Vec<f64> = (0..3 * n).map(|k| (k % 7) as f64 - 3.0).collect();
+    let vf = d.join("v.npy");
+    crate::write_npy(&vf, "<f8", &format!("({n}, 3)"), &crate::f64_bytes(&v));
+    let (want, got) = (d.join("want.npy"), d.join("got.npy"));
+    let rotate = |quats: &str, out: &Path| -> Vec<String> {
+        let a = [
+            "rotate",
+            "--quats",
+            quats,
+            "--vectors",
+            p(&vf),
+            "--out",
+            p(out),
+        ];
+        [&a[..], &["--format-in", "npy"]]
+            .concat()
+            .iter()
+            .map(|s| s.to_string())
+            .collect()
+    };
+    ok(&run_cpu(&strs(&rotate(p(&qf), &want))));
+    ok(&piped_in(&strs(&rotate("-", &got)), &npy, &d));
+    assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
+}

@@ -26,9 +26,12 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     let given = args.orientation == OrientationArg::Given;
     if let Some(path) = &args.input {
         if ctx.input_format(path)? != io::Format::Csv {
+            let name = match io::is_stdio(path) {
+                true => "standard input".into(),
+                false => path.display().to_string(),
+            };
             bail!(
-                "{}: an IMU log is a CSV file with a header naming its columns; for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
-                path.display()
+                "{name}: an IMU log is a CSV file with a header naming its columns; for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files"
             );
         }
         let expect = Expect {
