@@ -296,6 +296,8 @@ impl Context {
             return Ok(spool.to_path_buf());
         }
         let mut reader = self.stdin_reader()?;
+        // The copy is what a second reader reads: nothing is kept in memory besides.
+        kept.lock().expect("no reader panics holding it").keeping = false;
         let folder = std::env::temp_dir();
         let fail = |what: &str, e: std::io::Error| {
             anyhow::anyhow!(
@@ -312,8 +314,7 @@ impl Context {
         let spool = file.into_temp_path();
         let path = spool.to_path_buf();
         let mut state = kept.lock().expect("no reader panics holding it");
-        // Nothing of standard input is left to read again: its copy is the spool.
-        state.keeping = false;
+        // Another opening reads the spool (above), never standard input again.
         state.overflow = true;
         state.bytes = Vec::new();
         state.spool = Some(spool);
