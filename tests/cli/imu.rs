@@ -30,7 +30,7 @@ const BAD_LOGS: &[Refused] = &[
             "t,gx,gy,gz,ax,ay,az\n0,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n0.01,0,0,0,0,0,9.8\n",
         )],
         args: &["imu", "--input", "{d}/still.csv", "--out", "{d}/out.csv"],
-        want: &["still.csv: line 4", "does not increase"],
+        want: &["still.csv: line 4 (data row 3), column t: t 0.01 s does not increase"],
     },
     Refused {
         name: "--dt with uneven time stamps",
@@ -47,7 +47,10 @@ const BAD_LOGS: &[Refused] = &[
             "--out",
             "{d}/out.csv",
         ],
-        want: &["uneven.csv: line 2", "not evenly spaced", "--force-dt"],
+        want: &[
+            "uneven.csv: line 2 (data row 1), column t: t is not evenly spaced",
+            "--force-dt",
+        ],
     },
     Refused {
         name: "a sample that is not finite",

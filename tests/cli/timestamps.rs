@@ -182,7 +182,10 @@ fn a_gap_in_the_stamps_is_reported() {
         note.contains("1 gap(s) longer than 5× the median step"),
         "{note}"
     );
-    assert!(note.contains("the first at line 22"), "{note}");
+    assert!(
+        note.contains("the first at line 22 (data row 21), column t\n"),
+        "{note}"
+    );
     // No gap, no note.
     let even: String = (0..40).fold(String::from("t,gx,gy,gz,ax,ay,az\n"), |s, k| {
         s + &format!("{},0,0,0.1,0,0,9.80665\n", k as f64 * 0.01)
