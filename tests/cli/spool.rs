@@ -1,6 +1,6 @@
-//! Standard input for the inputs a command reads twice: the IMU log and `--times` (their integer
-//! timestamps are read a second time, exactly) are spooled into a temporary file and give the
-//! same output as from a file; the spool is removed, whatever the outcome.
+//! Standard input for every input of every command, read as its file would be; the inputs read
+//! twice (the IMU log and `--times`, whose integer timestamps are read a second time, exactly)
+//! spooled into a temporary file that is removed whatever the outcome, and a large NPY read once.
 
 use std::io::Write;
 use std::path::Path;
@@ -287,4 +287,118 @@ fn rotate_reads_a_large_fortran_order_npy_from_standard_input_once() {
     ok(&run_cpu(&strs(&rotate(p(&qf), &want))));
     ok(&piped_in(&strs(&rotate("-", &got)), &npy, &d));
     assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
+}
+
+#[test]
+fn every_input_of_every_command_reads_standard_input_as_its_file() {
+    let d = dir("stdin-every");
+    let (stamps, gyro, accel) = log(40);
+    let quats: Vec<String> = (0..40)
+        .map(|k| {
+            let a = k as f64 * 0.05;
+            format!(
+                "{},{},{},{}",
+                0.1 * a.sin(),
+                0.2,
+                (0.5 * a).sin(),
+                (0.5 * a).cos()
+            )
+        })
+        .collect();
+    let files = [
+        ("q.csv", table("qx,qy,qz,qw", &quats)),
+        ("g.csv", table("gx,gy,gz", &gyro)),
+        ("a.csv", table("ax,ay,az", &accel)),
+        ("m.csv", table("mx,my,mz", &gyro)),
+        ("t.csv", table("t", &stamps)),
+    ];
+    for (name, text) in &files {
+        write(&d.join(name), text);
+    }
+    let f = |name: &str| p(&d.join(name)).to_string();
+    let imu = |rest: &[&str]| -> Vec<String> {
+        let mut a = vec!["imu", "--time-unit", "ns", "--times", "{t.csv}"];
+        a.extend(rest);
+        a.into_iter().map(String::from).collect()
+    };
+    let runs: Vec<(&str, Vec<String>)> = vec![
+        (
+            "q.csv",
+            ["compose", "--left", "{q.csv}", "--right", "{q2}"]
+                .map(String::from)
+                .to_vec(),
+        ),
+        (
+            "q.csv",
+            ["compose", "--left", "{q2}", "--right", "{q.csv}"]
+                .map(String::from)
+                .to_vec(),
+        ),
+        (
+            "q.csv",
+            ["chain", "--quats", "{q.csv}"].map(String::from).to_vec(),
+        ),
+        (
+            "q.csv",
+            [
+                "convert", "--from", "quat", "--to", "rotvec", "--input", "{q.csv}",
+            ]
+            .map(String::from)
+            .to_vec(),
+        ),
+        (
+            "g.csv",
+            ["integrate", "--gyro", "{g.csv}", "--dt", "0.01"]
+                .map(String::from)
+                .to_vec(),
+        ),
+        (
+            "m.csv",
+            imu(&[
+                "--gyro", "{g.csv}", "--accel", "{a.csv}", "--mag", "{m.csv}",
+            ]),
+        ),
+        (
+            "q.csv",
+            imu(&[
+                "--accel",
+                "{a.csv}",
+                "--quats",
+                "{q.csv}",
+                "--orientation",
+                "given",
+            ]),
+        ),
+    ];
+    write(&d.join("q2.csv"), &files[0].1);
+    for (piped, args) in runs {
+        // The file run, then the same with `piped` on standard input.
+        let (want, got) = (d.join("want.csv"), d.join("got.csv"));
+        let fill = |stdin: bool, out: &Path| -> Vec<String> {
+            let mut a: Vec<String> = args
+                .iter()
+                .map(
+                    |a| match a.strip_prefix('{').and_then(|a| a.strip_suffix('}')) {
+                        Some(name) if stdin && name == piped => "-".to_string(),
+                        Some("q2") => f("q2.csv"),
+                        Some(name) => f(name),
+                        None => a.clone(),
+                    },
+                )
+                .collect();
+            a.extend(["--out", p(out), "--format-in", "csv"].map(String::from));
+            a
+        };
+        ok(&run_cpu(&strs(&fill(false, &want))));
+        let text = std::fs::read(d.join(piped)).unwrap();
+        let o = piped_in(&strs(&fill(true, &got)), &text, &d);
+        ok(&o);
+        let want = std::fs::read_to_string(&want).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&got).unwrap(),
+            want,
+            "{args:?} with {piped} piped"
+        );
+        assert_eq!(want.lines().count(), 41, "{args:?}");
+    }
 }
