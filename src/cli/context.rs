@@ -3,7 +3,7 @@
 
 use std::cell::OnceCell;
 use std::fs::File;
-use std::io::{BufReader, Read};
+use std::io::{BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
@@ -310,7 +310,18 @@ impl Context {
             .suffix(".csv")
             .tempfile_in(&folder)
             .map_err(|e| fail("make", e))?;
-        std::io::copy(&mut reader, file.as_file_mut()).map_err(|e| fail("write", e))?;
+        // In steps, so that Ctrl-C stops a long copy (the spool is then removed).
+        let mut buf = vec![0u8; 1 << 20];
+        loop {
+            let n = match reader.read(&mut buf) {
+                Ok(0) => break,
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(anyhow::anyhow!("{STDIN}: cannot read: {e}")),
+            };
+            check_interrupt()?;
+            file.write_all(&buf[..n]).map_err(|e| fail("write", e))?;
+        }
         let spool = file.into_temp_path();
         let path = spool.to_path_buf();
         let mut state = kept.lock().expect("no reader panics holding it");

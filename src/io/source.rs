@@ -361,21 +361,30 @@ impl Place {
 
     /// Where data row `row` (0-based) and column `column` are, in words: data rows counted from
     /// 1 in every format (`line 14 (data row 13)` in a CSV, `data row 13 (index 12)` in a
-    /// binary file, whose readers index from 0).
+    /// binary file, whose readers index from 0), and so are a binary file's columns.
     pub fn at(&self, row: u64, column: Option<usize>) -> String {
-        let col = column
-            .and_then(|c| self.header.get(c))
-            // A binary file's columns are named by position already (`column 2`).
-            .map(|c| match c.starts_with("column ") {
-                true => format!(", {c}"),
-                false => format!(", column {c}"),
-            })
-            .unwrap_or_default();
+        let named = |c: usize| {
+            self.header
+                .get(c)
+                .map(|name| format!(", column {name}"))
+                .unwrap_or_default()
+        };
         match self.format {
-            Format::Csv => format!("line {} (data row {}){col}", row + self.line0, row + 1),
+            Format::Csv => {
+                let col = column.map(named).unwrap_or_default();
+                format!("line {} (data row {}){col}", row + self.line0, row + 1)
+            }
             // Comment lines may come between TUM rows: the row is counted, not its line.
-            Format::Tum => format!("data row {}{col}", row + 1),
-            _ => format!("{}{col}", binary_row(row)),
+            Format::Tum => format!(
+                "data row {}{}",
+                row + 1,
+                column.map(named).unwrap_or_default()
+            ),
+            // A binary file's columns have no names: numbered as its rows are.
+            _ => match column {
+                Some(c) => format!("{}, column {} (index {c})", binary_row(row), c + 1),
+                None => binary_row(row),
+            },
         }
     }
 

@@ -474,7 +474,7 @@ fn a_bad_row_has_the_same_data_row_in_csv_npy_and_raw() {
     );
     let e = integrate("t.npy");
     assert!(
-        e.contains("t.npy: data row 13 (index 12), column 0: t 0.11 s does not increase"),
+        e.contains("t.npy: data row 13 (index 12), column 1 (index 0): t 0.11 s does not increase"),
         "{e}"
     );
 }
