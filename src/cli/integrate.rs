@@ -11,7 +11,7 @@ use clap::{Args, ValueEnum};
 
 use super::context::check_columns;
 use super::context::{Context, by_precision};
-use super::imu::inputs::times_expect;
+use super::imu::inputs::{times_column, times_expect};
 use super::imu::stamps::IntegerStamps;
 use super::imu::time_step::TimeStep;
 use super::imu::units::{self, GyroUnit, TimeUnit};
@@ -84,8 +84,12 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
     let gyro = ctx.open_input(&args.gyro, &expect, "gyro", &args.columns)?;
     let mut times = match &args.times {
         Some(path) => {
-            let source = ctx.open_input(path, &times_expect(), "times", &args.columns)?;
-            let stamps = IntegerStamps::open(path, &source, 0)?;
+            let (source, again) =
+                ctx.open_input_twice(path, &times_expect(), "times", &args.columns)?;
+            let stamps = match again {
+                Some(file) => IntegerStamps::open(&file, &source, times_column(&source))?,
+                None => None,
+            };
             Some(Times {
                 factor: units::time_factor(args.time_unit, &source, 0)?,
                 source,
@@ -265,7 +269,12 @@ impl Times {
                     .extend(self.raw.iter().map(|&t| (t - base) * self.factor));
             }
         }
-        self.step
-            .observe(&self.seconds, &path, start, &mut self.steps)
+        self.step.observe(
+            &self.seconds,
+            &self.source.place(),
+            0,
+            start,
+            &mut self.steps,
+        )
     }
 }

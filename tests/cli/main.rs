@@ -17,6 +17,7 @@ mod integrate;
 mod numpy;
 mod pipes;
 mod rotate;
+mod spool;
 mod streaming;
 mod timestamps;
 mod units;

@@ -1,13 +1,13 @@
 //! Where the IMU inputs are: one CSV log with named columns, or one file per sensor.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 
 use super::{ImuArgs, OrientationArg};
 use crate::cli::context::{Context, check_columns};
 use crate::cli::stream::{Input, RowKind};
-use quatflux::io::{self, Expect};
+use quatflux::io::{self, Expect, Source};
 
 /// Where each sensor's columns are in the inputs: (input index, first column or column list).
 pub struct ImuLayout {
@@ -16,6 +16,9 @@ pub struct ImuLayout {
     pub accel: (usize, [usize; 3]),
     pub mag: Option<(usize, [usize; 3])>,
     pub quats: Option<(usize, [usize; 4])>,
+    /// The file the `t` column is read again from (its integer stamps, exactly; standard input
+    /// spooled), and its file column.
+    pub reread: Option<(PathBuf, usize)>,
 }
 
 /// Opens the IMU inputs: one CSV log with named columns, or one file per sensor.
@@ -29,22 +32,23 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
             io::Format::Arrow,
             io::Format::ArrowStream,
         ];
-        if !named.contains(&io::Format::of(path)?) {
+        if !named.contains(&ctx.input_format(path)?) {
+            let name = match io::is_stdio(path) {
+                true => "standard input".into(),
+                false => path.display().to_string(),
+            };
             bail!(
-                "{}: an IMU log is a table naming its columns (CSV with a header, Parquet or Arrow); for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files",
-                path.display()
+                "{name}: an IMU log is a table naming its columns (CSV with a header, Parquet or Arrow); for NPY or raw data give --gyro, --accel (and --mag, --quats) as separate files"
             );
         }
-        let log = ctx.open(
-            path,
-            &Expect {
-                what: "IMU log columns".into(),
-                dims: vec![None],
-                single: false,
-                columns: Vec::new(),
-                exact_case: false,
-            },
-        )?;
+        let expect = Expect {
+            what: "IMU log columns".into(),
+            dims: vec![None],
+            single: false,
+            columns: Vec::new(),
+            exact_case: false,
+        };
+        let (log, again) = ctx.open_input_twice(path, &expect, "", &[])?;
         let log_names: Vec<&[&str]> = vec![
             &["t"],
             &["gx"],
@@ -127,6 +131,7 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
             accel,
             mag,
             quats,
+            reread: again.zip(time.map(|(_, c)| c)),
         };
         return Ok((
             vec![Input {
@@ -196,9 +201,18 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     } else {
         None
     };
-    let time = match &args.times {
-        Some(path) => Some((add(&mut inputs, path, &times, "times", "t")?, 0)),
-        None => None,
+    let (time, reread) = match &args.times {
+        Some(path) => {
+            let (source, again) = ctx.open_input_twice(path, &times, "times", &args.columns)?;
+            let column = times_column(&source);
+            inputs.push(Input {
+                source,
+                kind: RowKind::Values,
+                field: "t",
+            });
+            (Some((inputs.len() - 1, 0)), again.map(|f| (f, column)))
+        }
+        None => (None, None),
     };
     let layout = ImuLayout {
         time,
@@ -206,6 +220,7 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
         accel: (0, [0, 1, 2]),
         mag,
         quats,
+        reread,
     };
     Ok((inputs, layout))
 }
@@ -213,4 +228,10 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
 /// A timestamps file (`--times`): one `t` column (also named `time` or `timestamp`).
 pub fn times_expect() -> Expect {
     Expect::named("timestamps", &[&["t", "time", "timestamp"]])
+}
+
+/// The file column of a timestamps file's `t` (the column its header named, or the first read
+/// by position), for reading integer stamps exactly.
+pub fn times_column(source: &Source) -> usize {
+    source.file_columns().map_or(0, |c| c[0])
 }

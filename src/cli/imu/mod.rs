@@ -189,9 +189,8 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         None => args.time_unit.factor(),
     };
     // A t column of integers beyond 2^53 (epoch nanoseconds) is read a second time, exactly.
-    let mut stamps = match (&args.input, &args.times, layout.time) {
-        (Some(path), _, Some((i, c))) => IntegerStamps::open(path, &inputs[i].source, c)?,
-        (None, Some(path), Some((i, _))) => IntegerStamps::open(path, &inputs[i].source, 0)?,
+    let mut stamps = match (layout.time, &layout.reread) {
+        (Some((i, _)), Some((file, c))) => IntegerStamps::open(file, &inputs[i].source, *c)?,
         _ => None,
     };
     let mut time_base = 0.0;
@@ -241,7 +240,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                         );
                     }
                 }
-                uneven = time_step.observe(&times, inputs[i].source.path(), start, &mut steps)?;
+                uneven = time_step.observe(&times, &inputs[i].source.place(), c, start, &mut steps)?;
             }
             let Some(dt) = time_step.step() else {
                 bail!("give --dt SECONDS (no evenly spaced t column to read it from)");

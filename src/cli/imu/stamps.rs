@@ -3,21 +3,27 @@
 
 use std::fs::File;
 use std::io::BufReader;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context as _, Result, bail};
-use quatflux::io::{CsvOptions, Expect, Source};
+use anyhow::{Context as _, Result};
+use quatflux::io::{CsvOptions, Expect, Place, Source};
 
 /// The largest integer below which every integer is an `f64` (2^53): a `t` column of smaller
 /// integers, read as `f64`, loses nothing, and neither does subtracting the first.
 const EXACT_IN_F64: i64 = 1 << 53;
 
+/// Integers read ahead from a Parquet or Arrow column.
+const STAMP_ROWS: usize = 1 << 16;
+
 /// A `t` column read a second time, as integers (the log's reader reads every value as a
 /// float, which keeps only 256 ns of a timestamp of 1.4e18 ns): a CSV column's fields, or a
 /// Parquet or Arrow column of integers or timestamps.
 pub struct IntegerStamps {
-    path: PathBuf,
+    /// Where the source's rows are, for messages (a spooled standard input is named so).
+    place: Place,
     rows: StampRows,
+    /// The value of the source's rows that the column holds, for messages.
+    value: usize,
     first: i64,
     /// Whether the first data row, read at opening, is still to be handed out.
     pending: bool,
@@ -39,18 +45,24 @@ enum StampRows {
 }
 
 impl IntegerStamps {
-    /// Opens value `k` of the rows of `source` (at `path`) when its first row is an integer that
-    /// `f64` cannot hold exactly; `None` otherwise (the source's own reader is then exact) or
-    /// for a format without integers.
-    pub fn open(path: &Path, source: &Source, k: usize) -> Result<Option<IntegerStamps>> {
-        if source.is_integer(k) {
-            return IntegerStamps::open_column(path, source, k);
+    /// Opens file column `column` of `source`, read again from `file` (its path, or where
+    /// standard input was spooled), when its first data row is an integer that `f64` cannot
+    /// hold exactly; `None` otherwise (the source's own reader is then exact) or for a format
+    /// without integers. A CSV column's fields are parsed as integers; a Parquet or Arrow
+    /// column of integers or timestamps is read as such.
+    pub fn open(file: &Path, source: &Source, column: usize) -> Result<Option<IntegerStamps>> {
+        let value = source
+            .file_columns()
+            .and_then(|c| c.iter().position(|&f| f == column))
+            .unwrap_or(column);
+        if source.is_integer(value) {
+            return IntegerStamps::open_column(file, source, value);
         }
-        let column = source.file_columns().map_or(k, |c| c[k]);
         let Some((delimiter, header)) = source.csv_layout() else {
             return Ok(None);
         };
-        let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
+        let name = source.path().display();
+        let file = File::open(file).with_context(|| format!("{name}: cannot open"))?;
         // The source's own settings (delimiter, header), so that both see the same records.
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(header)
@@ -69,22 +81,25 @@ impl IntegerStamps {
             return Ok(None);
         }
         Ok(Some(IntegerStamps {
-            path: path.to_path_buf(),
+            place: source.place(),
             rows: StampRows::Csv {
                 reader: Box::new(reader),
                 record,
                 column,
             },
+            value,
             first,
             pending: true,
         }))
     }
 
-    /// Opens the integer column of value `k` of the Parquet or Arrow `source` a second time.
-    fn open_column(path: &Path, source: &Source, k: usize) -> Result<Option<IntegerStamps>> {
-        let name = source.header()[k].as_str();
+    /// Opens the integer column of value `value` of the Parquet or Arrow `source` a second
+    /// time, from `file`.
+    fn open_column(file: &Path, source: &Source, value: usize) -> Result<Option<IntegerStamps>> {
+        let name = source.header()[value].as_str();
         let expect = Expect::named("timestamps", &[&[name]]);
-        let mut again = Source::open_with(path, &expect, None, &CsvOptions::default())?;
+        let options = CsvOptions::default();
+        let mut again = Source::open_as(file, source.format(), &expect, None, &options)?;
         let mut buf = Vec::new();
         if again.read_integers(STAMP_ROWS, &mut buf)? == 0
             || buf[0].unsigned_abs() < EXACT_IN_F64 as u64
@@ -92,13 +107,14 @@ impl IntegerStamps {
             return Ok(None);
         }
         Ok(Some(IntegerStamps {
-            path: path.to_path_buf(),
+            place: source.place(),
             first: buf[0],
             rows: StampRows::Columns {
                 source: Box::new(again),
                 buf,
                 at: 1,
             },
+            value,
             pending: true,
         }))
     }
@@ -124,36 +140,39 @@ impl IntegerStamps {
         }
         Ok(())
     }
-}
 
-impl IntegerStamps {
     /// The timestamp of data row `row` (0-based), the next one.
     fn next(&mut self, row: u64) -> Result<i64> {
-        let path = self.path.display();
         match &mut self.rows {
             StampRows::Csv {
                 reader,
                 record,
                 column,
             } => {
-                let line = row + 2;
                 if !reader.read_byte_record(record)? {
-                    bail!("{path}: line {line}: the log ended early");
+                    return Err(self.place.error_at(row, None, "the log ended early").into());
                 }
                 let field = record.get(*column).unwrap_or_default();
                 match parse_integer(field) {
                     Some(v) => Ok(v),
-                    None => bail!(
-                        "{path}: line {line}, column t: {:?} is not an integer, like the first timestamp (integer timestamps are read exactly)",
-                        String::from_utf8_lossy(field)
-                    ),
+                    None => {
+                        let e = self.place.error_at(
+                            row,
+                            Some(self.value),
+                            format!(
+                                "{:?} is not an integer, like the first timestamp (integer timestamps are read exactly)",
+                                String::from_utf8_lossy(field)
+                            ),
+                        );
+                        Err(e.into())
+                    }
                 }
             }
             StampRows::Columns { source, buf, at } => {
                 if *at == buf.len() {
                     *at = 0;
                     if source.read_integers(STAMP_ROWS, buf)? == 0 {
-                        bail!("{path}: row {row}: the table ended early");
+                        return Err(self.place.error_at(row, None, "the table ended early").into());
                     }
                 }
                 *at += 1;
@@ -162,9 +181,6 @@ impl IntegerStamps {
         }
     }
 }
-
-/// Integers read ahead from a Parquet or Arrow column.
-const STAMP_ROWS: usize = 1 << 16;
 
 /// A field of decimal digits (an optional sign) as an integer.
 fn parse_integer(field: &[u8]) -> Option<i64> {
