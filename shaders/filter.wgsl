@@ -2,11 +2,13 @@
 // thread (each is sequential; the parallelism is across recordings). The same arithmetic as the
 // CPU's src/filter/step.rs, line for line. Dispatch: workgroups of 64, grid-stride over the
 // recordings of the chunk. Bindings (the scan layout; 0 and 4 in common.wgsl):
-//   1  samples  read        array<f32>        9 per sample: gx,gy,gz, ax,ay,az, mx,my,mz
+//   1  samples  read        array<f32>        9 per sample: gx,gy,gz, ax,ay,az, mx,my,mz; 10 with
+//                                                 flags bit 2, the 10th the sample's own step dt_k
 //   2  offsets  read_write  array<u32>        R + 1 sample offsets into samples (only read)
 //   3  out      read_write  array<vec4<f32>>  the orientation after each sample
 //   5  states   read_write  array<vec4<f32>>  2 per recording: q (x, y, z, w), integral (xyz)
-// params: n = recordings; flags bit 0: Mahony (else Madgwick), bit 1: use the magnetometer;
+// params: n = recordings; flags bit 0: Mahony (else Madgwick), bit 1: use the magnetometer,
+// bit 2: each sample's own step (in the samples) instead of s0;
 // s0 = dt; s1 = β (Madgwick) or Kp (Mahony); m0.x = Ki; m1.xyz = what a level accelerometer
 // reads (unit); m2.xyz = north (unit).
 @group(0) @binding(1) var<storage, read> samples: array<f32>;
@@ -34,7 +36,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     let stride = nwg.x * 64u;
     let mahony = (params.flags & 1u) != 0u;
     let has_mag = (params.flags & 2u) != 0u;
-    let dt = params.s0;
+    let stepped = (params.flags & 4u) != 0u;
+    let width = select(9u, 10u, stepped);
     let gain = params.s1;
     let ki = params.m0.x;
     let up = params.m1.xyz;
@@ -44,7 +47,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         var integral = states[2u * r + 1u].xyz;
         let end = offsets[r + 1u];
         for (var i = offsets[r]; i < end; i++) {
-            let b = 9u * i;
+            let b = width * i;
+            var dt = params.s0;
+            if stepped {
+                dt = samples[b + 9u];
+            }
             let g = vec3<f32>(samples[b], samples[b + 1u], samples[b + 2u]);
             let a = vec3<f32>(samples[b + 3u], samples[b + 4u], samples[b + 5u]);
             let m = vec3<f32>(samples[b + 6u], samples[b + 7u], samples[b + 8u]);

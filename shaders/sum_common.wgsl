@@ -6,16 +6,20 @@
 // acceleration, 1: position from velocity, params.flags bit 1). Chunks alternate between two
 // banks of four slots (params.flags bit 2 = the bank read; the down-sweep writes the other), so
 // no workgroup reads a slot another workgroup of the same dispatch writes.
-// params.flags bit 0: this chunk starts the recording (y_0 = the value read, no term at row 0).
+// params.flags bit 0: this chunk starts the recording (y_0 = the value read, no term at row 0);
+// bit 3: each row's own step, term_k = dt_k/2·(x_{k−1} + x_k) with dt_k = steps[k] (the step from
+// the row before, the previous chunk's last row for row 0), instead of params.s0.
 // Bindings (0 params and 4 status in common.wgsl):
 //   1  input     read        array<f32>        x, packed x, y, z
 //   2  partials  read_write  array<vec4<f32>>  block sums (pass 1), exclusive block prefixes (pass 2)
 //   3  out       read_write  array<f32>        y, packed x, y, z
 //   5  carry     read_write  array<vec4<f32>>
+//   6  steps     read        array<f32>        the time step of each row of this chunk (bit 3 only)
 @group(0) @binding(1) var<storage, read> input: array<f32>;
 @group(0) @binding(2) var<storage, read_write> partials: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> out: array<f32>;
 @group(0) @binding(5) var<storage, read_write> carry: array<vec4<f32>>;
+@group(0) @binding(6) var<storage, read> steps: array<f32>;
 
 const ITEMS: u32 = 8u;
 const BLOCK: u32 = 2048u;
@@ -35,15 +39,23 @@ fn x_at(i: u32) -> vec3<f32> {
     return vec3<f32>(input[3u * i], input[3u * i + 1u], input[3u * i + 2u]);
 }
 
+// dt/2 for the term of row i: the chunk's, or the row's own.
+fn half_step(i: u32) -> f32 {
+    if (params.flags & 8u) != 0u {
+        return 0.5 * steps[i];
+    }
+    return params.s0;
+}
+
 // term_i of this chunk.
 fn term(i: u32) -> vec3<f32> {
     if i == 0u {
         if (params.flags & 1u) != 0u {
             return vec3<f32>(0.0);
         }
-        return (carry[slot() + 1u].xyz + x_at(0u)) * params.s0;
+        return (carry[slot() + 1u].xyz + x_at(0u)) * half_step(0u);
     }
-    return (x_at(i - 1u) + x_at(i)) * params.s0;
+    return (x_at(i - 1u) + x_at(i)) * half_step(i);
 }
 
 fn workgroup_inclusive_sum(lid: u32, x: vec3<f32>) -> vec3<f32> {

@@ -208,18 +208,18 @@ impl F32<'_> {
         self.gpu.is_some()
     }
 
-    /// This facade on the CPU engine, where per-sample time steps run (the GPU kernels take one
-    /// even step).
+    /// This facade on the CPU engine (f32 sums accumulated in f64 blocks, whatever the engine
+    /// chosen).
     pub fn cpu(&self) -> F32<'static> {
         F32 { gpu: None }
     }
 
     /// Integrates angular rates (rad/s) with each sample's own time step `steps[k]` (seconds):
-    /// `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)` (body) or `exp(ω_k·dt_k) ⊗ q_{k−1}` (world), on the CPU.
+    /// `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)` (body) or `exp(ω_k·dt_k) ⊗ q_{k−1}` (world); on the GPU
+    /// the steps travel with the rates, as f32.
     ///
     /// # Errors
-    /// As [`F32::integrate_gyro`]; a bad step ([`crate::imu::check_steps`]); per-sample steps on
-    /// the GPU ([`Error::InvalidParameter`]: use [`F32::cpu`]).
+    /// As [`F32::integrate_gyro`]; a bad step ([`crate::imu::check_steps`]).
     pub fn integrate_gyro_steps(
         &self,
         omega: &[glam::Vec3],
@@ -228,16 +228,17 @@ impl F32<'_> {
         frame: Frame,
         out: &mut [glam::Quat],
     ) -> Result<()> {
-        self.refuse_steps_on_gpu()?;
-        crate::imu::f32::integrate_steps(omega, steps, initial, frame, out)
+        match self.gpu {
+            Some(gpu) => gpu.integrate_gyro_steps(omega, steps, initial, frame, out),
+            None => crate::imu::f32::integrate_steps(omega, steps, initial, frame, out),
+        }
     }
 
-    /// The IMU pipeline with each sample's own time step, on the CPU: see
-    /// [`crate::imu::f32::process_steps`].
+    /// The IMU pipeline with each sample's own time step: see
+    /// [`crate::imu::f32::process_steps`] (on the GPU, [`Gpu::imu_steps`]).
     ///
     /// # Errors
-    /// As [`crate::imu::f32::process_steps`]; per-sample steps on the GPU
-    /// ([`Error::InvalidParameter`]: use [`F32::cpu`]).
+    /// As [`crate::imu::f32::process_steps`], plus [`Error::Gpu`].
     #[allow(clippy::too_many_arguments)]
     pub fn imu_steps(
         &self,
@@ -249,16 +250,25 @@ impl F32<'_> {
         steps: &[f64],
         track: &mut ImuTrack<glam::Quat, glam::Vec3>,
     ) -> Result<()> {
-        self.refuse_steps_on_gpu()?;
-        crate::imu::f32::process_steps_into(orientation, gyro, accel, mag, cfg, steps, track)
+        match self.gpu {
+            Some(gpu) => gpu.imu_steps_into(orientation, gyro, accel, mag, cfg, steps, track),
+            None => crate::imu::f32::process_steps_into(
+                orientation,
+                gyro,
+                accel,
+                mag,
+                cfg,
+                steps,
+                track,
+            ),
+        }
     }
 
-    /// An orientation filter with each sample's own time step, on the CPU: see
-    /// [`crate::filter::f32::run_steps`].
+    /// An orientation filter with each sample's own time step: see
+    /// [`crate::filter::f32::run_steps`] (on the GPU, [`Gpu::filter_steps`]).
     ///
     /// # Errors
-    /// As [`crate::filter::f32::run_steps`]; per-sample steps on the GPU
-    /// ([`Error::InvalidParameter`]: use [`F32::cpu`]).
+    /// As [`crate::filter::f32::run_steps`], plus [`Error::Gpu`].
     pub fn filter_steps(
         &self,
         cfg: &FilterConfig,
@@ -267,21 +277,9 @@ impl F32<'_> {
         states: &mut [FilterState<glam::Quat, glam::Vec3>],
         out: &mut [glam::Quat],
     ) -> Result<()> {
-        self.refuse_steps_on_gpu()?;
-        crate::filter::f32::run_steps(cfg, batch, steps, states, out)
-    }
-
-    /// Per-sample steps are CPU work: the GPU kernels take one even dt, and a silent fallback
-    /// would hide where the time goes, so the caller picks [`F32::cpu`].
-    fn refuse_steps_on_gpu(&self) -> Result<()> {
         match self.gpu {
-            Some(_) => Err(Error::InvalidParameter {
-                name: "steps",
-                reason: "per-sample time steps run on the CPU engine only (the GPU kernels take \
-                         one even dt): call them on `engine.f32().cpu()`"
-                    .into(),
-            }),
-            None => Ok(()),
+            Some(gpu) => gpu.filter_steps(cfg, batch, steps, states, out),
+            None => crate::filter::f32::run_steps(cfg, batch, steps, states, out),
         }
     }
 

@@ -117,7 +117,6 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
     }];
     // An error reading --times, handed out of the library's callback.
     let mut times_error: Option<anyhow::Error> = None;
-    let mut cpu_note = false;
     let done = by_precision!(ctx, p, m, imu, engine => {
         // The orientation carried from chunk to chunk, in the library's stream (made on the
         // first chunk, once --times has given the step).
@@ -174,17 +173,12 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
                 units::scale::<_, m::Real>(&mut scaled, factor);
                 rates = &scaled;
             }
-            let ever = times.as_ref().is_some_and(|t| t.step.uneven());
-            if uneven && engine.on_gpu() && !cpu_note {
-                ctx.note("--times are not evenly spaced: each sample's own step, on the CPU engine (the GPU kernels take one even step)");
-                cpu_note = true;
-            }
-            let e = if ever { engine.cpu() } else { engine };
+            // Uneven chunks run where even ones do (the GPU takes each sample's own step too).
             match (&times, uneven) {
-                (Some(t), true) => {
-                    fill_rows(out, n, &mut os, |res| stream.push_steps(e, rates, &t.steps, res))
-                }
-                _ => fill_rows(out, n, &mut os, |res| stream.push(e, rates, res)),
+                (Some(t), true) => fill_rows(out, n, &mut os, |res| {
+                    stream.push_steps(engine, rates, &t.steps, res)
+                }),
+                _ => fill_rows(out, n, &mut os, |res| stream.push(engine, rates, res)),
             }
         });
         match (result, times_error.take()) {

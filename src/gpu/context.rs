@@ -213,6 +213,7 @@ impl Gpu {
                 storage(3, false),
                 storage(4, false),
                 storage(5, false),
+                storage(6, true),
             ],
         });
         let pipeline_layout = |layout: &wgpu::BindGroupLayout| {

@@ -24,6 +24,36 @@ impl Gpu {
         states: &mut [FilterState<Quat, Vec3>],
         out: &mut [Quat],
     ) -> Result<()> {
+        self.filter_with(cfg, batch, None, states, out)
+    }
+
+    /// [`crate::filter::f32::run_steps`] on the GPU, with the same contract: [`Gpu::filter`]
+    /// with each sample's own time step (`steps` packed as the inputs; `cfg.dt` not used),
+    /// carried to the device as f32 in the sample's row.
+    ///
+    /// # Errors
+    /// As [`crate::filter::f32::run_steps`], plus [`Error::Gpu`].
+    pub fn filter_steps(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, Vec3>,
+        steps: &[f64],
+        states: &mut [FilterState<Quat, Vec3>],
+        out: &mut [Quat],
+    ) -> Result<()> {
+        crate::imu::check_steps(steps, batch.accel.len())?;
+        self.filter_with(cfg, batch, Some(steps), states, out)
+    }
+
+    /// The filter with `cfg.dt` (`steps` None) or each sample's own step.
+    fn filter_with(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, Vec3>,
+        steps: Option<&[f64]>,
+        states: &mut [FilterState<Quat, Vec3>],
+        out: &mut [Quat],
+    ) -> Result<()> {
         // The checks the CPU path makes, in the same order.
         cfg.check()?;
         batch.check_layout(states.len(), out.len())?;
@@ -49,7 +79,7 @@ impl Gpu {
         let params = Params::filter(
             mahony,
             batch.mag.is_some(),
-            cfg.dt as f32,
+            steps.is_none().then_some(cfg.dt as f32),
             gain as f32,
             ki as f32,
             up,
@@ -59,7 +89,8 @@ impl Gpu {
             kernel: Kernel::Filter,
             params,
             offsets: batch.offsets,
-            in_width: 9,
+            // The sample's own step, when given, as a tenth value of its row.
+            in_width: if steps.is_some() { 10 } else { 9 },
             out_width: 4,
             state_width: 8,
         };
@@ -76,6 +107,9 @@ impl Gpu {
                 let m = batch.mag.map_or(Vec3::ZERO, |m| m[i]);
                 for v in [batch.gyro[i], batch.accel[i], m] {
                     data.extend_from_slice(&v.to_array());
+                }
+                if let Some(s) = steps {
+                    data.push(s[i] as f32);
                 }
             },
             &mut words,

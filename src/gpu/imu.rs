@@ -6,6 +6,10 @@
 //!
 //! Accuracy of the sums: f32, summed as a tree within each chunk (rounding grows like log n), the
 //! carries in f32 across chunks. The CPU path (`imu::process`) sums in f64.
+//!
+//! Per-sample time steps ([`Gpu::imu_steps`]) travel with the samples: each chunk's steps are
+//! uploaded beside its rates as f32 (binding 6 of the scan and sum passes), read by the gyro
+//! scan (ω_k·dt_k) and by both trapezoid sums (dt_k/2); the uniform path reads `params.s0`.
 
 use glam::{Quat, Vec3};
 
@@ -50,12 +54,51 @@ impl Gpu {
         cfg: &ImuConfig,
         track: &mut ImuTrack<Quat, Vec3>,
     ) -> Result<()> {
-        self.imu_timed(orientation, gyro, accel, mag, cfg, track, None)?;
+        self.imu_timed(orientation, gyro, accel, mag, cfg, None, track, None)?;
         Ok(())
     }
 
-    /// [`Gpu::imu`]; with `reps`, the first chunk's passes then run `reps` more times in one
-    /// submission, timed (seconds per run).
+    /// The IMU pipeline with each sample's own time step (`steps[k]` = t_k − t_{k−1} for k ≥ 1,
+    /// `steps[0]` = t_1 − t_0, seconds; `cfg.dt` not used), the contract of
+    /// [`crate::imu::f32::process_steps`]: the steps are uploaded with the samples, as f32.
+    ///
+    /// # Errors
+    /// As [`crate::imu::f32::process_steps`], plus [`Error::Gpu`](crate::Error::Gpu).
+    pub fn imu_steps(
+        &self,
+        orientation: Orientation<'_, Quat>,
+        gyro: &[Vec3],
+        accel: &[Vec3],
+        mag: Option<&[Vec3]>,
+        cfg: &ImuConfig,
+        steps: &[f64],
+    ) -> Result<ImuTrack<Quat, Vec3>> {
+        let mut track = ImuTrack::default();
+        self.imu_steps_into(orientation, gyro, accel, mag, cfg, steps, &mut track)?;
+        Ok(track)
+    }
+
+    /// [`Gpu::imu_steps`] into `track`, whose buffers are reused (resized to the recording).
+    ///
+    /// # Errors
+    /// As [`Gpu::imu_steps`].
+    #[allow(clippy::too_many_arguments)]
+    pub fn imu_steps_into(
+        &self,
+        orientation: Orientation<'_, Quat>,
+        gyro: &[Vec3],
+        accel: &[Vec3],
+        mag: Option<&[Vec3]>,
+        cfg: &ImuConfig,
+        steps: &[f64],
+        track: &mut ImuTrack<Quat, Vec3>,
+    ) -> Result<()> {
+        self.imu_timed(orientation, gyro, accel, mag, cfg, Some(steps), track, None)?;
+        Ok(())
+    }
+
+    /// [`Gpu::imu`] (`steps` None) or [`Gpu::imu_steps`]; with `reps`, the first chunk's passes
+    /// then run `reps` more times in one submission, timed (seconds per run).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn imu_timed(
         &self,
@@ -64,6 +107,7 @@ impl Gpu {
         accel: &[Vec3],
         mag: Option<&[Vec3]>,
         cfg: &ImuConfig,
+        steps: Option<&[f64]>,
         track: &mut ImuTrack<Quat, Vec3>,
         reps: Option<u32>,
     ) -> Result<Option<f64>> {
@@ -77,6 +121,9 @@ impl Gpu {
         }
         if let Some(m) = mag {
             check_len("mag", m.len(), "accel", n)?;
+        }
+        if let Some(s) = steps {
+            crate::imu::check_steps(s, n)?;
         }
         for column in [&mut track.accel, &mut track.velocity, &mut track.position] {
             column.resize(n, Vec3::ZERO);
@@ -106,8 +153,14 @@ impl Gpu {
             .min(n);
 
         let mut pooled = self.imu_pool.lock().unwrap_or_else(|p| p.into_inner());
-        if pooled.as_ref().is_none_or(|b| b.chunk < chunk) {
-            *pooled = Some(self.imu_buffers(chunk));
+        let stepped = steps.is_some();
+        if pooled
+            .as_ref()
+            .is_none_or(|b| b.chunk < chunk || (stepped && !b.stepped))
+        {
+            // A call with steps keeps the room for them, so calls of both kinds share buffers.
+            let keep = pooled.as_ref().is_some_and(|b| b.stepped);
+            *pooled = Some(self.imu_buffers(chunk, stepped || keep));
         }
         let bufs = pooled.as_ref().expect("made above");
         let ImuBuffers {
@@ -119,6 +172,7 @@ impl Gpu {
             v: v_buf,
             p: p_buf,
             m: m_buf,
+            steps: steps_buf,
             carry_q,
             carry_sum,
             status,
@@ -148,12 +202,19 @@ impl Gpu {
             let mut encoder = self
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("imu") });
+            let range = start..start + rows;
+            if let Some(s) = steps {
+                let size = wgpu::BufferSize::new(4 * rows as u64).expect("non-empty");
+                super::scan::write_steps(
+                    &mut belt.write_buffer(&mut encoder, steps_buf, 0, size),
+                    &s[range.clone()],
+                );
+            }
             let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
                 let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
                 belt.write_buffer(&mut encoder, target, 0, size)
                     .copy_from_slice(data);
             };
-            let range = start..start + rows;
             upload(accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
             if let Some(m) = mag {
                 upload(mag_buf, bytemuck::cast_slice(&m[range.clone()]));
@@ -164,10 +225,13 @@ impl Gpu {
             }
             let (first, bank) = (start == 0, turn % 2);
             let b = blocks as usize;
-            let scan = Params::scan(rows, b, Some(dt), false);
+            let (scan, half_dt) = match steps {
+                Some(_) => (Params::scan_steps(rows, b, false), None),
+                None => (Params::scan(rows, b, Some(dt), false), Some(0.5 * dt)),
+            };
             let earth_a = Params::imu_earth(rows, g);
             let earth_m = Params::imu_earth(rows, Vec3::ZERO);
-            let sum = |stage: u32| Params::sum(rows, b, 0.5 * dt, first, stage, bank);
+            let sum = |stage: u32| Params::sum(rows, b, half_dt, first, stage, bank);
             let col = |v: Vec3| [v.x, v.y, v.z, 0.0];
             for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
                 upload(buffer, bytemuck::bytes_of(&p));
@@ -258,7 +322,18 @@ impl Gpu {
             // A kernel flagged a row: the CPU path names the error (or, for a GPU artefact, gives
             // the result).
             drop(pool);
-            crate::imu::process_into(orientation, gyro, accel, mag, cfg, track)?;
+            match steps {
+                Some(s) => crate::imu::f32::process_steps_into(
+                    orientation,
+                    gyro,
+                    accel,
+                    mag,
+                    cfg,
+                    s,
+                    track,
+                )?,
+                None => crate::imu::process_into(orientation, gyro, accel, mag, cfg, track)?,
+            }
             return Ok(None);
         }
         Ok(timed)
@@ -269,6 +344,8 @@ impl Gpu {
 /// only when a call needs larger chunks).
 pub(super) struct ImuBuffers {
     chunk: usize,
+    /// Whether `steps` holds `chunk` steps (else it is a 16-byte placeholder for the binding).
+    stepped: bool,
     gyro: wgpu::Buffer,
     accel: wgpu::Buffer,
     mag: wgpu::Buffer,
@@ -277,6 +354,7 @@ pub(super) struct ImuBuffers {
     v: wgpu::Buffer,
     p: wgpu::Buffer,
     m: wgpu::Buffer,
+    steps: wgpu::Buffer,
     /// Bound in the scan and sum groups only; kept here so the pool's ownership of it is plain.
     _partials: wgpu::Buffer,
     carry_q: wgpu::Buffer,
@@ -292,8 +370,9 @@ pub(super) struct ImuBuffers {
 }
 
 impl Gpu {
-    /// Buffers and bind groups for chunks of up to `chunk` samples.
-    fn imu_buffers(&self, chunk: usize) -> ImuBuffers {
+    /// Buffers and bind groups for chunks of up to `chunk` samples; `stepped`: with room for one
+    /// time step per sample.
+    fn imu_buffers(&self, chunk: usize, stepped: bool) -> ImuBuffers {
         let storage = |label, size: u64| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -325,6 +404,7 @@ impl Gpu {
             storage("imu p", 12 * c),
             storage("imu m", 12 * c),
         );
+        let steps = storage("imu steps", if stepped { 4 * c } else { 16 });
         let partials = storage("imu partials", 16 * 2048);
         let (carry_q, carry_sum, status) = (
             storage("imu carry q", 16),
@@ -361,6 +441,7 @@ impl Gpu {
                 (3, &q_buf),
                 (4, &status),
                 (5, &carry_q),
+                (6, &steps),
             ],
         );
         let accel_group = group(
@@ -392,6 +473,7 @@ impl Gpu {
                 (3, &v_buf),
                 (4, &status),
                 (5, &carry_sum),
+                (6, &steps),
             ],
         );
         let p_group = group(
@@ -403,11 +485,13 @@ impl Gpu {
                 (3, &p_buf),
                 (4, &status),
                 (5, &carry_sum),
+                (6, &steps),
             ],
         );
 
         ImuBuffers {
             chunk,
+            stepped,
             gyro: gyro_buf,
             accel: accel_buf,
             mag: mag_buf,
@@ -416,6 +500,7 @@ impl Gpu {
             v: v_buf,
             p: p_buf,
             m: m_buf,
+            steps,
             _partials: partials,
             carry_q,
             carry_sum,

@@ -82,6 +82,13 @@ impl Params {
         }
     }
 
+    /// [`Params::scan`] over rates, each with its own step (binding 6): `flags` bit 2.
+    pub fn scan_steps(rows: usize, blocks: usize, world: bool) -> Params {
+        let mut p = Params::scan(rows, blocks, Some(0.0), world);
+        p.flags |= 4;
+        p
+    }
+
     /// `imu_earth`: `n` rows rotated into the earth frame, `offset` (`m0`) subtracted (the gravity
     /// reading for the accelerometer, zero for the magnetometer).
     pub fn imu_earth(rows: usize, offset: glam::Vec3) -> Params {
@@ -92,41 +99,43 @@ impl Params {
         }
     }
 
-    /// The trapezoid-sum passes (`sum_*`): `n` rows in `blocks` blocks, `s0` = dt/2; `flags` bit 0
-    /// = the chunk starts the recording, bit 1 = `stage` (0 velocity from acceleration, 1
-    /// position from velocity), bit 2 = the bank of carries read.
+    /// The trapezoid-sum passes (`sum_*`): `n` rows in `blocks` blocks, `s0` = dt/2 (`None`:
+    /// each row's own step, from binding 6); `flags` bit 0 = the chunk starts the recording,
+    /// bit 1 = `stage` (0 velocity from acceleration, 1 position from velocity), bit 2 = the
+    /// bank of carries read, bit 3 = per-row steps.
     pub fn sum(
         rows: usize,
         blocks: usize,
-        half_dt: f32,
+        half_dt: Option<f32>,
         first: bool,
         stage: u32,
         bank: u32,
     ) -> Params {
         Params {
             n: rows as u32,
-            flags: first as u32 | (stage << 1) | (bank << 2),
+            flags: first as u32 | (stage << 1) | (bank << 2) | (half_dt.is_none() as u32) << 3,
             k: blocks as u32,
-            s0: half_dt,
+            s0: half_dt.unwrap_or(0.0),
             ..Default::default()
         }
     }
 
-    /// `filter`: `flags` bit 0 = Mahony (else Madgwick), bit 1 = use the magnetometer; `s0` = dt,
+    /// `filter`: `flags` bit 0 = Mahony (else Madgwick), bit 1 = use the magnetometer, bit 2 =
+    /// each sample's own step, the 10th value of its row (`dt` `None`); `s0` = dt,
     /// `s1` = β (Madgwick) or Kp (Mahony), `m0.x` = Ki, `m1` = what a level accelerometer reads
     /// (unit), `m2` = north (unit); `n` (the recordings of a window) is set per dispatch.
     pub fn filter(
         mahony: bool,
         with_mag: bool,
-        dt: f32,
+        dt: Option<f32>,
         gain: f32,
         ki: f32,
         up: glam::Vec3,
         north: glam::Vec3,
     ) -> Params {
         Params {
-            flags: mahony as u32 | (with_mag as u32) << 1,
-            s0: dt,
+            flags: mahony as u32 | (with_mag as u32) << 1 | (dt.is_none() as u32) << 2,
+            s0: dt.unwrap_or(0.0),
             s1: gain,
             m: [
                 [ki, 0.0, 0.0, 0.0],
@@ -239,8 +248,8 @@ pub struct Binding {
 pub enum Layout {
     /// 0 params, 1 and 2 read-only inputs, 3 output, 4 status: one row in, one row out.
     Elementwise,
-    /// 0 params, 1 read-only input, 2, 3 and 5 read-write, 4 status: the scan and sum passes and
-    /// the one-recording-per-thread kernels.
+    /// 0 params, 1 and 6 read-only inputs (6: per-row time steps), 2, 3 and 5 read-write, 4
+    /// status: the scan and sum passes and the one-recording-per-thread kernels.
     Scan,
 }
 
@@ -279,6 +288,7 @@ pub(crate) const SCAN_BINDINGS: &[Binding] = &[
     write(2, "partials", Row::Opaque("vec4<f32>")),
     write(3, "out", Row::Opaque("vec4<f32>")),
     write(5, "carry", Row::Opaque("vec4<f32>")),
+    read(6, "steps", Row::Opaque("f32")),
 ];
 
 /// The bindings of `sum_common.wgsl`, shared by the three trapezoid-sum passes.
@@ -287,6 +297,7 @@ pub(crate) const SUM_BINDINGS: &[Binding] = &[
     write(2, "partials", Row::Opaque("vec4<f32>")),
     write(3, "out", Row::Opaque("f32")),
     write(5, "carry", Row::Opaque("vec4<f32>")),
+    read(6, "steps", Row::Opaque("f32")),
 ];
 
 /// The bindings of the one-recording-per-thread kernels (filters, batched IMU).

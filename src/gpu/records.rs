@@ -66,6 +66,9 @@ impl Gpu {
         let out_buf = buffer("records out", ow * budget, rw);
         let states_buf = buffer("records states", sw * group_max, rw);
         let status_buf = buffer("records status", 16, rw);
+        // Binding 6 of the scan layout, unused here: these kernels read a sample's own step
+        // from its row of samples.
+        let unused_steps = buffer("records unused steps", 16, rw);
         let params_buf = buffer(
             "records params",
             std::mem::size_of::<Params>(),
@@ -83,6 +86,7 @@ impl Gpu {
             (3, &out_buf),
             (4, &status_buf),
             (5, &states_buf),
+            (6, &unused_steps),
         ]
         .into_iter()
         .map(|(binding, b)| wgpu::BindGroupEntry {

@@ -1,8 +1,9 @@
 //! Orientation integration on the GPU: the prefix product `q_k = q_{k−1} ⊗ dq_k` (body frame) or
 //! `q_k = dq_k ⊗ q_{k−1}` (world frame) as a three-pass scan — block totals, a scan of the totals
 //! seeded with the orientation before the chunk, then a down-sweep — each its own dispatch, so no
-//! workgroup ever waits on another. Rates can be turned into increments inside the passes. A
-//! stream longer than one chunk continues with the carried orientation, which stays on the device.
+//! workgroup ever waits on another. Rates can be turned into increments inside the passes, with
+//! one time step or each rate's own (uploaded beside the rates, as f32). A stream longer than one
+//! chunk continues with the carried orientation, which stays on the device.
 
 use glam::{Quat, Vec3};
 
@@ -22,7 +23,10 @@ pub(super) const MAX_BLOCKS: usize = WORKGROUP as usize * SCAN_ITEMS;
 /// The scan's device buffers, kept and reused across calls (grown when a call needs more).
 pub(super) struct ScanBuffers {
     rows: usize,
+    /// Whether `steps` holds `rows` steps (else it is a 16-byte placeholder for the binding).
+    stepped: bool,
     pub(super) input: wgpu::Buffer,
+    steps: wgpu::Buffer,
     /// Bound in `bind_group` only; kept here so the pool's ownership of it is plain.
     _partials: wgpu::Buffer,
     pub(super) out: wgpu::Buffer,
@@ -33,25 +37,64 @@ pub(super) struct ScanBuffers {
     pub(super) bind_group: wgpu::BindGroup,
 }
 
-/// What the scan reads: increments, or rates with their time step.
+/// What the scan reads: increments, rates with their time step, or rates with one step each.
+#[derive(Clone, Copy)]
 enum ScanInput<'a> {
     Increments(&'a [Quat]),
     Rates(&'a [Vec3], f32),
+    Stepped(&'a [Vec3], &'a [f64]),
 }
 
 impl ScanInput<'_> {
     fn len(&self) -> usize {
         match self {
             ScanInput::Increments(q) => q.len(),
-            ScanInput::Rates(w, _) => w.len(),
+            ScanInput::Rates(w, _) | ScanInput::Stepped(w, _) => w.len(),
         }
     }
 
     fn bytes(&self, start: usize, rows: usize) -> &[u8] {
         match self {
             ScanInput::Increments(q) => bytemuck::cast_slice(&q[start..start + rows]),
-            ScanInput::Rates(w, _) => bytemuck::cast_slice(&w[start..start + rows]),
+            ScanInput::Rates(w, _) | ScanInput::Stepped(w, _) => {
+                bytemuck::cast_slice(&w[start..start + rows])
+            }
         }
+    }
+
+    /// The increments of rows `range` on the CPU, rounded as the kernel rounds them (ω·dt_k
+    /// once, as `imu::integrate_steps` does).
+    fn increments_on_cpu(&self, range: std::ops::Range<usize>, out: &mut [Quat]) -> Result<()> {
+        match *self {
+            ScanInput::Increments(dq) => {
+                out.copy_from_slice(&dq[range]);
+                Ok(())
+            }
+            ScanInput::Rates(w, dt) => cpu::gyro_to_delta(&w[range], dt, out),
+            ScanInput::Stepped(w, steps) => {
+                let scaled: Vec<Vec3> = w[range.clone()]
+                    .iter()
+                    .zip(&steps[range])
+                    .map(|(w, &dt)| *w * dt as f32)
+                    .collect();
+                cpu::gyro_to_delta(&scaled, 1.0, out)
+            }
+        }
+    }
+}
+
+/// Writes `steps` as f32 into a staging view of `4 · steps.len()` bytes (converted in pieces
+/// on the stack: the view is write-only, and no chunk-sized copy is made).
+pub(super) fn write_steps(view: &mut wgpu::BufferViewMut, steps: &[f64]) {
+    const PIECE: usize = 1024;
+    let mut piece = [0.0f32; PIECE];
+    for (i, part) in steps.chunks(PIECE).enumerate() {
+        for (p, &s) in piece.iter_mut().zip(part) {
+            *p = s as f32;
+        }
+        let at = 4 * PIECE * i;
+        view.slice(at..at + 4 * part.len())
+            .copy_from_slice(bytemuck::cast_slice(&piece[..part.len()]));
     }
 }
 
@@ -68,7 +111,8 @@ pub(super) fn scan_passes(
 }
 
 impl Gpu {
-    pub(super) fn scan_buffers(&self, rows: usize) -> ScanBuffers {
+    /// Buffers for chunks of `rows` rows; `stepped`: with room for one step per row.
+    pub(super) fn scan_buffers(&self, rows: usize, stepped: bool) -> ScanBuffers {
         let storage = |label, size: u64| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -80,6 +124,7 @@ impl Gpu {
             })
         };
         let input = storage("scan input", 16 * rows as u64);
+        let steps = storage("scan steps", if stepped { 4 * rows as u64 } else { 16 });
         let partials = storage("scan partials", 16 * MAX_BLOCKS as u64);
         let out = storage("scan out", 16 * rows as u64);
         let status = storage("scan status", 16);
@@ -103,6 +148,7 @@ impl Gpu {
             (3, &out),
             (4, &status),
             (5, &carry),
+            (6, &steps),
         ]
         .into_iter()
         .map(|(binding, buffer)| wgpu::BindGroupEntry {
@@ -117,7 +163,9 @@ impl Gpu {
         });
         ScanBuffers {
             rows,
+            stepped,
             input,
+            steps,
             _partials: partials,
             out,
             status,
@@ -166,6 +214,25 @@ impl Gpu {
         self.scan(ScanInput::Rates(omega, dt), initial, frame, out)
     }
 
+    /// [`Gpu::integrate_gyro`] with each rate's own time step `steps[k]` (seconds, used as f32
+    /// on the device): `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)` (body) or `exp(ω_k·dt_k) ⊗ q_{k−1}`
+    /// (world), the contract of [`crate::imu::f32::integrate_steps`].
+    ///
+    /// # Errors
+    /// As [`crate::imu::f32::integrate_steps`], plus [`Error::Gpu`](crate::Error::Gpu).
+    pub fn integrate_gyro_steps(
+        &self,
+        omega: &[Vec3],
+        steps: &[f64],
+        initial: Quat,
+        frame: Frame,
+        out: &mut [Quat],
+    ) -> Result<()> {
+        crate::imu::check_steps_at(steps, "omega", omega.len(), 0)?;
+        check_len("gyro", omega.len(), "out", out.len())?;
+        self.scan(ScanInput::Stepped(omega, steps), initial, frame, out)
+    }
+
     fn scan(
         &self,
         source: ScanInput<'_>,
@@ -180,15 +247,17 @@ impl Gpu {
             .min(limit)
             .min(self.options.chunk_rows.unwrap_or(usize::MAX))
             .max(1);
+        let stepped = matches!(source, ScanInput::Stepped(..));
         let mut slot = self.scan.lock().unwrap_or_else(|p| p.into_inner());
-        if slot.as_ref().is_none_or(|b| b.rows < chunk.min(n.max(1))) {
-            *slot = Some(self.scan_buffers(chunk.min(n.max(1))));
+        if slot
+            .as_ref()
+            .is_none_or(|b| b.rows < chunk.min(n.max(1)) || (stepped && !b.stepped))
+        {
+            // A call with steps keeps the room for them, so calls of both kinds share buffers.
+            let keep = slot.as_ref().is_some_and(|b| b.stepped);
+            *slot = Some(self.scan_buffers(chunk.min(n.max(1)), stepped || keep));
         }
         let bufs = slot.as_mut().expect("allocated above");
-        let rates_dt = match source {
-            ScanInput::Rates(_, dt) => Some(dt),
-            ScanInput::Increments(_) => None,
-        };
         let world = matches!(frame, Frame::World);
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
         let belt = &mut pool.belt;
@@ -201,13 +270,24 @@ impl Gpu {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("prefix product"),
                 });
+            if let ScanInput::Stepped(_, steps) = source {
+                let size = wgpu::BufferSize::new(4 * rows as u64).expect("non-empty");
+                write_steps(
+                    &mut belt.write_buffer(&mut encoder, &bufs.steps, 0, size),
+                    &steps[start..start + rows],
+                );
+            }
             let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
                 let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
                 belt.write_buffer(&mut encoder, target, 0, size)
                     .copy_from_slice(data);
             };
             upload(&bufs.input, source.bytes(start, rows));
-            let params = Params::scan(rows, blocks, rates_dt, world);
+            let params = match source {
+                ScanInput::Increments(_) => Params::scan(rows, blocks, None, world),
+                ScanInput::Rates(_, dt) => Params::scan(rows, blocks, Some(dt), world),
+                ScanInput::Stepped(..) => Params::scan_steps(rows, blocks, world),
+            };
             upload(&bufs.params, bytemuck::bytes_of(&params));
             upload(&bufs.status, bytemuck::bytes_of(&Status::INITIAL));
             if start == 0 {
@@ -238,21 +318,14 @@ impl Gpu {
                         frame,
                         &mut [Quat::IDENTITY],
                     ),
-                    ScanInput::Rates(w, dt) => {
-                        cpu::gyro_to_delta(&w[r..=r], dt, &mut [Quat::IDENTITY])
-                    }
+                    _ => source.increments_on_cpu(r..r + 1, &mut [Quat::IDENTITY]),
                 };
                 verdict.map_err(|e| e.offset_row(r))?;
                 // The CPU finds the row fine (a GPU artefact): the whole call on the CPU.
                 drop(pool);
-                return match source {
-                    ScanInput::Increments(dq) => cpu::prefix_product(dq, initial, frame, out),
-                    ScanInput::Rates(w, dt) => {
-                        let mut dq = vec![Quat::IDENTITY; w.len()];
-                        cpu::gyro_to_delta(w, dt, &mut dq)?;
-                        cpu::prefix_product(&dq, initial, frame, out)
-                    }
-                };
+                let mut dq = vec![Quat::IDENTITY; n];
+                source.increments_on_cpu(0..n, &mut dq)?;
+                return cpu::prefix_product(&dq, initial, frame, out);
             }
             start += rows;
         }

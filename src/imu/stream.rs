@@ -105,8 +105,8 @@ impl ImuStream {
 
     /// [`ImuStream::push`] with each sample's own time step (`steps[k]`: t_k − t_{k−1}, seconds;
     /// for the recording's first sample, t_1 − t_0), or the configuration's dt (`None`): chunks
-    /// of either kind may follow one another. Per-sample steps run on the CPU engine (on a GPU
-    /// facade they are refused: pass `engine.cpu()`).
+    /// of either kind may follow one another, on either engine (on the GPU the steps travel with
+    /// the samples, as f32).
     ///
     /// # Errors
     /// As [`ImuStream::push`]; `steps` of another length than `accel`, a step not finite and
@@ -338,7 +338,7 @@ impl GyroStream {
     }
 
     /// [`GyroStream::push`] with each rate's own time step `steps[k]` (seconds) instead of the
-    /// stream's dt. Per-sample steps run on the CPU engine (pass `engine.cpu()` from a GPU one).
+    /// stream's dt, on either engine (on the GPU the steps travel with the rates, as f32).
     ///
     /// # Errors
     /// As [`GyroStream::push`]; `steps` of another length, a step not finite and above 0.

@@ -14,6 +14,7 @@ mod filter;
 mod imu;
 mod scan;
 mod shaders;
+mod steps;
 
 use std::sync::OnceLock;
 

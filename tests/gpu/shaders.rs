@@ -153,7 +153,7 @@ fn check_bindings(kernel: Kernel, module: &naga::Module) {
                 (Layout::Elementwise, 1 | 2) => assert!(!b.writable, "{}", kernel.file()),
                 (Layout::Elementwise, 3) => assert!(b.writable, "{}", kernel.file()),
                 (Layout::Elementwise, s) => panic!("{}: slot {s} in elementwise", kernel.file()),
-                (Layout::Scan, 1) => assert!(!b.writable, "{}", kernel.file()),
+                (Layout::Scan, 1 | 6) => assert!(!b.writable, "{}", kernel.file()),
                 (Layout::Scan, 2 | 3 | 5) => assert!(b.writable, "{}", kernel.file()),
                 (Layout::Scan, s) => panic!("{}: slot {s} in the scan layout", kernel.file()),
             }

@@ -199,7 +199,6 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         .as_ref()
         .map_or(0.0, |s| s.first_seconds(time_factor));
     let mut rows = 0u64;
-    let mut cpu_note = false;
     // What the output's t column counts from (0: the stamps as they are).
     let mut t_origin = 0.0;
     by_precision!(ctx, p, m, imu_p, engine => {
@@ -288,16 +287,10 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             if let Some((i, c)) = layout.quats {
                 gather(&bufs[i], widths[i], c, &mut quats);
             }
-            // Per-sample steps run on the CPU engine (the GPU kernels take one even step): from
-            // the first uneven chunk on, the stream stays there.
-            if uneven && engine.on_gpu() && !cpu_note {
-                ctx.note("t is not evenly spaced: each sample's own step, on the CPU engine (the GPU kernels take one even step)".to_string());
-                cpu_note = true;
-            }
-            let e = if time_step.uneven() { engine.cpu() } else { engine };
+            // Uneven chunks run where even ones do (the GPU takes each sample's own step too).
             let track = stream
                 .push_steps(
-                    e,
+                    engine,
                     &gyro,
                     &accel,
                     layout.mag.map(|_| &mag[..]),

@@ -255,7 +255,7 @@ impl Gpu {
                 )
             })
             .collect();
-        let bufs = self.scan_buffers(n);
+        let bufs = self.scan_buffers(n, false);
         let blocks = n.div_ceil(scan::BLOCK);
         let params = Params::scan(n, blocks, Some(dt), false);
         self.queue
@@ -342,6 +342,7 @@ impl Gpu {
             &accel,
             mag,
             &cfg,
+            None,
             &mut track,
             Some(reps.max(1)),
         )?;
