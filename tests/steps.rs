@@ -1,6 +1,6 @@
 //! The IMU pipeline with each sample's own time step (real loggers' jittered timestamps):
-//! against an f64 reference written from the formulas, in both precisions, and the GPU facade's
-//! refusal.
+//! against an f64 reference written from the formulas, in both precisions, on the CPU engine and
+//! on a GPU facade.
 
 mod common;
 
@@ -201,56 +201,51 @@ fn per_sample_steps_equal_to_dt_are_the_uniform_pipeline_and_bad_steps_are_named
 }
 
 #[test]
-fn per_sample_steps_are_refused_on_a_gpu_facade_and_run_on_its_cpu_twin() {
-    // Only where a GPU adapter (a software one included) is found.
+fn per_sample_steps_run_on_a_gpu_facade_and_on_its_cpu_twin() {
+    // Only where a GPU adapter (a software one included) is found; tests/gpu/steps.rs checks
+    // every adapter, and fails without one under QUATFLUX_REQUIRE_GPU=1.
     let Ok(engine) = quatflux::Engine::new(quatflux::Backend::Gpu) else {
-        eprintln!("no GPU adapter: the refusal is not checked here");
+        eprintln!("no GPU adapter: the GPU facade's steps are not checked here");
         return;
     };
-    let log = jittered(100);
+    let log = jittered(3000);
     let (g32, a32): (Vec<Vec3>, Vec<Vec3>) = (
         log.gyro.iter().map(|v| v.as_vec3()).collect(),
         log.accel.iter().map(|v| v.as_vec3()).collect(),
     );
     let cfg = ImuConfig::default();
-    let mut track = quatflux::imu::ImuTrack::default();
+    let want = per_sample_reference(&log, &cfg);
     let f = engine.f32();
     assert!(f.on_gpu());
-    let e = f
-        .imu_steps(
-            Orientation::Gyro,
-            &g32,
-            &a32,
-            None,
-            &cfg,
-            &log.steps,
-            &mut track,
-        )
-        .unwrap_err();
-    assert!(e.to_string().contains("CPU engine only"), "{e}");
-    let mut out = vec![Quat::IDENTITY; 100];
-    let e = f
-        .integrate_gyro_steps(
-            &g32,
-            &log.steps,
-            Quat::IDENTITY,
-            quatflux::Frame::Body,
-            &mut out,
-        )
-        .unwrap_err();
-    assert!(e.to_string().contains("CPU engine only"), "{e}");
-    let cpu = f.cpu();
-    assert!(!cpu.on_gpu());
-    cpu.imu_steps(
-        Orientation::Gyro,
-        &g32,
-        &a32,
-        None,
-        &cfg,
-        &log.steps,
-        &mut track,
-    )
-    .unwrap();
-    let want = per_sample_reference(&log, &cfg);
-    assert_track_near_f64(&track, &want, "the CPU twin of a GPU facade");
+    for (facade, what) in [(f, "the GPU facade"), (f.cpu(), "its CPU twin")] {
+        let mut track = quatflux::imu::ImuTrack::default();
+        facade
+            .imu_steps(
+                Orientation::Gyro,
+                &g32,
+                &a32,
+                None,
+                &cfg,
+                &log.steps,
+                &mut track,
+            )
+            .unwrap();
+        assert_track_near_f64(&track, &want, what);
+        let mut out = vec![Quat::NAN; 3000];
+        facade
+            .integrate_gyro_steps(
+                &g32,
+                &log.steps,
+                cfg.initial.as_quat(),
+                quatflux::Frame::Body,
+                &mut out,
+            )
+            .unwrap();
+        let q = (0..3000)
+            .map(|k| angle_between(out[k].as_dquat(), want.orientation[k]))
+            .fold(0.0, |m, e| if e.is_nan() || e > m { e } else { m });
+        // The f32 orientation bound of the tracks (2e-4 rad).
+        assert!(q < 2e-4, "{what}: integrate_gyro_steps {q:e}");
+    }
+    assert!(!f.cpu().on_gpu());
 }

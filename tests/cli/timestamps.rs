@@ -331,44 +331,81 @@ fn times_files_give_integrate_and_separate_file_imu_their_own_steps() {
 }
 
 #[test]
-fn uneven_stamps_on_the_gpu_backend_run_on_the_cpu_engine_with_a_note() {
+fn uneven_stamps_on_the_gpu_backend_run_on_the_gpu() {
     let d = dir("jitter-gpu");
     let mut log = String::from("t,gx,gy,gz,ax,ay,az\n");
+    let mut gyro = String::from("gx,gy,gz\n");
+    let mut stamps = String::from("t\n");
     let mut t = 0.0;
     for k in 0..300 {
         t += 0.01 * (1.0 + 0.2 * (((k * 7919 + 13) % 1000) as f64 / 500.0 - 1.0));
         log += &format!("{t},0.1,0.2,0.3,0,0.1,9.8\n");
+        gyro += &format!("{},0.2,-0.1\n", 0.3 * (k as f64 * 0.01).sin());
+        stamps += &format!("{t}\n");
     }
     let input = write(&d.join("log.csv"), &log);
-    let (gpu, cpu) = (d.join("gpu.csv"), d.join("cpu.csv"));
-    let args = |backend: &'static str, out: &Path| {
-        run(&[
-            "imu",
-            "--input",
-            p(&input),
-            "--out",
-            p(out),
-            "--precision",
-            "f32",
-            "--backend",
-            backend,
-            "--chunk-rows",
-            "100",
-        ])
-    };
-    let o = args("gpu", &gpu);
-    if String::from_utf8_lossy(&o.stderr).contains("no GPU adapter found") {
-        // No adapter here: the CPU engine's run is the other tests'.
-        return;
-    }
-    ok(&o);
-    let note = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        note.contains("on the CPU engine (the GPU kernels take one even step)"),
-        "{note}"
+    let (g, times) = (
+        write(&d.join("g.csv"), &gyro),
+        write(&d.join("t.csv"), &stamps),
     );
-    ok(&args("cpu", &cpu));
-    assert_eq!(csv(&gpu), csv(&cpu));
+    // (command, its arguments before --out, the largest difference from the CPU engine's
+    // output: the tolerances of tests/cli/backends.rs for the even-step runs)
+    let cases: [(&str, Vec<&str>, f64); 2] = [
+        ("imu", vec!["imu", "--input", p(&input)], 1e-3),
+        (
+            "integrate",
+            vec!["integrate", "--gyro", p(&g), "--times", p(&times)],
+            1e-5,
+        ),
+    ];
+    for (name, args, tol) in cases {
+        let (gpu, cpu) = (
+            d.join(format!("{name}-gpu.csv")),
+            d.join(format!("{name}-cpu.csv")),
+        );
+        let on = |backend: &'static str, out: &Path| {
+            let mut all = args.clone();
+            all.extend([
+                "--out",
+                p(out),
+                "--precision",
+                "f32",
+                "--backend",
+                backend,
+                "--chunk-rows",
+                "100",
+            ]);
+            run(&all)
+        };
+        let o = on("gpu", &gpu);
+        let note = String::from_utf8_lossy(&o.stderr).into_owned();
+        if note.contains("no GPU adapter found") {
+            assert!(
+                std::env::var("QUATFLUX_REQUIRE_GPU").as_deref() != Ok("1"),
+                "QUATFLUX_REQUIRE_GPU=1: {note}"
+            );
+            eprintln!("*** SKIPPED: --backend gpu, no GPU adapter ***");
+            return;
+        }
+        ok(&o);
+        // The stream stayed on the GPU: the engine note names it, and no fallback is noted.
+        assert!(note.contains("GPU: "), "{name}: {note}");
+        assert!(!note.contains("CPU engine"), "{name}: {note}");
+        ok(&on("cpu", &cpu));
+        let (a, b) = (csv(&gpu), csv(&cpu));
+        assert_eq!(a.len(), 300, "{name}");
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| max_diff(x, y))
+            .fold(0.0, f64::max);
+        assert!(worst <= tol, "{name}: GPU and CPU differ by {worst:e}");
+        // The GPU's own f32 sums and products: its rows are not the CPU engine's bit for bit.
+        assert_ne!(
+            a, b,
+            "{name}: the GPU run gave the CPU engine's rows exactly"
+        );
+    }
 }
 
 #[test]
