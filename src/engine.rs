@@ -208,8 +208,7 @@ impl F32<'_> {
         self.gpu.is_some()
     }
 
-    /// This facade on the CPU engine (f32 sums accumulated in f64 blocks, whatever the engine
-    /// chosen).
+    /// This facade on the CPU engine, whatever engine was chosen.
     pub fn cpu(&self) -> F32<'static> {
         F32 { gpu: None }
     }
