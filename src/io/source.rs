@@ -495,6 +495,13 @@ impl Place {
                 row + 1,
                 column.map(named).unwrap_or_default()
             ),
+            // A table's rows are numbered as a binary file's (its index is pandas' `iloc`); its
+            // columns have names.
+            Format::Parquet | Format::Arrow | Format::ArrowStream => format!(
+                "{}{}",
+                binary_row(row),
+                column.map(named).unwrap_or_default()
+            ),
             // A binary file's columns have no names: numbered as its rows are.
             _ => match column {
                 Some(c) => format!("{}, column {} (index {c})", binary_row(row), c + 1),

@@ -281,10 +281,14 @@ fn tables_that_cannot_be_read_unambiguously_are_refused() {
     let vectors = columnar("vectors_zstd.parquet");
     let null = columnar("vectors_null.parquet");
     let cases: Vec<(Vec<&str>, &[&str])> = vec![
-        // A null value: the row (0-based, as pandas counts) and the column.
+        // A null value: the row (and its index, as pandas counts) and the column.
         (
             vec!["--quats", p(&quats), "--vectors", p(&null)],
-            &["vectors_null.parquet", "row 1", "column y", "null"],
+            &[
+                "vectors_null.parquet",
+                "data row 2 (index 1), column y",
+                "null",
+            ],
         ),
         // A text column where numbers are needed.
         (
