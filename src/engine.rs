@@ -11,12 +11,18 @@ use crate::gpu::{Gpu, GpuOptions};
 use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
 use crate::{AngleUnit, EulerSeq, Frame};
 
+/// The work (rows) below which [`Backend::Auto`] takes the CPU engine without creating a GPU
+/// instance, when told the size ([`Engine::auto_for`]): opening a GPU costs more than the CPU
+/// engine's whole run of fewer rows on any operation (derivation in docs/gpu.md).
+pub const AUTO_GPU_MIN_ROWS: usize = 1 << 18;
+
 /// Which engine runs the f32 calls.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Backend {
     /// A real GPU when one is found; otherwise the CPU engine, with a note saying why. A software
     /// adapter (lavapipe, llvmpipe, WARP) is not chosen automatically: on the same cores the CPU
-    /// engine is much faster (measured 14× on `rotate_each`); [`Backend::Gpu`] forces it.
+    /// engine is much faster (measured 14× on `rotate_each`); [`Backend::Gpu`] forces it. Told a
+    /// work size under [`AUTO_GPU_MIN_ROWS`] ([`Engine::auto_for`]), it looks for no GPU at all.
     #[default]
     Auto,
     /// The GPU, or an error when there is no adapter.
@@ -75,9 +81,42 @@ impl Engine {
     /// # Errors
     /// As [`Engine::new`].
     pub fn with_options(backend: Backend, options: GpuOptions) -> Result<Engine> {
+        Engine::with_options_for(backend, options, None)
+    }
+
+    /// [`Backend::Auto`] for a job of `rows` rows: the CPU engine, with no GPU instance created,
+    /// under [`AUTO_GPU_MIN_ROWS`]; else as [`Engine::new`].
+    ///
+    /// # Errors
+    /// As [`Engine::new`].
+    pub fn auto_for(rows: usize) -> Result<Engine> {
+        Engine::with_options_for(Backend::Auto, GpuOptions::default(), Some(rows))
+    }
+
+    /// An engine on `backend` for a job of `rows` rows when known (the hint only changes
+    /// [`Backend::Auto`]: see [`Engine::auto_for`]), choosing the adapter with `options`.
+    ///
+    /// # Errors
+    /// As [`Engine::new`].
+    pub fn with_options_for(
+        backend: Backend,
+        options: GpuOptions,
+        rows: Option<usize>,
+    ) -> Result<Engine> {
         let (gpu, note) = match backend {
             Backend::Cpu => (None, None),
             Backend::Gpu => (Some(Gpu::new(options)?), None),
+            // Creating an instance alone costs tens of milliseconds and tens of MB (the drivers
+            // load): more than the CPU engine needs for the whole job.
+            Backend::Auto if rows.is_some_and(|n| n < AUTO_GPU_MIN_ROWS) => {
+                let n = rows.unwrap_or(0);
+                let note = format!(
+                    "{n} row{} too few for a GPU to gain (under {AUTO_GPU_MIN_ROWS} rows): the CPU \
+                     engine, no GPU looked for",
+                    if n == 1 { " is" } else { "s are" }
+                );
+                (None, Some(note))
+            }
             // The adapter is looked at before a device is opened or a kernel built: a software
             // one is passed over at the cost of the look alone.
             Backend::Auto => match Gpu::choose_adapter(&options) {

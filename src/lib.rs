@@ -30,5 +30,5 @@ pub mod io;
 mod ops;
 
 pub use convention::{AngleUnit, Axis, EulerSeq, Frame, QuatOrder};
-pub use engine::{Backend, Engine, F32, F64};
+pub use engine::{AUTO_GPU_MIN_ROWS, Backend, Engine, F32, F64};
 pub use error::{Error, Result};

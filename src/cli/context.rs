@@ -1,7 +1,7 @@
 //! What every handler shares: the run's settings and engine (`Context`), `by_precision!`, the Ctrl-C
 //! flag, inputs and outputs (files and pipes), output headers and the progress bar.
 
-use std::cell::OnceCell;
+use std::cell::{Cell, OnceCell};
 use std::io::Read;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -101,6 +101,8 @@ pub struct Context {
     pub stdin: OnceCell<Arc<Mutex<Kept>>>,
     /// The f32 engine (`--backend`), made on first use.
     pub engine: OnceCell<quatflux::Engine>,
+    /// The job's size in rows, at most (set with the precision from the inputs); `None`: unknown.
+    pub work: Cell<Option<u64>>,
 }
 
 impl Context {
@@ -117,7 +119,12 @@ impl Context {
         if let Some(e) = self.engine.get() {
             return Ok(e);
         }
-        let engine = quatflux::Engine::new(self.backend)?;
+        let rows = self
+            .work
+            .get()
+            .map(|n| usize::try_from(n).unwrap_or(usize::MAX));
+        let options = quatflux::gpu::GpuOptions::default();
+        let engine = quatflux::Engine::with_options_for(self.backend, options, rows)?;
         for note in engine.notes() {
             self.note(note);
         }
@@ -125,7 +132,9 @@ impl Context {
     }
 
     /// `--precision`, or the inputs' own: f32 when every input is stored in float32, else f64.
+    /// Also notes the job's size for the engine's choice (`work_rows`).
     pub fn precision(&self, sources: &[&Source]) -> Result<Precision> {
+        self.work.set(work_rows(sources));
         let p = self.precision.unwrap_or_else(|| {
             if !sources.is_empty() && sources.iter().all(|s| s.dtype() == Some(Dtype::F32)) {
                 Precision::F32
@@ -308,6 +317,23 @@ impl Context {
         }
         Ok(())
     }
+}
+
+/// The most work the inputs can hold, in rows of a quaternion's size (a row of 4·K values counts
+/// K): a row count where the file has one, else a CSV's bound of one digit and one separator per
+/// value; `None` when an input's size is unknown (a pipe).
+fn work_rows(sources: &[&Source]) -> Option<u64> {
+    let mut most = 0;
+    for s in sources {
+        let width = s.width().max(1) as u64;
+        let rows = match s.rows() {
+            Some(n) => n,
+            None if s.len() > 0 => s.len() / (2 * width),
+            None => return None,
+        };
+        most = most.max(rows.saturating_mul((width / 4).max(1)));
+    }
+    Some(most)
 }
 
 /// How standard input is named in messages.

@@ -16,7 +16,7 @@ mod rotate;
 mod stream;
 mod values;
 
-use std::cell::OnceCell;
+use std::cell::{Cell, OnceCell};
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
@@ -233,6 +233,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         format_out: cli.format_out.map(FormatArg::format),
         stdin: OnceCell::new(),
         engine: OnceCell::new(),
+        work: Cell::new(None),
     };
     if !matches!(cli.command, Command::Info | Command::Bench(_)) {
         catch_interrupts();
@@ -243,7 +244,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Chain(args) => chain::chain(&ctx, args)?,
         Command::Integrate(args) => integrate::integrate(&ctx, args)?,
         Command::Imu(args) => imu::imu(&ctx, args)?,
-        Command::Bench(args) => bench::bench(&args)?,
+        Command::Bench(args) => bench::bench(&args, ctx.quiet)?,
         Command::Convert(args) => convert::convert(&ctx, args)?,
         Command::Info => info::info(),
     }

@@ -172,8 +172,9 @@ fn gpu_time_split(
     Ok((up, kernel, down))
 }
 
-/// Runs `quatflux bench`: the table on stdout, then the plot and the JSON records if asked.
-pub fn bench(args: &BenchArgs) -> Result<()> {
+/// Runs `quatflux bench`: the table on stdout, then the plot and the JSON records if asked; a
+/// note on stderr unless `quiet`.
+pub fn bench(args: &BenchArgs, quiet: bool) -> Result<()> {
     let cpu_name = format!("{} ({} threads)", cpu_model(), rayon::current_num_threads());
     let copy = host_copy_gb_per_s();
     println!("host: {cpu_name}; copy bandwidth {copy:.2} GB/s (read + written)");
@@ -181,7 +182,9 @@ pub fn bench(args: &BenchArgs) -> Result<()> {
         match Gpu::new(Default::default()) {
             Ok(g) => Some(g),
             Err(e) => {
-                eprintln!("quatflux: bench: GPU rows SKIPPED: {e}");
+                if !quiet {
+                    eprintln!("quatflux: bench: GPU rows SKIPPED: {e}");
+                }
                 None
             }
         }
