@@ -328,7 +328,7 @@ fn work_rows(sources: &[&Source]) -> Option<u64> {
         let width = s.width().max(1) as u64;
         let rows = match s.rows() {
             Some(n) => n,
-            None if s.len() > 0 => s.len() / (2 * width),
+            None if !s.is_empty() => s.len() / (2 * width),
             None => return None,
         };
         most = most.max(rows.saturating_mul((width / 4).max(1)));
