@@ -285,3 +285,96 @@ fn the_library_is_told_the_size_and_says_why_it_chose_the_cpu() {
         assert!(gpu.gpu().is_some(), "{}", gpu.describe());
     }
 }
+
+#[test]
+fn a_short_stream_on_standard_input_looks_for_no_gpu_and_is_read_whole() {
+    use std::io::Write;
+    use std::process::Stdio;
+    let d = dir("stdin");
+    let all = commands(&d);
+    let (_, args, file_out) = &all[1]; // rotate, 8 quaternions × 8 vectors, from files
+    let mut args = args.clone();
+    args.extend(["--out".to_string(), p(file_out).to_string()]);
+    assert!(run_logged(&args, &[]).status.success());
+    let want = std::fs::read(file_out).unwrap();
+    let npy_data = |path: &Path| {
+        let bytes = std::fs::read(path).unwrap();
+        let header = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+        bytes[10 + header..].to_vec()
+    };
+    // The quaternions or the vectors as a raw stream (read twice for the quaternions: rotate
+    // looks at their first rows, then reads them again).
+    for (name, piped) in [("quats", "q.npy"), ("vectors", "v.npy")] {
+        let out = d.join(format!("from-stdin-{name}.npy"));
+        let mut args: Vec<String> = args.clone();
+        let at = args.iter().position(|a| a == &format!("--{name}")).unwrap();
+        args[at + 1] = "-".into();
+        *args.last_mut().unwrap() = p(&out).to_string();
+        let mut child = bin()
+            .args(&args)
+            .args(["--format-in", "f32"])
+            .env_remove("XDG_RUNTIME_DIR")
+            .env("VK_LOADER_DEBUG", "error,warn,info")
+            .env("EGL_LOG_LEVEL", "debug")
+            .stdin(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let data = npy_data(&d.join(piped));
+        let mut stdin = child.stdin.take().unwrap();
+        stdin.write_all(&data).unwrap();
+        drop(stdin);
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert!(o.status.success(), "{name} on stdin: {err}");
+        assert!(
+            err.lines()
+                .all(|l| l.starts_with("quatflux: ") && !l.contains("adapter")),
+            "{name} on stdin: a driver was loaded or an adapter looked at: {err}"
+        );
+        assert!(err.contains("8 rows are too few for a GPU"), "{err}");
+        assert_eq!(std::fs::read(&out).unwrap(), want, "{name} on stdin");
+    }
+}
+
+/// The default backend reads a raw stream ahead to learn its size; one longer than the look
+/// ahead goes on from where it stopped.
+#[test]
+fn a_stream_longer_than_the_look_ahead_is_read_whole_in_order() {
+    use std::io::Write;
+    use std::process::Stdio;
+    let d = dir("long-stdin");
+    let n = AUTO_GPU_MIN_ROWS + 5;
+    let q = npy(&d.join("q1.npy"), 1, 4, |_| vec![0.0, 0.0, 0.6, 0.8]);
+    let v = npy(&d.join("v.npy"), n, 3, |r| vec![r as f32, 1.0, -0.5]);
+    let (from_file, from_stdin) = (d.join("file.npy"), d.join("stdin.npy"));
+    let rotate = |vectors: &str, out: &Path| {
+        let mut cmd = bin();
+        cmd.args(["--quiet", "--format-in", "f32", "rotate"]).args([
+            "--quats",
+            &q,
+            "--vectors",
+            vectors,
+            "--out",
+            p(out),
+        ]);
+        cmd
+    };
+    assert!(rotate(&v, &from_file).status().unwrap().success());
+    let bytes = std::fs::read(d.join("v.npy")).unwrap();
+    let header = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let mut child = rotate("-", &from_stdin)
+        .stdin(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin.write_all(&bytes[10 + header..]).unwrap();
+    drop(stdin);
+    assert!(child.wait().unwrap().success());
+    let got = std::fs::read(&from_stdin).unwrap();
+    assert_eq!(got.len(), std::fs::read(&from_file).unwrap().len());
+    assert!(
+        got == std::fs::read(&from_file).unwrap(),
+        "the stream's rows, in order"
+    );
+}

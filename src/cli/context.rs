@@ -131,10 +131,10 @@ impl Context {
         Ok(self.engine.get_or_init(|| engine))
     }
 
-    /// `--precision`, or the inputs' own: f32 when every input is stored in float32, else f64.
-    /// Also notes the job's size for the engine's choice (`work_rows`).
+    /// `--precision`, or the inputs' own: f32 when every input is stored in float32, else f64;
+    /// under `--backend auto` in f32, the job's size is noted for the engine's choice
+    /// (`work_rows`).
     pub fn precision(&self, sources: &[&Source]) -> Result<Precision> {
-        self.work.set(work_rows(sources));
         let p = self.precision.unwrap_or_else(|| {
             if !sources.is_empty() && sources.iter().all(|s| s.dtype() == Some(Dtype::F32)) {
                 Precision::F32
@@ -152,7 +152,65 @@ impl Context {
                 }
             );
         }
+        // Only `auto` in f32 chooses by size.
+        if p == Precision::F32 && self.backend == quatflux::Backend::Auto {
+            self.work.set(self.work_rows(sources)?);
+        }
         Ok(p)
+    }
+
+    /// The most work the inputs can hold, in rows of a quaternion's size (a row of 4·K values
+    /// counts K): a row count where the file has one, else the bound its size gives (a CSV's:
+    /// one digit and one separator per value); `None` when an input's size is unknown.
+    /// Standard input of unknown length is read ahead up to the GPU threshold's worth of rows,
+    /// which the first chunk would wait for anyway, so a short stream is known to be short.
+    fn work_rows(&self, sources: &[&Source]) -> Result<Option<u64>> {
+        let mut most = 0;
+        for s in sources {
+            let units = (s.width() as u64 / 4).max(1);
+            let rows = match s.rows() {
+                Some(n) => n,
+                None if !s.is_empty() => s.len() / row_bytes(s),
+                None if s.path() == Path::new(STDIN) => {
+                    let rows = (quatflux::AUTO_GPU_MIN_ROWS as u64).div_ceil(units);
+                    let limit = rows.saturating_mul(row_bytes(s));
+                    if rows > self.chunk_rows as u64 || limit > LOOK_AHEAD_LIMIT {
+                        return Ok(None);
+                    }
+                    match self.stdin_size_within(limit)? {
+                        Some(bytes) => bytes / row_bytes(s),
+                        None => return Ok(None),
+                    }
+                }
+                None => return Ok(None),
+            };
+            most = most.max(rows.saturating_mul(units));
+        }
+        Ok(Some(most))
+    }
+
+    /// Standard input's whole size in bytes when it ends within `limit` bytes, else `None`; what
+    /// is read to learn it is handed to its readers first.
+    fn stdin_size_within(&self, limit: u64) -> Result<Option<u64>> {
+        let Some(kept) = self.stdin.get() else {
+            return Ok(None);
+        };
+        let mut state = kept.lock().expect("no reader panics holding it");
+        let mut buf = vec![0; 64 << 10];
+        loop {
+            let seen = state.given + (state.ahead.len() - state.served) as u64;
+            if state.ended {
+                return Ok(Some(seen));
+            }
+            if seen > limit {
+                return Ok(None);
+            }
+            let n = std::io::stdin()
+                .read(&mut buf)
+                .map_err(|e| anyhow::anyhow!("{STDIN}: cannot read: {e}"))?;
+            state.ended = n == 0;
+            state.ahead.extend_from_slice(&buf[..n]);
+        }
     }
 
     /// Opens an input, with `--shape` if it is a raw file (whose shape errors then name the
@@ -319,21 +377,15 @@ impl Context {
     }
 }
 
-/// The most work the inputs can hold, in rows of a quaternion's size (a row of 4·K values counts
-/// K): a row count where the file has one, else a CSV's bound of one digit and one separator per
-/// value; `None` when an input's size is unknown (a pipe).
-fn work_rows(sources: &[&Source]) -> Option<u64> {
-    let mut most = 0;
-    for s in sources {
-        let width = s.width().max(1) as u64;
-        let rows = match s.rows() {
-            Some(n) => n,
-            None if !s.is_empty() => s.len() / (2 * width),
-            None => return None,
-        };
-        most = most.max(rows.saturating_mul((width / 4).max(1)));
+/// The fewest bytes a row of `source` takes: its stored size in a binary format, else one digit
+/// and one separator per value (CSV, TUM).
+fn row_bytes(source: &Source) -> u64 {
+    let width = source.width().max(1) as u64;
+    match source.dtype() {
+        Some(Dtype::F32) => 4 * width,
+        Some(Dtype::F64) => 8 * width,
+        None => 2 * width,
     }
-    Some(most)
 }
 
 /// How standard input is named in messages.
@@ -341,6 +393,9 @@ const STDIN: &str = "standard input";
 
 /// How standard output is named in messages.
 const STDOUT: &str = "standard output";
+
+/// The most bytes of standard input read ahead to learn whether a stream is too short for a GPU.
+const LOOK_AHEAD_LIMIT: u64 = 16 << 20;
 
 /// The most bytes of standard input kept for a second opening (a look at the first rows reads
 /// far less: the readers' buffers, at most 1 MiB).
@@ -385,6 +440,13 @@ pub struct Kept {
     /// More was read than `KEEP_LIMIT`: it cannot be read again.
     overflow: bool,
     openings: u32,
+    /// Read ahead of the readers (`Context::stdin_size_within`); `ahead[served..]` is theirs next.
+    ahead: Vec<u8>,
+    served: usize,
+    /// Bytes handed to the readers so far.
+    given: u64,
+    /// The look ahead reached the end of standard input.
+    ended: bool,
 }
 
 /// Standard input, what it reads kept while `Kept::keeping`.
@@ -394,8 +456,24 @@ struct StdinReader {
 
 impl Read for StdinReader {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = std::io::stdin().read(buf)?;
         let mut kept = self.kept.lock().expect("no reader panics holding it");
+        let n = if kept.served < kept.ahead.len() {
+            let n = buf.len().min(kept.ahead.len() - kept.served);
+            buf[..n].copy_from_slice(&kept.ahead[kept.served..kept.served + n]);
+            kept.served += n;
+            if kept.served == kept.ahead.len() {
+                (kept.ahead, kept.served) = (Vec::new(), 0);
+            }
+            n
+        } else if kept.ended {
+            0
+        } else {
+            drop(kept);
+            let n = std::io::stdin().read(buf)?;
+            kept = self.kept.lock().expect("no reader panics holding it");
+            n
+        };
+        kept.given += n as u64;
         if kept.keeping {
             if kept.bytes.len() + n > KEEP_LIMIT {
                 kept.keeping = false;
