@@ -205,9 +205,11 @@ impl Context {
             if seen > limit {
                 return Ok(None);
             }
-            let n = std::io::stdin()
-                .read(&mut buf)
-                .map_err(|e| anyhow::anyhow!("{STDIN}: cannot read: {e}"))?;
+            let n = match std::io::stdin().read(&mut buf) {
+                Ok(n) => n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => bail!("{STDIN}: cannot read: {e}"),
+            };
             state.ended = n == 0;
             state.ahead.extend_from_slice(&buf[..n]);
         }
