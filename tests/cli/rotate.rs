@@ -176,8 +176,9 @@ fn backend_choice_gpu_and_cpu_give_the_same_rotation() {
 
 #[test]
 fn no_driver_noise_on_stderr_without_a_runtime_folder() {
-    // f32 inputs make the default backend look for a GPU; without XDG_RUNTIME_DIR, Mesa's loader
-    // would complain on stderr unless the command gives it a folder.
+    // --backend gpu makes the command open an adapter (a 1-row job under the default backend no
+    // longer looks for one); without XDG_RUNTIME_DIR, Mesa's loader would complain on stderr
+    // unless the command gives it a folder.
     let d = dir("runtime");
     let (q, v) = (d.join("q.npy"), d.join("v.npy"));
     crate::write_npy(
@@ -197,6 +198,8 @@ fn no_driver_noise_on_stderr_without_a_runtime_folder() {
             p(&v),
             "--out",
             p(&out),
+            "--backend",
+            "gpu",
         ])
         .env_remove("XDG_RUNTIME_DIR")
         .output()
@@ -216,6 +219,8 @@ fn no_driver_noise_on_stderr_without_a_runtime_folder() {
             p(&v),
             "--out",
             p(&out),
+            "--backend",
+            "gpu",
         ])
         .env_remove("XDG_RUNTIME_DIR")
         .output()
