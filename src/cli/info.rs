@@ -19,8 +19,10 @@ pub fn info() {
     for a in &adapters {
         let i = a.get_info();
         println!(
-            "GPU adapter: {} ({:?}, {:?})",
-            i.name, i.backend, i.device_type
+            "GPU adapter: {} ({:?}, {})",
+            i.name,
+            i.backend,
+            quatflux::gpu::device_kind(i.device_type)
         );
     }
     match quatflux::gpu::Gpu::new(options) {

@@ -22,7 +22,38 @@ pub struct GpuOptions {
     /// Fill output buffers with NaN before every dispatch, so an element a kernel fails to write
     /// shows (for tests; costs an extra upload).
     pub poison_outputs: bool,
+    /// Refuse a software (CPU-type) adapter: a benchmark or a run on a GPU machine must not time
+    /// lavapipe because the vendor's driver is missing. `None` reads `QUATFLUX_REQUIRE_GPU`
+    /// (`discrete` refuses one), else any adapter is taken.
+    pub hardware_only: Option<bool>,
 }
+
+impl GpuOptions {
+    /// Whether a software adapter is refused (see [`GpuOptions::hardware_only`]).
+    pub fn refuses_software(&self) -> bool {
+        self.hardware_only.unwrap_or_else(|| {
+            std::env::var("QUATFLUX_REQUIRE_GPU").is_ok_and(|v| v.eq_ignore_ascii_case("discrete"))
+        })
+    }
+}
+
+/// What kind of device an adapter is, in words (`discrete GPU`, `CPU (software)`).
+pub fn device_kind(device_type: wgpu::DeviceType) -> &'static str {
+    match device_type {
+        wgpu::DeviceType::DiscreteGpu => "discrete GPU",
+        wgpu::DeviceType::IntegratedGpu => "integrated GPU",
+        wgpu::DeviceType::VirtualGpu => "virtual GPU",
+        wgpu::DeviceType::Cpu => "CPU (software)",
+        wgpu::DeviceType::Other => "other device",
+    }
+}
+
+/// Why a software adapter was refused, and how to get the vendor's.
+const SOFTWARE_REFUSED: &str = "a hardware GPU was required (QUATFLUX_REQUIRE_GPU=discrete, or \
+     GpuOptions::hardware_only), but the only adapter found runs on the CPU: the vendor's Vulkan \
+     driver is missing or not visible. Install it (NVIDIA: the driver's libnvidia-gl package, which \
+     puts nvidia_icd.json in /usr/share/vulkan/icd.d; in a container, the NVIDIA Container Toolkit \
+     with NVIDIA_DRIVER_CAPABILITIES including graphics), then check with `quatflux info`";
 
 /// Name, backend and kind of the adapter in use.
 #[derive(Clone, Debug)]
@@ -47,14 +78,23 @@ impl std::fmt::Display for AdapterReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{} ({:?}, {:?}",
-            self.name, self.backend, self.device_type
+            "{} ({:?}, {}",
+            self.name,
+            self.backend,
+            device_kind(self.device_type)
         )?;
         if !self.driver.is_empty() {
             write!(f, ", driver {}", self.driver)?;
         }
         write!(f, ")")
     }
+}
+
+/// The largest binding a buffer may have: within both limits, rounded down to a multiple of 4
+/// (a binding of 2^31 − 1 bytes, as some drivers state, would otherwise be exceeded by the
+/// rounding of a buffer's size up to whole 4-byte words).
+pub(crate) fn binding_limit(max_storage_binding: u64, max_buffer: u64) -> u64 {
+    max_storage_binding.min(max_buffer) & !3
 }
 
 /// How to get an adapter when there is none.
@@ -107,6 +147,24 @@ impl Gpu {
     /// # Errors
     /// [`Error::NoAdapter`] when no adapter matches.
     pub fn choose_adapter(options: &GpuOptions) -> Result<wgpu::Adapter> {
+        let adapter = Gpu::choose_any_adapter(options)?;
+        if options.refuses_software() && adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+            // The high-performance request may still have taken the software one: look at all.
+            return Gpu::adapters(options)
+                .into_iter()
+                .find(|a| a.get_info().device_type != wgpu::DeviceType::Cpu)
+                .ok_or_else(|| {
+                    Error::NoAdapter(format!(
+                        "{SOFTWARE_REFUSED} (found: {})",
+                        adapter.get_info().name
+                    ))
+                });
+        }
+        Ok(adapter)
+    }
+
+    /// The adapter chosen by name or preference, software ones included.
+    fn choose_any_adapter(options: &GpuOptions) -> Result<wgpu::Adapter> {
         let name = options
             .adapter_name
             .clone()
@@ -161,9 +219,11 @@ impl Gpu {
             driver: format!("{} {}", info.driver, info.driver_info)
                 .trim()
                 .to_string(),
-            max_binding: limits
-                .max_storage_buffer_binding_size
-                .min(limits.max_buffer_size),
+            // A multiple of 4, so that a binding rounded up to whole words stays within it.
+            max_binding: binding_limit(
+                limits.max_storage_buffer_binding_size,
+                limits.max_buffer_size,
+            ),
             max_workgroups: limits.max_compute_workgroups_per_dimension,
             timestamps: features.contains(wgpu::Features::TIMESTAMP_QUERY),
         };
@@ -349,6 +409,31 @@ impl Gpu {
         {
             Some(e) => Err(Error::Gpu(format!("{}: {e}", self.report.name))),
             None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::binding_limit;
+
+    #[test]
+    fn buffers_rounded_to_whole_words_stay_within_a_binding_limit_of_2_31_minus_1() {
+        // Some drivers state 2^31 − 1 bytes; a chunk sized to it and rounded up to 4 bytes
+        // would be one binding too large.
+        let limit = binding_limit((1 << 31) - 1, u64::MAX);
+        assert_eq!(limit, (1 << 31) - 4);
+        assert_eq!(binding_limit(1 << 30, (1 << 31) - 1), 1 << 30);
+        // Every row size the kernels use (f32 vectors, quaternions, matrices, 4·K chains, filter
+        // samples), rows = limit / row as the pool sizes them, then rounded as dispatch does.
+        for row in [12u64, 16, 36, 40, 48, 64, 4 * 4 * 7] {
+            let rows = limit / row;
+            let bytes = (rows * row).max(16).next_multiple_of(4);
+            assert!(bytes <= limit, "row {row}: {bytes} > {limit}");
+        }
+        // The measuring helpers clamp to the limit, then round up.
+        for want in [1u64, 5, limit - 1, limit, limit + 3, u64::MAX / 2] {
+            assert!(want.clamp(4, limit).next_multiple_of(4) <= limit, "{want}");
         }
     }
 }

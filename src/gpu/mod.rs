@@ -22,7 +22,7 @@ mod records;
 mod scan;
 
 pub use crate::ops::Kernel;
-pub use context::{AdapterReport, Gpu, GpuOptions};
+pub use context::{AdapterReport, Gpu, GpuOptions, device_kind};
 pub use imu_many::BATCH_MAX;
 pub use kernels::{Binding, Layout, Prelude, Row};
 #[cfg(feature = "measure")]

@@ -240,3 +240,68 @@ fn invalid_rows_keep_their_place_across_chunks_with_scalar_first_quaternions() {
         }
     }
 }
+
+#[test]
+fn a_hardware_gpu_requirement_is_never_met_by_a_software_adapter() {
+    // What this machine has: the adapters `info` lists, each with its kind.
+    let info = bin()
+        .arg("info")
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let listed = String::from_utf8_lossy(&info.stdout).into_owned();
+    let adapters: Vec<&str> = listed
+        .lines()
+        .filter(|l| l.starts_with("GPU adapter: "))
+        .collect();
+    let hardware = adapters.iter().any(|l| !l.contains("CPU (software)"));
+    let d = dir("hardware-only");
+    let (q, v) = (d.join("q.csv"), d.join("v.csv"));
+    write(&q, "qx,qy,qz,qw\n0,0,0,1\n");
+    write(&v, "x,y,z\n1,2,3\n");
+    let discrete = |args: &[&str]| {
+        bin()
+            .args(args)
+            .env("QUATFLUX_REQUIRE_GPU", "discrete")
+            .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+            .output()
+            .unwrap()
+    };
+    let out = d.join("out.csv");
+    let o = discrete(&[
+        "rotate",
+        "--quats",
+        p(&q),
+        "--vectors",
+        p(&v),
+        "--out",
+        p(&out),
+        "--backend",
+        "gpu",
+        "--precision",
+        "f32",
+    ]);
+    let bench = discrete(&[
+        "bench",
+        "--sizes",
+        "256",
+        "--ops",
+        "rotate_each",
+        "--backends",
+        "gpu",
+    ]);
+    if hardware {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        return;
+    }
+    // Only software adapters here: the run and the bench's GPU rows are refused, saying why.
+    for (what, o) in [("rotate", &o), ("bench", &bench)] {
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{what}: {e}");
+        assert!(
+            e.contains("runs on the CPU") && e.contains("vendor"),
+            "{what}: {e}"
+        );
+    }
+    assert!(!out.exists());
+}

@@ -216,3 +216,52 @@ fn the_library_streams_run_on_the_gpu_facade_as_one_call_does() {
         }
     }
 }
+
+#[test]
+fn a_hardware_gpu_requirement_refuses_a_software_adapter_and_says_how_to_get_one() {
+    use quatflux::{Backend, Engine};
+    if devices().is_empty() {
+        return;
+    }
+    let hardware = GpuOptions {
+        hardware_only: Some(true),
+        ..Default::default()
+    };
+    let all_software = devices()
+        .iter()
+        .all(|d| d.full.adapter().device_type == quatflux::gpu::wgpu::DeviceType::Cpu);
+    match Engine::with_options(Backend::Gpu, hardware.clone()) {
+        Err(e) => {
+            assert!(all_software, "a hardware adapter exists, yet: {e}");
+            let text = e.to_string();
+            assert!(matches!(e, Error::NoAdapter(_)), "{e}");
+            assert!(
+                text.contains("runs on the CPU") && text.contains("icd.d"),
+                "{text}"
+            );
+        }
+        Ok(engine) => {
+            assert!(
+                !all_software,
+                "a software adapter was taken: {}",
+                engine.describe()
+            );
+            let gpu = engine.gpu().expect("a GPU engine");
+            assert_ne!(
+                gpu.adapter().device_type,
+                quatflux::gpu::wgpu::DeviceType::Cpu
+            );
+        }
+    }
+    // Auto passes over a software adapter anyway; the requirement changes nothing there.
+    let auto = Engine::with_options(Backend::Auto, hardware).unwrap();
+    if all_software {
+        assert!(auto.gpu().is_none());
+    }
+    // The adapter's kind is named in words wherever it is shown.
+    for d in devices() {
+        let shown = d.full.adapter().to_string();
+        let kind = quatflux::gpu::device_kind(d.full.adapter().device_type);
+        assert!(shown.contains(kind), "{shown}");
+    }
+}

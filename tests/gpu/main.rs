@@ -54,7 +54,15 @@ fn devices() -> &'static [Device] {
             say(&format!("GPU tests run on: {}", full.adapter()));
             found.push(Device { full, small });
         }
-        let require = std::env::var("QUATFLUX_REQUIRE_GPU").is_ok_and(|v| v == "1");
+        let required = std::env::var("QUATFLUX_REQUIRE_GPU").unwrap_or_default();
+        let require = required == "1" || required.eq_ignore_ascii_case("discrete");
+        // On a GPU machine: the vendor's adapter must be among those tested, not only lavapipe.
+        if required.eq_ignore_ascii_case("discrete") {
+            assert!(
+                found.iter().any(|d| d.full.adapter().device_type != quatflux::gpu::wgpu::DeviceType::Cpu),
+                "QUATFLUX_REQUIRE_GPU=discrete but every adapter found runs on the CPU: the vendor's Vulkan driver is missing or not visible"
+            );
+        }
         if found.is_empty() {
             assert!(!require, "QUATFLUX_REQUIRE_GPU=1 but no GPU adapter was found (apt-get install mesa-vulkan-drivers libvulkan1)");
             say("\n*** SKIPPED: no GPU adapter found; the GPU tests did not run (QUATFLUX_REQUIRE_GPU=1 fails instead) ***\n");

@@ -179,8 +179,12 @@ pub fn bench(args: &BenchArgs, quiet: bool) -> Result<()> {
     let copy = host_copy_gb_per_s();
     println!("host: {cpu_name}; copy bandwidth {copy:.2} GB/s (read + written)");
     let gpu = if args.backends.contains(&BenchBackend::Gpu) {
-        match Gpu::new(Default::default()) {
+        let options = quatflux::gpu::GpuOptions::default();
+        match Gpu::new(options.clone()) {
             Ok(g) => Some(g),
+            // Asked for a hardware GPU (QUATFLUX_REQUIRE_GPU=discrete), the bench must not
+            // time the CPU through a software adapter, nor quietly leave the GPU rows out.
+            Err(e) if options.refuses_software() => return Err(e.into()),
             Err(e) => {
                 if !quiet {
                     eprintln!("quatflux: bench: GPU rows SKIPPED: {e}");
