@@ -380,3 +380,51 @@ fn a_jittered_parquet_log_with_nanosecond_timestamps_gives_the_per_sample_track(
     ]));
     assert!(e.contains("drop --time-unit"), "{e}");
 }
+
+#[test]
+fn an_arrow_log_on_standard_input_gives_the_parquet_files_track_exactly() {
+    let d = dir("columnar-stdin-log");
+    let args = |input: &str, out: &Path| -> Vec<String> {
+        [
+            "imu",
+            "--input",
+            input,
+            "--out",
+            p(out),
+            "--gyro-unit",
+            "deg/s",
+            "--accel-unit",
+            "g",
+            "--precision",
+            "f64",
+            "--backend",
+            "cpu",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let from_file = d.join("file.csv");
+    let o = bin()
+        .args(args(p(&columnar("jitter_log.parquet")), &from_file))
+        .output()
+        .unwrap();
+    ok(&o);
+    // The Arrow stream on standard input: spooled, its timestamp[ns] column read again exactly.
+    let from_pipe = d.join("pipe.csv");
+    let o = bin()
+        .args(args("-", &from_pipe))
+        .args(["--format-in", "arrows"])
+        .stdin(File::open(columnar("jitter_log.arrows")).unwrap())
+        .output()
+        .unwrap();
+    ok(&o);
+    let (a, b) = (
+        std::fs::read_to_string(&from_file).unwrap(),
+        std::fs::read_to_string(&from_pipe).unwrap(),
+    );
+    assert_eq!(a.lines().count(), 2001);
+    assert!(
+        a == b,
+        "the piped Arrow log's track differs from the Parquet file's"
+    );
+}

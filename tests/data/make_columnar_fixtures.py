@@ -70,3 +70,8 @@ assert log["t"].dtype == "datetime64[ns]"
 log.to_parquet(out("jitter_log.parquet"), index=False, row_group_size=700)
 # The same log with t as plain int64 nanoseconds (needs --time-unit ns).
 log.assign(t=stamps).to_parquet(out("jitter_log_int.parquet"), index=False)
+# The same log as an Arrow IPC stream (for standard input).
+table = pa.Table.from_pandas(log, preserve_index=False)
+with pa.OSFile(out("jitter_log.arrows"), "wb") as f:
+    with pa.ipc.new_stream(f, table.schema) as w:
+        w.write_table(table, max_chunksize=500)
