@@ -140,13 +140,7 @@ fn many(c: &mut Criterion) {
     };
     let recordings: Vec<Recording<'_>> = data
         .iter()
-        .map(|(g, a)| Recording {
-            orientation: Orientation::Gyro,
-            gyro: g,
-            accel: a,
-            mag: None,
-            config: cfg,
-        })
+        .map(|(g, a)| Recording::new(Orientation::Gyro, g, a, cfg))
         .collect();
     let want = process_many(&recordings).unwrap();
     let mut group = c.benchmark_group(format!("imu_many_{count}x{len}"));

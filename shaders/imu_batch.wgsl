@@ -2,16 +2,19 @@
 // order: orientation (given, or q ⊗ exp(ω·dt) renormalized), earth-frame acceleration minus
 // gravity, trapezoid velocity and position (blocked f32 sums), earth-frame magnetic field.
 // The sequential definition of src/imu.rs, for recordings too short to fill the three-pass
-// scans. Dispatch: workgroups of 64, grid-stride over the recordings of the chunk. Bindings (the
-// scan layout; 0 and 4 in common.wgsl):
-//   1  samples  read        array<f32>        10 per sample: gx,gy,gz,0 (or qx,qy,qz,qw), a, m
+// scans; with each sample's own step dt_k in place of dt when params.flags bit 0 is set (the
+// rule of src/imu/pipeline.rs: q ⊗ exp(ω_k·dt_k), then dt_k/2 in both trapezoid sums).
+// Dispatch: workgroups of 64, grid-stride over the recordings of the chunk. Bindings (the scan
+// layout; 0 and 4 in common.wgsl):
+//   1  samples  read        array<f32>        10 per sample: gx,gy,gz,0 (or qx,qy,qz,qw), a, m;
+//                                                 11 with flags bit 0, the 11th the step dt_k
 //   2  offsets  read_write  array<u32>        R + 1 sample offsets into samples (only read)
 //   3  out      read_write  array<f32>        16 per sample: q (4), a, v, p, m (3 each)
 //   5  states   read_write  array<vec4<f32>>  8 per recording:
 //        0 q before the next sample   1 v, w: 1 once the first sample is done   2 p
 //        3 a of the last sample, w: flags (1 given orientation, 2 magnetometer)
 //        4 v's running block sum, w: terms in the block   5 p's running block sum
-//        6 g (the gravity reading), w: dt
+//        6 g (the gravity reading), w: dt (not read when the rows carry their steps)
 //
 // The sums are blocked: the terms of BLOCK samples add up in a small local sum, folded into the
 // total when the block is full, so rounding grows like n/BLOCK + BLOCK instead of n. (Kahan's
@@ -27,6 +30,8 @@ const BLOCK: f32 = 64.0;
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) nwg: vec3<u32>) {
     let stride = nwg.x * 64u;
+    let stepped = (params.flags & 1u) != 0u;
+    let width = select(10u, 11u, stepped);
     for (var r = gid.x; r < params.n; r += stride) {
         let base = 8u * r;
         var q = states[base];
@@ -39,11 +44,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         var a_prev = states[base + 3u].xyz;
         let flags = u32(states[base + 3u].w);
         let g = states[base + 6u].xyz;
-        let dt = states[base + 6u].w;
-        let half = 0.5 * dt;
+        let recording_dt = states[base + 6u].w;
         let end = offsets[r + 1u];
         for (var i = offsets[r]; i < end; i++) {
-            let b = 10u * i;
+            let b = width * i;
+            var dt = recording_dt;
+            if stepped {
+                dt = samples[b + 10u];
+            }
+            let half = 0.5 * dt;
             let x = vec4<f32>(samples[b], samples[b + 1u], samples[b + 2u], samples[b + 3u]);
             let f = vec3<f32>(samples[b + 4u], samples[b + 5u], samples[b + 6u]);
             let m = vec3<f32>(samples[b + 7u], samples[b + 8u], samples[b + 9u]);

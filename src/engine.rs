@@ -325,7 +325,8 @@ impl F32<'_> {
         }
     }
 
-    /// The IMU pipeline of many independent recordings at once.
+    /// The IMU pipeline of many independent recordings at once, each on its dt or on its own
+    /// time steps ([`Recording::steps`]).
     ///
     /// # Errors
     /// The first failing recording's error, as [`Error::InRecording`]; [`Error::Gpu`].
@@ -453,7 +454,8 @@ impl F64 {
         crate::imu::f64::process_into(orientation, gyro, accel, mag, cfg, track)
     }
 
-    /// The IMU pipeline of many independent recordings at once.
+    /// The IMU pipeline of many independent recordings at once, each on its dt or on its own
+    /// time steps ([`Recording::steps`]).
     ///
     /// # Errors
     /// The first failing recording's error, as [`Error::InRecording`].

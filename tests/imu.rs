@@ -237,6 +237,7 @@ fn many_recordings_of_different_lengths_in_one_call() {
             accel: a,
             mag: None,
             config: cfg,
+            steps: None,
         })
         .collect();
     for count in [1, 2, lengths.len()] {

@@ -1,5 +1,7 @@
 //! Many short IMU recordings at once on the GPU: one recording per thread through the batched
-//! kernel (`shaders/imu_batch.wgsl`), longer ones through the scans of [`Gpu::imu`].
+//! kernel (`shaders/imu_batch.wgsl`), longer ones through the scans of [`Gpu::imu`] (or
+//! [`Gpu::imu_steps`]). A recording's own time steps travel with its samples, as f32: an
+//! eleventh value of each row.
 
 use glam::{Quat, Vec3};
 
@@ -13,8 +15,9 @@ use crate::imu::{ImuTrack, Orientation, Recording};
 /// three-pass scans would not fill the device, and sequential blocked f32 sums are accurate.
 pub const BATCH_MAX: usize = 1 << 14;
 
-/// The checks of [`crate::imu::process`] without its work: settings, lengths, finite samples, a
-/// usable given orientation. A recording that fails gets the CPU path's own error.
+/// The checks of [`crate::imu::process`] (or `process_steps`) without its work: settings,
+/// lengths, steps, finite samples, a usable given orientation. A recording that fails gets the
+/// CPU path's own error.
 fn check_recording(r: &Recording<'_>) -> Result<()> {
     crate::imu::check_config(&r.config)?;
     let n = r.accel.len();
@@ -34,11 +37,19 @@ fn check_recording(r: &Recording<'_>) -> Result<()> {
     if let Some(m) = r.mag {
         check_len("mag", m.len(), "accel", n)?;
     }
+    if let Some(s) = r.steps {
+        crate::imu::check_steps(s, n)?;
+    }
     let bad = bad
         || r.accel.iter().any(|v| !v.is_finite())
         || r.mag.is_some_and(|m| m.iter().any(|v| !v.is_finite()));
     if bad {
-        crate::imu::process(r.orientation, r.gyro, r.accel, r.mag, &r.config)?;
+        match r.steps {
+            None => crate::imu::process(r.orientation, r.gyro, r.accel, r.mag, &r.config)?,
+            Some(s) => {
+                crate::imu::f32::process_steps(r.orientation, r.gyro, r.accel, r.mag, &r.config, s)?
+            }
+        };
     }
     Ok(())
 }
@@ -48,7 +59,9 @@ impl Gpu {
     /// settings and running state. Recordings of up to [`BATCH_MAX`] samples go together through
     /// one kernel that walks one recording per thread (`shaders/imu_batch.wgsl`: sequential, sums
     /// in blocked f32), thousands per dispatch; longer ones through the three-pass scans
-    /// of [`Gpu::imu`], one after another.
+    /// of [`Gpu::imu`], one after another. A recording with [`Recording::steps`] runs on them
+    /// (the contract of [`crate::imu::f32::process_steps`]), sent to the device as f32 with its
+    /// samples (through [`Gpu::imu_steps`] when long).
     ///
     /// # Errors
     /// The first failing recording's error (in index order), as [`Error::InRecording`] naming
@@ -69,10 +82,11 @@ impl Gpu {
         }
         for (i, r) in recordings.iter().enumerate() {
             if tracks[i].is_none() {
-                tracks[i] = Some(
-                    self.imu(r.orientation, r.gyro, r.accel, r.mag, &r.config)
-                        .map_err(|e| Error::in_recording(i, e))?,
-                );
+                let track = match r.steps {
+                    None => self.imu(r.orientation, r.gyro, r.accel, r.mag, &r.config),
+                    Some(s) => self.imu_steps(r.orientation, r.gyro, r.accel, r.mag, &r.config, s),
+                };
+                tracks[i] = Some(track.map_err(|e| Error::in_recording(i, e))?);
             }
         }
         Ok(tracks
@@ -105,11 +119,18 @@ impl Gpu {
             states.extend_from_slice(&[g.x, g.y, g.z, c.dt as f32]);
             states.extend_from_slice(&[0.0; 4]);
         }
+        // Rows of 11 values, the 11th the sample's step, when any recording has its own steps
+        // (the others then send their dt with every sample: the same f32 value the state holds).
+        let stepped = recordings.iter().any(|r| r.steps.is_some());
         let job = PerRecording {
             kernel: Kernel::ImuBatch,
-            params: Params::default(),
+            // `flags` bit 0: rows of 11 (shaders/imu_batch.wgsl).
+            params: Params {
+                flags: stepped as u32,
+                ..Params::default()
+            },
             offsets: &offsets,
-            in_width: 10,
+            in_width: if stepped { 11 } else { 10 },
             out_width: 16,
             state_width: 32,
         };
@@ -128,6 +149,9 @@ impl Gpu {
                 }
                 data.extend_from_slice(&rec.accel[k].to_array());
                 data.extend_from_slice(&rec.mag.map_or(Vec3::ZERO, |m| m[k]).to_array());
+                if stepped {
+                    data.push(rec.steps.map_or(rec.config.dt, |s| s[k]) as f32);
+                }
             },
             &mut states,
             &mut out,

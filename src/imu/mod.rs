@@ -12,7 +12,8 @@
 //! Timestamps that are not evenly spaced: [`f32::process_steps`] and [`f64::process_steps`] take
 //! each sample's own step, dt replaced by `dt_k = t_k − t_{k−1}` (k ≥ 1) and `dt_0 = t_1 − t_0`:
 //! `q_k = q_{k−1} ⊗ exp(ω_k·dt_k)`, `v_k = v_{k−1} + dt_k/2·(a_{k−1} + a_k)`,
-//! `p_k = p_{k−1} + dt_k/2·(v_{k−1} + v_k)`. The GPU engine takes an even step only.
+//! `p_k = p_{k−1} + dt_k/2·(v_{k−1} + v_k)`; so do [`f32::process_many`], [`f64::process_many`]
+//! and [`crate::gpu::Gpu::imu_many`] for a [`Recording`] with [`Recording::steps`].
 //!
 //! One pipeline in two precisions, [`mod@f32`] and [`mod@f64`] (the same source, `pipeline.rs`,
 //! loaded as both): the parallel gyro scan, the parallel rotation, then gravity removal and both
@@ -236,6 +237,54 @@ pub struct Recording<'a, Q = Quat, V = Vec3> {
     pub mag: Option<&'a [V]>,
     /// The recording's settings.
     pub config: ImuConfig,
+    /// Each sample's own time step (seconds, one per sample: `steps[k]` = t_k − t_{k−1} for
+    /// k ≥ 1, `steps[0]` = t_1 − t_0), as [`f32::process_steps`] takes them; `None`: `config.dt`
+    /// for every sample.
+    pub steps: Option<&'a [f64]>,
+}
+
+impl<'a, Q, V> Recording<'a, Q, V> {
+    /// A recording of `accel` with its orientation from `orientation` (and the rates `gyro`,
+    /// empty with a given orientation), no magnetometer, and `config.dt` for every sample.
+    pub fn new(
+        orientation: Orientation<'a, Q>,
+        gyro: &'a [V],
+        accel: &'a [V],
+        config: ImuConfig,
+    ) -> Self {
+        Recording {
+            orientation,
+            gyro,
+            accel,
+            mag: None,
+            config,
+            steps: None,
+        }
+    }
+
+    /// This recording with the magnetometer `mag`.
+    pub fn with_mag(self, mag: &'a [V]) -> Self {
+        Recording {
+            mag: Some(mag),
+            ..self
+        }
+    }
+
+    /// This recording with each sample's own time step (see [`Recording::steps`]).
+    pub fn with_steps(self, steps: &'a [f64]) -> Self {
+        Recording {
+            steps: Some(steps),
+            ..self
+        }
+    }
+}
+
+/// No samples, the gyro integrated, the default settings: a base for struct literals
+/// (`Recording { accel, ..Default::default() }`).
+impl<Q, V> Default for Recording<'_, Q, V> {
+    fn default() -> Self {
+        Recording::new(Orientation::Gyro, &[], &[], ImuConfig::default())
+    }
 }
 
 #[cfg(test)]

@@ -227,7 +227,8 @@ pub(crate) fn scale_rates(gyro: &[Vec3], steps: &[f64], out: &mut [Vec3]) {
         .for_each(|(o, (w, &dt))| *o = *w * (dt as Real));
 }
 
-/// Runs [`process`] on many independent recordings (of any lengths), in parallel across them.
+/// Runs [`process`] on many independent recordings (of any lengths), in parallel across them:
+/// [`process_steps`] for a recording with its own time steps ([`Recording::steps`]).
 ///
 /// # Errors
 /// The first failing recording's error, as [`Error::InRecording`] naming its index.
@@ -236,8 +237,11 @@ pub fn process_many(recordings: &[Recording<'_, Quat, Vec3>]) -> Result<Vec<ImuT
         .par_iter()
         .enumerate()
         .map(|(i, r)| {
-            process(r.orientation, r.gyro, r.accel, r.mag, &r.config)
-                .map_err(|e| Error::in_recording(i, e))
+            match r.steps {
+                None => process(r.orientation, r.gyro, r.accel, r.mag, &r.config),
+                Some(s) => process_steps(r.orientation, r.gyro, r.accel, r.mag, &r.config, s),
+            }
+            .map_err(|e| Error::in_recording(i, e))
         })
         .collect()
 }

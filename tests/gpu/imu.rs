@@ -198,6 +198,7 @@ fn many_imu_recordings_in_one_gpu_call() {
             accel: a,
             mag: with_mag(i).then_some(&m[..]),
             config: config(i),
+            steps: None,
         })
         .collect();
     let cpu = quatflux::imu::process_many(&recordings).unwrap();

@@ -12,6 +12,7 @@ mod elementwise;
 mod engine;
 mod filter;
 mod imu;
+mod imu_many_steps;
 mod scan;
 mod shaders;
 mod steps;
