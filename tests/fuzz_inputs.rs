@@ -53,8 +53,8 @@ fn the_seeds_themselves_read() {
                 .any(Result::is_ok)
         })
         .count();
-    // All but the int32 and object seeds, and the regression inputs the fuzzer found, are float
-    // arrays (in C or Fortran order).
+    // All but the object seed and the regression inputs the fuzzer found are arrays of numbers
+    // (floats in C or Fortran order, and int32).
     let regressions = std::fs::read_dir(
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds/npy_reader"),
     )
@@ -68,7 +68,7 @@ fn the_seeds_themselves_read() {
     })
     .count();
     assert!(regressions >= 1);
-    assert_eq!(read, npy.len() - 2 - regressions);
+    assert_eq!(read, npy.len() - 1 - regressions);
     for s in seeds("csv_reader") {
         assert!(
             read_all_for_fuzzing(Format::Csv, &s)

@@ -168,11 +168,11 @@ impl Context {
         self.open_source(path, expect, input, columns, None)
     }
 
-    /// Opens an input as `open_input` does, for a handler that reads a CSV a second time (its
+    /// Opens an input as `open_input` does, for a handler that reads it a second time (its
     /// integer timestamps, exactly): returns the file to read it again from, `path` itself, or,
-    /// for a CSV on standard input (`-`), a copy of it spooled whole into the system's temporary
-    /// folder first and removed when the run ends; `None` for another format on standard input
-    /// (streamed, never read twice).
+    /// for a CSV, Arrow or NPY input on standard input (`-`), a copy of it spooled whole into the
+    /// system's temporary folder first and removed when the run ends; `None` for another format
+    /// on standard input (streamed, never read twice).
     pub fn open_input_twice(
         &self,
         path: &Path,
@@ -184,8 +184,13 @@ impl Context {
             let source = self.open_input(path, expect, input, columns)?;
             return Ok((source, Some(path.to_path_buf())));
         }
-        // What is read twice: a CSV's fields, an Arrow table's integer column.
-        let twice = [io::Format::Csv, io::Format::Arrow, io::Format::ArrowStream];
+        // What is read twice: a CSV's fields, an Arrow table's or an NPY array's integers.
+        let twice = [
+            io::Format::Csv,
+            io::Format::Arrow,
+            io::Format::ArrowStream,
+            io::Format::Npy,
+        ];
         if !twice.contains(&self.input_format(path)?) {
             return Ok((self.open_input(path, expect, input, columns)?, None));
         }

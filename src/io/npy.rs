@@ -4,7 +4,7 @@
 use std::io::Read;
 use std::path::Path;
 
-use super::raw::BinaryRows;
+use super::raw::{BinaryRows, Stored};
 use super::shape::{Expect, npy_rows, shape_tuple};
 use super::{Dtype, FileError};
 
@@ -32,7 +32,7 @@ pub(super) fn open(
     expect: &Expect,
 ) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
-    let (dtype, big_endian, fortran, shape, start) = read_header(path, &mut reader, len)?;
+    let (stored, big_endian, fortran, shape, start) = read_header(path, &mut reader, len)?;
     let (rows, dims) = npy_rows(&shape, expect).ok_or_else(|| {
         err(format!(
             "shape {} does not fit {}: expected {}",
@@ -43,7 +43,7 @@ pub(super) fn open(
     })?;
     let width: usize = dims.iter().product();
     let need = rows
-        .checked_mul(width as u64 * dtype.size() as u64)
+        .checked_mul(width as u64 * stored.size() as u64)
         .and_then(|b| b.checked_add(start))
         .ok_or_else(|| err(format!("corrupt: shape {} overflows", shape_tuple(&shape))))?;
     let len = len.unwrap_or(need);
@@ -68,17 +68,17 @@ pub(super) fn open(
                 MAX_FORTRAN_BYTES >> 20
             )));
         }
-        let c_order = fortran_to_c(&mut reader, &shape, dtype.size())
+        let c_order = fortran_to_c(&mut reader, &shape, stored.size())
             .map_err(|e| FileError::io(path, "cannot read", e))?;
         let body = BinaryRows::new(
             Box::new(std::io::Cursor::new(c_order)),
-            dtype,
+            stored,
             big_endian,
             start,
         );
         return Ok((body, dims, rows));
     }
-    let body = BinaryRows::new(reader, dtype, big_endian, start);
+    let body = BinaryRows::new(reader, stored, big_endian, start);
     Ok((body, dims, rows))
 }
 
@@ -119,13 +119,13 @@ fn fortran_to_c(reader: &mut dyn Read, shape: &[u64], size: usize) -> std::io::R
     Ok(out)
 }
 
-/// Reads and checks an NPY header: the dtype, its byte order, whether it is in Fortran order,
-/// the shape and where data begins.
+/// Reads and checks an NPY header: how values are stored (floats, or integers), their byte
+/// order, whether it is in Fortran order, the shape and where data begins.
 fn read_header(
     path: &Path,
     reader: &mut Box<dyn Read + Send>,
     len: Option<u64>,
-) -> Result<(Dtype, bool, bool, Vec<u64>, u64), FileError> {
+) -> Result<(Stored, bool, bool, Vec<u64>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
     if len == Some(0) {
         return Err(err("empty: not an NPY file (0 bytes)".into()));
@@ -186,18 +186,46 @@ fn read_header(
     }
     let fortran = header.order() == npyz::Order::Fortran;
     let descr = header.dtype().descr();
-    let (dtype, big_endian) = match descr.as_str() {
-        "'<f4'" | "<f4" => (Dtype::F32, false),
-        "'>f4'" | ">f4" => (Dtype::F32, true),
-        "'<f8'" | "<f8" => (Dtype::F64, false),
-        "'>f8'" | ">f8" => (Dtype::F64, true),
-        other => {
-            return Err(err(format!(
-                "unsupported dtype {other}: quatflux reads float32 and float64 arrays"
-            )));
+    let Some((stored, big_endian)) = stored_as(&descr) else {
+        return Err(err(format!(
+            "unsupported dtype {descr}: quatflux reads arrays of float32, float64 and integers \
+             (int8 … int64, uint8 … uint64)"
+        )));
+    };
+    Ok((stored, big_endian, fortran, header.shape().to_vec(), start))
+}
+
+/// How an NPY `descr` (`'<f8'`, `<i8`, `|u1`) stores its values, and whether big-endian; `None`
+/// for a type that is not read (bool, complex, strings, datetimes, records).
+fn stored_as(descr: &str) -> Option<(Stored, bool)> {
+    let d = descr.trim_matches('\'');
+    let (order, kind) = d.split_at_checked(1)?;
+    let big_endian = match order {
+        "<" | "|" => false,
+        ">" => true,
+        "=" => cfg!(target_endian = "big"),
+        _ => return None,
+    };
+    let stored = match kind {
+        "f4" => Stored::Float(Dtype::F32),
+        "f8" => Stored::Float(Dtype::F64),
+        _ => {
+            let (signed, bytes) = kind.split_at_checked(1)?;
+            let signed = match signed {
+                "i" => true,
+                "u" => false,
+                _ => return None,
+            };
+            match bytes {
+                "1" | "2" | "4" | "8" => Stored::Int {
+                    bytes: bytes.parse().ok()?,
+                    signed,
+                },
+                _ => return None,
+            }
         }
     };
-    Ok((dtype, big_endian, fortran, header.shape().to_vec(), start))
+    Some((stored, big_endian))
 }
 
 /// Fills `buf` from `reader` as far as the data goes; returns the bytes read (short only at the
@@ -250,6 +278,20 @@ pub(super) fn header_text(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn npy_dtypes_are_floats_and_integers_of_either_byte_order() {
+        let int = |bytes, signed| Stored::Int { bytes, signed };
+        assert_eq!(stored_as("'<f8'"), Some((Stored::Float(Dtype::F64), false)));
+        assert_eq!(stored_as(">f4"), Some((Stored::Float(Dtype::F32), true)));
+        assert_eq!(stored_as("<i8"), Some((int(8, true), false)));
+        assert_eq!(stored_as("'>u8'"), Some((int(8, false), true)));
+        assert_eq!(stored_as("<i4"), Some((int(4, true), false)));
+        assert_eq!(stored_as("|u1"), Some((int(1, false), false)));
+        for other in ["|b1", "<c16", "<M8[ns]", "<f2", "<U5", "<i16", ""] {
+            assert_eq!(stored_as(other), None, "{other}");
+        }
+    }
 
     #[test]
     fn npy_header_is_padded_to_64_and_keeps_its_length() {

@@ -1,5 +1,5 @@
 //! Raw float files (`.f32`, `.f64`: little-endian, no header), and the reader of binary rows
-//! that NPY files share after their header.
+//! that NPY files share after their header (floats, or the integers an NPY array may hold).
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -7,11 +7,29 @@ use std::path::Path;
 use super::shape::{Expect, join, raw_dims};
 use super::{Dtype, Element, FileError};
 
-/// Binary rows of one dtype and byte order from `start` on, read straight into the caller's
-/// buffer when it is of that dtype.
+/// How a binary file stores its values: IEEE floats, or integers of `bytes` bytes (an NPY
+/// array of int8 … int64, uint8 … uint64: epoch timestamps).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Stored {
+    Float(Dtype),
+    Int { bytes: usize, signed: bool },
+}
+
+impl Stored {
+    /// Bytes per value.
+    pub(super) fn size(self) -> usize {
+        match self {
+            Stored::Float(d) => d.size(),
+            Stored::Int { bytes, .. } => bytes,
+        }
+    }
+}
+
+/// Binary rows of one stored type and byte order from `start` on, read straight into the
+/// caller's buffer when it is of that type.
 pub(super) struct BinaryRows {
     reader: Box<dyn Read + Send>,
-    dtype: Dtype,
+    stored: Stored,
     big_endian: bool,
     start: u64,
     /// The stored bytes of a chunk converted to another element type, reused across chunks.
@@ -68,7 +86,8 @@ pub(super) fn open(
     let stated = shape.and_then(|s| s.first()).filter(|&&n| n >= 0);
     let Some(len) = len else {
         let rows = stated.map(|&n| n as u64);
-        return Ok((BinaryRows::new(reader, dtype, false, 0), dims, rows));
+        let body = BinaryRows::new(reader, Stored::Float(dtype), false, 0);
+        return Ok((body, dims, rows));
     };
     if width == 0 || !len.is_multiple_of(row_bytes) {
         return Err(err(format!(
@@ -86,34 +105,43 @@ pub(super) fn open(
             "truncated or too long: the given shape says {n} rows, the file holds {rows}"
         )));
     }
-    Ok((BinaryRows::new(reader, dtype, false, 0), dims, Some(rows)))
+    let body = BinaryRows::new(reader, Stored::Float(dtype), false, 0);
+    Ok((body, dims, Some(rows)))
 }
 
 impl BinaryRows {
-    /// Rows of `dtype` from `start` on, big-endian or little-endian.
+    /// Rows of `stored` values from `start` on, big-endian or little-endian.
     pub(super) fn new(
         reader: Box<dyn Read + Send>,
-        dtype: Dtype,
+        stored: Stored,
         big_endian: bool,
         start: u64,
     ) -> Self {
         BinaryRows {
             reader,
-            dtype,
+            stored,
             big_endian,
             start,
             bytes: Vec::new(),
         }
     }
 
-    /// The stored precision.
+    /// The stored precision (`F64` for integers, which are read as `f64` or exactly).
     pub(super) fn dtype(&self) -> Dtype {
-        self.dtype
+        match self.stored {
+            Stored::Float(d) => d,
+            Stored::Int { .. } => Dtype::F64,
+        }
+    }
+
+    /// Whether the values are integers ([`BinaryRows::read_integers`] reads them exactly).
+    pub(super) fn integer(&self) -> bool {
+        matches!(self.stored, Stored::Int { .. })
     }
 
     /// The byte offset of data row `row` of `width` values.
     pub(super) fn position(&self, row: u64, width: usize) -> u64 {
-        self.start + row * (width * self.dtype.size()) as u64
+        self.start + row * (width * self.stored.size()) as u64
     }
 
     /// Reads the next `values` values into `out` (cleared first): straight into its memory when
@@ -136,7 +164,7 @@ impl BinaryRows {
             row: Some(row),
             msg: format!("truncated or unreadable: {e}"),
         };
-        if self.dtype == T::DTYPE {
+        if self.stored == Stored::Float(T::DTYPE) {
             out.resize(values, T::zeroed());
             if let Err(e) = self.reader.read_exact(bytemuck::cast_slice_mut(out)) {
                 out.clear();
@@ -147,9 +175,50 @@ impl BinaryRows {
             }
             return Ok(());
         }
-        self.bytes.resize(values * self.dtype.size(), 0);
+        self.bytes.resize(values * self.stored.size(), 0);
         self.reader.read_exact(&mut self.bytes).map_err(fail)?;
-        convert(&self.bytes, self.dtype, self.big_endian, out);
+        convert(&self.bytes, self.stored, self.big_endian, out);
+        Ok(())
+    }
+
+    /// Reads the next `values` integers into `out` (cleared first), exactly; `row` (of `width`
+    /// values) names the first in errors.
+    ///
+    /// # Errors
+    /// Values that are not integers; an unsigned value beyond `i64`; a file that ends early or
+    /// cannot be read.
+    pub(super) fn read_integers(
+        &mut self,
+        path: &Path,
+        row: u64,
+        width: usize,
+        values: usize,
+        out: &mut Vec<i64>,
+    ) -> Result<(), FileError> {
+        out.clear();
+        let at = |row: u64, msg: String| FileError {
+            path: path.to_path_buf(),
+            at: Some(super::source::binary_row(row)),
+            row: Some(row),
+            msg,
+        };
+        let Stored::Int { bytes, signed } = self.stored else {
+            return Err(FileError::new(path, "the array holds floats, not integers"));
+        };
+        self.bytes.resize(values * bytes, 0);
+        self.reader
+            .read_exact(&mut self.bytes)
+            .map_err(|e| at(row, format!("truncated or unreadable: {e}")))?;
+        for (k, b) in self.bytes.chunks_exact(bytes).enumerate() {
+            let v = int_value(b, signed, self.big_endian);
+            let v = i64::try_from(v).map_err(|_| {
+                at(
+                    row + (k / width.max(1)) as u64,
+                    format!("{v} is beyond a 64-bit integer"),
+                )
+            })?;
+            out.push(v);
+        }
         Ok(())
     }
 
@@ -168,7 +237,7 @@ impl BinaryRows {
         out: &mut Vec<T>,
     ) -> Result<usize, FileError> {
         out.clear();
-        let row_bytes = width * self.dtype.size();
+        let row_bytes = width * self.stored.size();
         let mut rows = 0;
         // In steps of bounded size, so that a large `max_rows` allocates only what comes.
         while rows < max_rows {
@@ -193,7 +262,7 @@ impl BinaryRows {
             }
             convert(
                 &self.bytes[..got / row_bytes * row_bytes],
-                self.dtype,
+                self.stored,
                 self.big_endian,
                 out,
             );
@@ -218,8 +287,49 @@ impl BinaryRows {
     }
 }
 
-/// Appends the values stored in `bytes` (of `dtype`, in the byte order given) to `out` as `T`.
-fn convert<T: Element>(bytes: &[u8], dtype: Dtype, big_endian: bool, out: &mut Vec<T>) {
+/// The integer stored in `b` (1 to 8 bytes, in the byte order given), widened.
+fn int_value(b: &[u8], signed: bool, big_endian: bool) -> i128 {
+    let mut word = [0u8; 8];
+    let n = b.len();
+    if big_endian {
+        word[8 - n..].copy_from_slice(b);
+    } else {
+        word[..n].copy_from_slice(b);
+    }
+    // The value in the low bytes of the word, the high ones zero.
+    let raw = if big_endian {
+        u64::from_be_bytes(word)
+    } else {
+        u64::from_le_bytes(word)
+    };
+    if signed {
+        // Sign-extended from the stored width.
+        i128::from(((raw << (64 - 8 * n)) as i64) >> (64 - 8 * n))
+    } else {
+        i128::from(raw)
+    }
+}
+
+/// Appends the values stored in `bytes` (as `stored` says, in the byte order given) to `out` as
+/// `T`: integers rounded once to `T` (an epoch timestamp in ns keeps 256 ns in `f64`, which is
+/// why the command reads them with [`BinaryRows::read_integers`]).
+fn convert<T: Element>(bytes: &[u8], stored: Stored, big_endian: bool, out: &mut Vec<T>) {
+    let dtype = match stored {
+        Stored::Float(d) => d,
+        Stored::Int {
+            bytes: size,
+            signed,
+        } => {
+            out.extend(bytes.chunks_exact(size).map(|b| {
+                let v = int_value(b, signed, big_endian);
+                match T::DTYPE {
+                    Dtype::F32 => T::from_f32(v as f32),
+                    Dtype::F64 => T::from_f64(v as f64),
+                }
+            }));
+            return;
+        }
+    };
     match (dtype, big_endian) {
         (Dtype::F32, false) => out.extend(
             bytes

@@ -195,6 +195,13 @@ pub(super) fn npy_rows(shape: &[u64], expect: &Expect) -> Option<(u64, Vec<usize
     {
         return Some((n, dims));
     }
+    // Rows of one value may be a 1-D array, (N,), as `np.save(t)` writes a column: the same
+    // values as (N, 1), whatever `single` says (one row of one value either way).
+    if let [n] = shape
+        && expect.dims == [Some(1)]
+    {
+        return Some((*n, vec![1]));
+    }
     if expect.single {
         return fits(shape).map(|dims| (1, dims));
     }
@@ -224,5 +231,18 @@ mod tests {
         assert_eq!(resolve(&[None, Some(4)], 10), None);
         assert_eq!(resolve(&[Some(3), Some(3)], 9), Some(vec![3, 3]));
         assert_eq!(resolve(&[Some(3)], 4), None);
+    }
+
+    #[test]
+    fn a_1d_npy_array_is_rows_of_one_value_only() {
+        let t = Expect::rows("timestamps", 1);
+        assert_eq!(npy_rows(&[5], &t), Some((5, vec![1])));
+        assert_eq!(npy_rows(&[5, 1], &t), Some((5, vec![1])));
+        assert_eq!(npy_rows(&[0], &t), Some((0, vec![1])));
+        assert_eq!(npy_rows(&[5, 2], &t), None);
+        // Vectors are never a 1-D array of rows.
+        let v = Expect::rows("vectors", 3);
+        assert_eq!(npy_rows(&[6], &v), None);
+        assert_eq!(npy_rows(&[6, 3], &v), Some((6, vec![3])));
     }
 }

@@ -263,10 +263,12 @@ impl Source {
     }
 
     /// Whether value `k` of a row is stored as integers (a Parquet or Arrow integer, timestamp
-    /// or duration column), which [`Source::read_integers`] reads exactly.
+    /// or duration column; an NPY array of integers), which [`Source::read_integers`] reads
+    /// exactly.
     pub fn is_integer(&self, k: usize) -> bool {
         match &self.rows_in {
             RowsIn::Columns(c) => c.integer(k),
+            RowsIn::Binary(b) => k < self.width && b.integer(),
             _ => false,
         }
     }
@@ -291,10 +293,18 @@ impl Source {
                     Err(e) => return Err(self.place_error(e)),
                 }
             }
+            // An NPY array states its row count: the rows left, up to `max_rows`.
+            RowsIn::Binary(b) if self.width == 1 && b.integer() => {
+                let left = self.rows.unwrap_or(0) - first;
+                let rows = (max_rows as u64).min(left) as usize;
+                b.read_integers(&self.path, first, 1, rows, out)?;
+                rows
+            }
             _ => {
                 return Err(FileError::new(
                     &self.path,
-                    "integers are read from a Parquet or Arrow column of integers or timestamps only",
+                    "integers are read from a Parquet or Arrow column of integers or timestamps, \
+                     or an NPY array of integers, one value per row, only",
                 ));
             }
         };

@@ -270,11 +270,13 @@ const BAD_NPY: &[(&str, Made, &str, &str)] = &[
         "out.csv",
         "corrupt NPY header",
     ),
+    // A dtype that is not read (integers are: tests/npy_integers.rs): complex64, patched into
+    // the good file's header (`{'descr': '<f8'` → `'<c8'`, 8 bytes a value either way).
     (
-        "vectors_int32.npy",
-        Made::Fixture,
+        "complex.npy",
+        Made::Patch(21, b"<c8"),
         "out.csv",
-        "unsupported dtype '<i4'",
+        "unsupported dtype '<c8'",
     ),
     (
         "object.npy",

@@ -14,6 +14,7 @@ mod formats;
 mod help;
 mod imu;
 mod integrate;
+mod npy_times;
 mod numpy;
 mod pipes;
 mod rotate;

@@ -206,7 +206,8 @@ fn times_on_standard_input_are_spooled_for_integrate_and_imu() {
             "--{which} -: nothing left"
         );
     }
-    // An NPY of times streams (it is never read twice): nothing is spooled.
+    // An NPY of times is spooled as a CSV is (an array of integers is read a second time,
+    // exactly), and the spool removed.
     let secs: Vec<f64> = (0..300)
         .map(|k| k as f64 * 0.01 + (k % 3) as f64 * 1e-4)
         .collect();
@@ -231,6 +232,31 @@ fn times_on_standard_input_are_spooled_for_integrate_and_imu() {
     let npy = std::fs::read(&tn).unwrap();
     ok(&piped_in(&strs(&integrate("-", &got)), &npy, &tmp));
     assert_eq!(std::fs::read(&got).unwrap(), std::fs::read(&want).unwrap());
+    assert_eq!(left(&tmp), Vec::<String>::new());
+    // Epoch nanoseconds as int64 on standard input: what the CSV stamps give, every ns kept.
+    let ns: Vec<u8> = stamps
+        .iter()
+        .flat_map(|s| s.parse::<i64>().unwrap().to_le_bytes())
+        .collect();
+    let ti = d.join("t-ns.npy");
+    crate::write_npy(&ti, "<i8", "(300,)", &ns);
+    let with_ns = |times: &str, format: &str, out: &Path| -> Vec<String> {
+        let mut a = integrate(times, out);
+        *a.last_mut().unwrap() = format.into();
+        a.extend(["--time-unit", "ns"].map(String::from));
+        a
+    };
+    let want_ns = d.join("want-ns.csv");
+    ok(&run_cpu(&strs(&with_ns(p(&tf), "csv", &want_ns))));
+    ok(&piped_in(
+        &strs(&with_ns("-", "npy", &got)),
+        &std::fs::read(&ti).unwrap(),
+        &tmp,
+    ));
+    assert_eq!(
+        std::fs::read(&got).unwrap(),
+        std::fs::read(&want_ns).unwrap()
+    );
     assert_eq!(left(&tmp), Vec::<String>::new());
 }
 

@@ -7,7 +7,7 @@ use crate::{csv, dir, err, max_diff, ok, p, run, run_cpu, write};
 
 /// The per-sample rules written out in f64 over a log of `t` (s), gyro (rad/s), accel (m/s²):
 /// rows of q (x, y, z, w), a, v, p.
-fn per_sample_track(t: &[f64], gyro: &[[f64; 3]], accel: &[[f64; 3]]) -> Vec<[f64; 13]> {
+pub(crate) fn per_sample_track(t: &[f64], gyro: &[[f64; 3]], accel: &[[f64; 3]]) -> Vec<[f64; 13]> {
     use glam::{DQuat, DVec3};
     let (mut q, mut v, mut p) = (DQuat::IDENTITY, DVec3::ZERO, DVec3::ZERO);
     let mut a_prev = DVec3::ZERO;

@@ -225,7 +225,8 @@ pub fn imu_inputs(ctx: &Context, args: &ImuArgs) -> Result<(Vec<Input>, ImuLayou
     Ok((inputs, layout))
 }
 
-/// A timestamps file (`--times`): one `t` column (also named `time` or `timestamp`).
+/// A timestamps file (`--times`): one `t` column (also named `time` or `timestamp`); an NPY
+/// array of shape (N,) or (N, 1), of floats or integers.
 pub fn times_expect() -> Expect {
     Expect::named("timestamps", &[&["t", "time", "timestamp"]])
 }

@@ -1,23 +1,25 @@
 //! Integer timestamps too large for `f64` (epoch nanoseconds, as EuRoC and ROS write them), read
-//! as integers with the first subtracted before any conversion to floating point.
+//! as integers with the first subtracted before any conversion to floating point: from a CSV
+//! column's fields, a Parquet or Arrow column of integers or timestamps, or an NPY array of
+//! integers (`np.save(df.index.asi8)`).
 
 use std::fs::File;
 use std::io::BufReader;
 use std::path::Path;
 
-use anyhow::{Context as _, Result};
-use quatflux::io::{CsvOptions, Expect, Place, Source};
+use anyhow::{Context as _, Result, bail};
+use quatflux::io::{CsvOptions, Expect, Format, Place, Source};
 
 /// The largest integer below which every integer is an `f64` (2^53): a `t` column of smaller
 /// integers, read as `f64`, loses nothing, and neither does subtracting the first.
 const EXACT_IN_F64: i64 = 1 << 53;
 
-/// Integers read ahead from a Parquet or Arrow column.
+/// Integers read ahead from a Parquet or Arrow column, or an NPY array.
 const STAMP_ROWS: usize = 1 << 16;
 
 /// A `t` column read a second time, as integers (the log's reader reads every value as a
-/// float, which keeps only 256 ns of a timestamp of 1.4e18 ns): a CSV column's fields, or a
-/// Parquet or Arrow column of integers or timestamps.
+/// float, which keeps only 256 ns of a timestamp of 1.4e18 ns): a CSV column's fields, a
+/// Parquet or Arrow column of integers or timestamps, or an NPY array of integers.
 pub struct IntegerStamps {
     /// Where the source's rows are, for messages (a spooled standard input is named so).
     place: Place,
@@ -36,6 +38,7 @@ enum StampRows {
         record: csv::ByteRecord,
         column: usize,
     },
+    /// A Parquet or Arrow column, or an NPY array (a `Source` that reads integers).
     Columns {
         source: Box<Source>,
         /// Integers read ahead, and the next to hand out.
@@ -49,7 +52,7 @@ impl IntegerStamps {
     /// standard input was spooled), when its first data row is an integer that `f64` cannot
     /// hold exactly; `None` otherwise (the source's own reader is then exact) or for a format
     /// without integers. A CSV column's fields are parsed as integers; a Parquet or Arrow
-    /// column of integers or timestamps is read as such.
+    /// column of integers or timestamps, or an NPY array of integers, is read as such.
     pub fn open(file: &Path, source: &Source, column: usize) -> Result<Option<IntegerStamps>> {
         let value = source
             .file_columns()
@@ -93,13 +96,25 @@ impl IntegerStamps {
         }))
     }
 
-    /// Opens the integer column of value `value` of the Parquet or Arrow `source` a second
+    /// Opens the integer column of value `value` of the Parquet, Arrow or NPY `source` a second
     /// time, from `file`.
     fn open_column(file: &Path, source: &Source, value: usize) -> Result<Option<IntegerStamps>> {
+        if source.width() != 1 && source.format() == Format::Npy {
+            // An NPY array of integers holds nothing but integers: no IMU log is one.
+            bail!(
+                "{}: an array of integers with {} values per row; timestamps are one integer per row",
+                source.path().display(),
+                source.width()
+            );
+        }
         let name = source.header()[value].as_str();
         let expect = Expect::named("timestamps", &[&[name]]);
         let options = CsvOptions::default();
-        let mut again = Source::open_as(file, source.format(), &expect, None, &options)?;
+        // `file.npz:name` names an array in an archive, which its extension alone does not say.
+        let mut again = match Format::of(file) {
+            Ok(f) if f == source.format() => Source::open_with(file, &expect, None, &options)?,
+            _ => Source::open_as(file, source.format(), &expect, None, &options)?,
+        };
         let mut buf = Vec::new();
         if again.read_integers(STAMP_ROWS, &mut buf)? == 0
             || buf[0].unsigned_abs() < EXACT_IN_F64 as u64
