@@ -33,6 +33,8 @@ pub(super) fn open(
 ) -> Result<(BinaryRows, Vec<usize>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
     let (stored, big_endian, fortran, shape, start) = read_header(path, &mut reader, len)?;
+    let unit = stored.1;
+    let stored = stored.0;
     let (rows, dims) = npy_rows(&shape, expect).ok_or_else(|| {
         err(format!(
             "shape {} does not fit {}: expected {}",
@@ -76,10 +78,10 @@ pub(super) fn open(
             big_endian,
             start,
         );
-        return Ok((body, dims, rows));
+        return Ok((body.with_unit(unit), dims, rows));
     }
     let body = BinaryRows::new(reader, stored, big_endian, start);
-    Ok((body, dims, rows))
+    Ok((body.with_unit(unit), dims, rows))
 }
 
 /// Reads a Fortran-order array of `shape` (values of `size` bytes, the first index fastest)
@@ -119,13 +121,16 @@ fn fortran_to_c(reader: &mut dyn Read, shape: &[u64], size: usize) -> std::io::R
     Ok(out)
 }
 
-/// Reads and checks an NPY header: how values are stored (floats, or integers), their byte
-/// order, whether it is in Fortran order, the shape and where data begins.
+/// How an array stores its values, and the seconds per unit of a `datetime64` or `timedelta64`.
+type Storage = (Stored, Option<f64>);
+
+/// Reads and checks an NPY header: how values are stored (floats, or integers and their time
+/// unit), their byte order, whether it is in Fortran order, the shape and where data begins.
 fn read_header(
     path: &Path,
     reader: &mut Box<dyn Read + Send>,
     len: Option<u64>,
-) -> Result<(Stored, bool, bool, Vec<u64>, u64), FileError> {
+) -> Result<(Storage, bool, bool, Vec<u64>, u64), FileError> {
     let err = |msg: String| FileError::new(path, msg);
     if len == Some(0) {
         return Err(err("empty: not an NPY file (0 bytes)".into()));
@@ -188,18 +193,53 @@ fn read_header(
     let descr = header.dtype().descr();
     let Some((stored, big_endian)) = stored_as(&descr) else {
         return Err(err(format!(
-            "unsupported dtype {descr}: quatflux reads arrays of float32, float64 and integers \
-             (int8 … int64, uint8 … uint64)"
+            "unsupported dtype {descr}: quatflux reads arrays of float32, float64, integers \
+             (int8 … int64, uint8 … uint64) and datetime64 or timedelta64 in s, ms, us or ns"
         )));
     };
-    Ok((stored, big_endian, fortran, header.shape().to_vec(), start))
+    let unit = time_unit(&descr);
+    Ok((
+        (stored, unit),
+        big_endian,
+        fortran,
+        header.shape().to_vec(),
+        start,
+    ))
 }
 
-/// How an NPY `descr` (`'<f8'`, `<i8`, `|u1`) stores its values, and whether big-endian; `None`
-/// for a type that is not read (bool, complex, strings, datetimes, records).
+/// Seconds per unit of a `datetime64` or `timedelta64` descr (`<M8[ns]`: 1e-9), stored as
+/// int64; `None` for another type.
+fn time_unit(descr: &str) -> Option<f64> {
+    let d = descr.trim_matches('\'');
+    let unit = d
+        .get(1..)?
+        .strip_prefix("M8[")
+        .or(d.get(1..)?.strip_prefix("m8["))?;
+    match unit.strip_suffix(']')? {
+        "s" => Some(1.0),
+        "ms" => Some(1e-3),
+        "us" => Some(1e-6),
+        "ns" => Some(1e-9),
+        _ => None,
+    }
+}
+
+/// How an NPY `descr` (`'<f8'`, `<i8`, `|u1`, `<M8[ns]`) stores its values, and whether
+/// big-endian; `None` for a type that is not read (bool, complex, strings, records, datetimes
+/// in units other than s, ms, us, ns).
 fn stored_as(descr: &str) -> Option<(Stored, bool)> {
     let d = descr.trim_matches('\'');
     let (order, kind) = d.split_at_checked(1)?;
+    if time_unit(d).is_some() {
+        let big_endian = order == ">";
+        return Some((
+            Stored::Int {
+                bytes: 8,
+                signed: true,
+            },
+            big_endian,
+        ));
+    }
     let big_endian = match order {
         "<" | "|" => false,
         ">" => true,
@@ -288,7 +328,11 @@ mod tests {
         assert_eq!(stored_as("'>u8'"), Some((int(8, false), true)));
         assert_eq!(stored_as("<i4"), Some((int(4, true), false)));
         assert_eq!(stored_as("|u1"), Some((int(1, false), false)));
-        for other in ["|b1", "<c16", "<M8[ns]", "<f2", "<U5", "<i16", ""] {
+        assert_eq!(stored_as("<M8[ns]"), Some((int(8, true), false)));
+        assert_eq!(time_unit("'<M8[ns]'"), Some(1e-9));
+        assert_eq!(time_unit("<m8[ms]"), Some(1e-3));
+        assert_eq!(time_unit("<i8"), None);
+        for other in ["|b1", "<c16", "<M8[D]", "<M8", "<f2", "<U5", "<i16", ""] {
             assert_eq!(stored_as(other), None, "{other}");
         }
     }

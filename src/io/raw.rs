@@ -32,6 +32,8 @@ pub(super) struct BinaryRows {
     stored: Stored,
     big_endian: bool,
     start: u64,
+    /// Seconds per unit of an NPY `datetime64` or `timedelta64` array.
+    unit: Option<f64>,
     /// The stored bytes of a chunk converted to another element type, reused across chunks.
     bytes: Vec<u8>,
 }
@@ -122,8 +124,19 @@ impl BinaryRows {
             stored,
             big_endian,
             start,
+            unit: None,
             bytes: Vec::new(),
         }
+    }
+
+    /// These rows, their values timestamps or durations of `unit` seconds each.
+    pub(super) fn with_unit(self, unit: Option<f64>) -> Self {
+        BinaryRows { unit, ..self }
+    }
+
+    /// Seconds per unit of a `datetime64` or `timedelta64` array.
+    pub(super) fn unit(&self) -> Option<f64> {
+        self.unit
     }
 
     /// The stored precision (`F64` for integers, which are read as `f64` or exactly).

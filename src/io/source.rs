@@ -254,10 +254,12 @@ impl Source {
     }
 
     /// Seconds per unit of value `k` of a row when its column holds Arrow timestamps or
-    /// durations (which carry their unit); `None` for any other column or format.
+    /// durations, or the NPY array is `datetime64` or `timedelta64` (which carry their unit);
+    /// `None` for any other column or format.
     pub fn column_unit(&self, k: usize) -> Option<f64> {
         match &self.rows_in {
             RowsIn::Columns(c) => c.unit(k),
+            RowsIn::Binary(b) if k < self.width => b.unit(),
             _ => None,
         }
     }

@@ -136,19 +136,22 @@ fn int64_nanosecond_npy_times_give_the_track_of_the_csv_integer_stamps() {
         .collect();
     let flat = format!("({n},)");
     let column = format!("({n}, 1)");
+    let ns = ["--time-unit", "ns"];
+    // datetime64[ns] (`np.save(df.index.values)`) carries its unit: no --time-unit needed.
     let cases = [
-        ("i8-flat", "<i8", &flat, &le),
-        ("i8-column", "<i8", &column, &le),
-        ("i8-big", ">i8", &flat, &be),
-        ("u8-flat", "<u8", &flat, &unsigned),
+        ("i8-flat", "<i8", &flat, &le, &ns[..]),
+        ("i8-column", "<i8", &column, &le, &ns[..]),
+        ("i8-big", ">i8", &flat, &be, &ns[..]),
+        ("u8-flat", "<u8", &flat, &unsigned, &ns[..]),
+        ("datetime64", "<M8[ns]", &flat, &le, &[][..]),
     ];
     for precision in ["f64", "f32"] {
         let base = imu_with_times(&s, &csv_times, &["--time-unit", "ns"], precision);
         assert_eq!(base.len(), n);
-        for (name, descr, shape, data) in cases {
+        for (name, descr, shape, data, unit) in cases {
             let times = d.join(format!("t-{name}.npy"));
             write_npy(&times, descr, shape, data);
-            let rows = imu_with_times(&s, &times, &["--time-unit", "ns"], precision);
+            let rows = imu_with_times(&s, &times, unit, precision);
             assert_eq!(rows.len(), n, "{name}");
             for (k, (a, b)) in rows.iter().zip(&base).enumerate() {
                 assert!(
@@ -168,6 +171,21 @@ fn int64_nanosecond_npy_times_give_the_track_of_the_csv_integer_stamps() {
             assert!(e[i] < bound[i], "{precision}: {e:?}");
         }
     }
+    // A datetime64 array's own unit wins over a --time-unit that contradicts it: refused.
+    let e = crate::err(&run_cpu(&[
+        "imu",
+        "--gyro",
+        p(&s.gyro),
+        "--accel",
+        p(&s.accel),
+        "--times",
+        p(&d.join("t-datetime64.npy")),
+        "--time-unit",
+        "ms",
+        "--out",
+        p(&d.join("x.csv")),
+    ]));
+    assert!(e.contains("drop --time-unit"), "{e}");
     // integrate with int64 --times gives what its CSV integer stamps give.
     let npy_times = d.join("t-i8-flat.npy");
     let mut outs = Vec::new();
