@@ -12,7 +12,7 @@ use clap::{Args, ValueEnum};
 use super::context::check_columns;
 use super::context::{Context, by_precision};
 use super::imu::inputs::{times_column, times_expect};
-use super::imu::stamps::IntegerStamps;
+use super::imu::stamps::{IntegerStamps, float_stamps_note};
 use super::imu::time_step::TimeStep;
 use super::imu::units::{self, GyroUnit, TimeUnit};
 use super::stream::{Input, QUATS, RowKind, fill_rows, rows_of, stream_rows};
@@ -133,7 +133,16 @@ pub fn integrate(ctx: &Context, args: IntegrateArgs) -> Result<()> {
         let result = stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, QUATS, |bufs, n, out| {
             let uneven = match &mut times {
                 Some(t) => match t.next(n, row) {
-                    Ok(u) => u,
+                    Ok(u) => {
+                        if row == 0
+                            && t.stamps.is_none()
+                            && let Some(note) =
+                                float_stamps_note(t.source.path(), t.raw[0])
+                        {
+                            ctx.note(note);
+                        }
+                        u
+                    }
                     Err(e) => {
                         times_error = Some(e);
                         return Err(quatflux::Error::InvalidParameter {

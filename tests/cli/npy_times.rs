@@ -67,6 +67,16 @@ fn split(d: &Path, n: usize) -> Split {
 
 /// `imu` on the split log with `--times times` (and `extra`), in `precision`: the output rows.
 fn imu_with_times(s: &Split, times: &Path, extra: &[&str], precision: &str) -> Vec<Vec<f64>> {
+    imu_with_notes(s, times, extra, precision).0
+}
+
+/// [`imu_with_times`], and what the command wrote to standard error.
+fn imu_with_notes(
+    s: &Split,
+    times: &Path,
+    extra: &[&str],
+    precision: &str,
+) -> (Vec<Vec<f64>>, String) {
     let out = times.with_extension(format!("{precision}.csv"));
     let mut args = vec![
         "imu",
@@ -90,9 +100,9 @@ fn imu_with_times(s: &Split, times: &Path, extra: &[&str], precision: &str) -> V
     args.extend(extra);
     let o = run_cpu(&args);
     ok(&o);
-    let note = String::from_utf8_lossy(&o.stderr);
+    let note = String::from_utf8_lossy(&o.stderr).into_owned();
     assert!(note.contains("each sample's own step"), "{note}");
-    csv(&out)
+    (csv(&out), note)
 }
 
 /// The worst orientation distance (up to sign) and the worst a, v, p errors relative to size, of
@@ -151,7 +161,8 @@ fn int64_nanosecond_npy_times_give_the_track_of_the_csv_integer_stamps() {
         for (name, descr, shape, data, unit) in cases {
             let times = d.join(format!("t-{name}.npy"));
             write_npy(&times, descr, shape, data);
-            let rows = imu_with_times(&s, &times, unit, precision);
+            let (rows, note) = imu_with_notes(&s, &times, unit, precision);
+            assert!(!note.contains("beyond 2^53"), "{name}: {note}");
             assert_eq!(rows.len(), n, "{name}");
             for (k, (a, b)) in rows.iter().zip(&base).enumerate() {
                 assert!(
@@ -273,7 +284,14 @@ fn float_epoch_nanoseconds_are_read_as_the_floats_they_are() {
     assert!(floats.iter().zip(&s.stamps).any(|(f, i)| *f as i64 != *i));
     let times = d.join("t-float-ns.npy");
     write_npy(&times, "<f8", &format!("({n},)"), &f64_bytes(&floats));
-    let rows = imu_with_times(&s, &times, &["--time-unit", "ns"], "f64");
+    let (rows, note) = imu_with_notes(&s, &times, &["--time-unit", "ns"], "f64");
+    // Said on standard error, with the fix.
+    assert!(
+        note.contains("t-float-ns.npy: the timestamps are floats beyond 2^53")
+            && note.contains("held to 256 of its unit")
+            && note.contains("save them as integers"),
+        "{note}"
+    );
     // The track of the rounded stamps, exactly as the command computes it (the first stamp
     // subtracted exactly, then scaled) ...
     let t_rounded: Vec<f64> = floats.iter().map(|f| (f - floats[0]) * 1e-9).collect();
@@ -283,4 +301,27 @@ fn float_epoch_nanoseconds_are_read_as_the_floats_they_are() {
     let e = worst(&rows, &s.reference(&s.t));
     assert!(e[3] < 1e-5, "{e:?}");
     assert!(e[0] > 1e-12 || e[3] > 1e-12, "{e:?}");
+    // integrate says it too; a CSV of the same floats as decimals as well.
+    let o = run_cpu(&[
+        "integrate",
+        "--gyro",
+        p(&s.gyro),
+        "--times",
+        p(&times),
+        "--time-unit",
+        "ns",
+        "--out",
+        p(&d.join("q.csv")),
+    ]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("floats beyond 2^53"));
+    let decimals = floats
+        .iter()
+        .fold(String::from("t\n"), |a, x| a + &format!("{x:e}\n"));
+    let tcsv = write(&d.join("t-float.csv"), &decimals);
+    let (_, note) = imu_with_notes(&s, &tcsv, &["--time-unit", "ns"], "f64");
+    assert!(
+        note.contains("t-float.csv: the timestamps are floats"),
+        "{note}"
+    );
 }

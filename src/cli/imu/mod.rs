@@ -228,6 +228,12 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                         // Integer timestamps (exact in f64 here) lose nothing scaled after the
                         // first is subtracted; other times are scaled as they are.
                         let t0 = time_rows[c];
+                        if start == 0
+                            && let Some(note) =
+                                stamps::float_stamps_note(inputs[i].source.path(), t0)
+                        {
+                            ctx.note(note);
+                        }
                         if start == 0 && t0.fract() == 0.0 && time_factor != 1.0 {
                             t_offset = t0 * time_factor;
                             time_base = t0;

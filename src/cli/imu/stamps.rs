@@ -200,6 +200,21 @@ impl IntegerStamps {
     }
 }
 
+/// A note for float timestamps at or beyond 2^53 in magnitude (epoch nanoseconds saved as
+/// floats, `first` the first of `file`'s): the file holds each only to the spacing of floats
+/// there (256 ns at 1.7e18 ns), which no reader can restore; `None` for smaller ones.
+pub fn float_stamps_note(file: &Path, first: f64) -> Option<String> {
+    let size = first.abs();
+    if !(size >= EXACT_IN_F64 as f64 && size.is_finite()) {
+        return None;
+    }
+    let spacing = f64::from_bits(size.to_bits() + 1) - size;
+    Some(format!(
+        "{}: the timestamps are floats beyond 2^53 ({first:e}), each held to {spacing} of its unit, so each step may be off by as much; save them as integers (np.int64, or a CSV of integers) to keep every one",
+        file.display()
+    ))
+}
+
 /// A field of decimal digits (an optional sign) as an integer.
 fn parse_integer(field: &[u8]) -> Option<i64> {
     std::str::from_utf8(field).ok()?.parse().ok()
