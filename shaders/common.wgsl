@@ -1,6 +1,7 @@
-// Shared by every kernel (prepended to each kernel's source): the parameter block, the status
-// block, and the quaternion formulas, written as the CPU engine writes them (src/cpu/batch.rs) so
-// that GPU and CPU results differ only by rounding.
+// Shared by every kernel (prepended to each kernel's source, with trig.wgsl): the parameter
+// block, the status block, and the quaternion formulas, written as the CPU engine writes them
+// (src/cpu/batch/) so that GPU and CPU results differ only by rounding, with trig.wgsl's roots,
+// quotients, sines and cosines, whose error WGSL's guarantees bound (docs/gpu.md).
 //
 // Bindings common to all kernels (each kernel declares 1..3 itself):
 //   0  params  uniform Params
@@ -53,8 +54,10 @@ fn norm2(q: vec4<f32>) -> f32 {
     return q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
 }
 
+// |q|² in [2^-126, 2^126], where WGSL defines x / y: outside it 2/|q|² may be 0 (an unrotated
+// row), so such a row is flagged and the CPU engine, which has no such limit, decides it.
 fn norm_ok(n2: f32) -> bool {
-    return finite(n2) && n2 >= F32_MIN_POSITIVE;
+    return n2 >= DIV_MIN && n2 <= DIV_MAX;
 }
 
 fn flag_bad(row: u32) {
@@ -73,7 +76,7 @@ fn hamilton(a: vec4<f32>, b: vec4<f32>) -> vec4<f32> {
 
 // q ⊗ v ⊗ q* / |q|²: t = u × v, v_r = v + (2/|q|²)·(w·t + u × t).
 fn rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
-    let s = 2.0 / norm2(q);
+    let s = div_c(2.0, norm2(q));
     let t = vec3<f32>(q.y * v.z - q.z * v.y, q.z * v.x - q.x * v.z, q.x * v.y - q.y * v.x);
     return vec3<f32>(
         v.x + s * (q.w * t.x + (q.y * t.z - q.z * t.y)),
@@ -83,20 +86,21 @@ fn rotate(q: vec4<f32>, v: vec3<f32>) -> vec3<f32> {
 }
 
 fn renormalize(q: vec4<f32>) -> vec4<f32> {
-    return q * (1.0 / sqrt(norm2(q)));
+    return q * div_c(1.0, sqrt_c(norm2(q)));
 }
 
 // The exponential map, exact for tiny angles (series below 1e-3 rad, as the CPU and scipy).
 fn rotvec_to_quat(r: vec3<f32>) -> vec4<f32> {
-    let angle = length(r);
+    let angle = len3_c(r);
+    let sc = sincos(angle * 0.5);
     var scale: f32;
     if angle <= 1e-3 {
         let a2 = angle * angle;
-        scale = 0.5 - a2 / 48.0 + a2 * a2 / 3840.0;
+        scale = 0.5 - a2 * (1.0 / 48.0) + a2 * a2 * (1.0 / 3840.0);
     } else {
-        scale = sin(angle * 0.5) / angle;
+        scale = div_c(sc.x, angle);
     }
-    return vec4<f32>(r * scale, cos(angle * 0.5));
+    return vec4<f32>(r * scale, sc.y);
 }
 
 // scipy's canonical sign: w ≥ 0, and at w = 0 the first non-zero of x, y, z positive.

@@ -12,7 +12,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     for (var i = gid.x; i < params.n; i += stride) {
         let q = quats[i];
         let n2 = norm2(q);
-        let s = 2.0 / n2;
+        let s = div_c(2.0, n2);
         let xx = s * q.x * q.x; let yy = s * q.y * q.y; let zz = s * q.z * q.z;
         let xy = s * q.x * q.y; let xz = s * q.x * q.z; let yz = s * q.y * q.z;
         let wx = s * q.w * q.x; let wy = s * q.w * q.y; let wz = s * q.w * q.z;

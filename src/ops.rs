@@ -32,11 +32,11 @@ kernels! {
         &[read(1, "quats", Row::Quats), write(3, "out", Row::Quat)];
     GyroToDelta => "gyro_to_delta.wgsl", Elementwise, Common,
         &[read(1, "rates", Row::Vec3), write(3, "out", Row::Quat)];
-    Normalize => "normalize.wgsl", Elementwise, Common,
+    Normalize => "normalize.wgsl", Elementwise, Reduce,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Quat)];
     QuatToMatrix => "quat_to_matrix.wgsl", Elementwise, Common,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Mat3)];
-    MatrixToQuat => "matrix_to_quat.wgsl", Elementwise, Common,
+    MatrixToQuat => "matrix_to_quat.wgsl", Elementwise, Reduce,
         &[read(1, "matrices", Row::Mat3), write(3, "out", Row::Quat)];
     QuatToRotvec => "quat_to_rotvec.wgsl", Elementwise, Common,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec3)];
@@ -48,7 +48,7 @@ kernels! {
         &[read(1, "axis_angle", Row::Vec4), write(3, "out", Row::Quat)];
     EulerToQuat => "euler_to_quat.wgsl", Elementwise, Common,
         &[read(1, "angles", Row::Vec3), write(3, "out", Row::Quat)];
-    QuatToEuler => "quat_to_euler.wgsl", Elementwise, Common,
+    QuatToEuler => "quat_to_euler.wgsl", Elementwise, Reduce,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
     ScanReduce => "scan_reduce.wgsl", Scan, Scan, SCAN_BINDINGS;
     ScanPartials => "scan_partials.wgsl", Scan, Scan, SCAN_BINDINGS;

@@ -184,6 +184,13 @@ impl Status {
 /// The WGSL helpers every kernel is built with.
 pub(crate) const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
+/// The square root, quotient, sine, cosine and arctangent of our own every kernel is built with,
+/// whose error WGSL's guarantees bound whatever the driver's builtins do.
+pub(crate) const TRIG: &str = include_str!("../../shaders/trig.wgsl");
+
+/// The workgroup reductions (a count or a maximum, one atomic per workgroup).
+pub(crate) const REDUCE: &str = include_str!("../../shaders/reduce.wgsl");
+
 /// The monoid, bindings and workgroup scan the three prefix-product passes share.
 pub(crate) const SCAN_COMMON: &str = include_str!("../../shaders/scan_common.wgsl");
 
@@ -253,11 +260,13 @@ pub enum Layout {
     Scan,
 }
 
-/// The shared WGSL a kernel's module is built from, besides `common.wgsl`.
+/// The shared WGSL a kernel's module is built from, besides `common.wgsl` and `trig.wgsl`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Prelude {
-    /// `common.wgsl` only.
+    /// `common.wgsl` and `trig.wgsl` only.
     Common,
+    /// Then `reduce.wgsl` (the kernels that report a count or a maximum).
+    Reduce,
     /// `common.wgsl` then `scan_common.wgsl` (the prefix-product passes).
     Scan,
     /// `common.wgsl` then `sum_common.wgsl` (the trapezoid-sum passes).
@@ -372,10 +381,12 @@ pub(crate) use kernels;
 impl Kernel {
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
-        match self.prelude() {
-            Prelude::Common => format!("{COMMON}\n{}", self.source()),
-            Prelude::Scan => format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source()),
-            Prelude::Sum => format!("{COMMON}\n{SUM_COMMON}\n{}", self.source()),
-        }
+        let own = match self.prelude() {
+            Prelude::Common => "",
+            Prelude::Reduce => REDUCE,
+            Prelude::Scan => SCAN_COMMON,
+            Prelude::Sum => SUM_COMMON,
+        };
+        format!("{COMMON}\n{TRIG}\n{own}\n{}", self.source())
     }
 }

@@ -31,6 +31,9 @@ fn confirm(
     }
 }
 
+/// How far below the CPU's orthogonality tolerance the GPU converts a matrix itself.
+const ORTHOGONAL_MARGIN: f32 = 1e-6;
+
 fn to_radians_factor(unit: AngleUnit) -> f32 {
     match unit {
         AngleUnit::Radians => 1.0,
@@ -322,7 +325,10 @@ impl Gpu {
     /// As [`cpu::f32::matrix_to_quat`](crate::cpu::f32::matrix_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn matrix_to_quat(&self, matrices: &[Mat3], out: &mut [Quat]) -> Result<usize> {
         check_len("matrices", matrices.len(), "out", out.len())?;
-        let params = Params::matrix_to_quat(cpu::ORTHOGONAL_TOL);
+        // The kernel's mᵀm − I is within 3e-7 of the CPU's for matrices this close to a rotation
+        // (sums of three products of entries ≤ 1, fused or not): rows within 1e-6 of the
+        // tolerance go to the CPU, which classes them itself.
+        let params = Params::matrix_to_quat(cpu::ORTHOGONAL_TOL - ORTHOGONAL_MARGIN);
         let report = self.elementwise(Kernel::MatrixToQuat, params, matrices, NONE, out)?;
         let mut projected = 0;
         if report.count > 0 {
@@ -355,6 +361,7 @@ impl Gpu {
             check_len("quats", quats.len(), "locked", l.len())?;
         }
         let params = Params::euler(seq, from_radians_factor(unit), cpu::GIMBAL_EPS);
+        let mut undecided = Vec::new();
         let report = self.elementwise_rows(
             Kernel::QuatToEuler,
             params,
@@ -366,12 +373,29 @@ impl Gpu {
                 for (i, r) in rows.iter().enumerate() {
                     out[first + i] = Vec3::new(r[0], r[1], r[2]);
                     if let Some(l) = locked.as_deref_mut() {
-                        l[first + i] = r[3] != 0.0;
+                        l[first + i] = r[3] == 1.0;
+                    }
+                    if r[3] == 2.0 {
+                        undecided.push(first + i);
                     }
                 }
             },
         )?;
         let mut count = report.count as usize;
+        if report.first_bad.is_none() {
+            // Rows the kernel left to the CPU (flag 2): at the lock threshold within the two
+            // engines' rounding, where only the CPU's answer is the CPU's lock decision.
+            for &r in &undecided {
+                let mut angles = [Vec3::ZERO];
+                let mut lock = [false];
+                count += cpu::quat_to_euler(&quats[r..=r], seq, unit, &mut angles, Some(&mut lock))
+                    .map_err(|e| e.offset_row(r))?;
+                out[r] = angles[0];
+                if let Some(l) = locked.as_deref_mut() {
+                    l[r] = lock[0];
+                }
+            }
+        }
         confirm(
             report.first_bad,
             |r| cpu::quat_to_euler(&quats[r..=r], seq, unit, &mut [Vec3::ZERO], None).map(|_| ()),
