@@ -35,6 +35,8 @@ struct Status {
 
 const WG: u32 = 256u;
 const F32_MIN_POSITIVE: f32 = 1.17549435e-38;
+const NORM_MIN: f32 = 2.3509887e-38; // 2^-125
+const NORM_MAX: f32 = 4.2535296e37; // 2^125
 const PI: f32 = 3.14159265358979;
 
 // Finite by the exponent bits: `x - x == 0.0` is folded away by some compilers (Mesa's among them).
@@ -54,10 +56,13 @@ fn norm2(q: vec4<f32>) -> f32 {
     return q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w;
 }
 
-// |q|² in [2^-126, 2^126], where WGSL defines x / y: outside it 2/|q|² may be 0 (an unrotated
-// row), so such a row is flagged and the CPU engine, which has no such limit, decides it.
+// |q|² in [2^-125, 2^125]: WGSL defines x / y only within [2^-126, 2^126] (outside, 2/|q|² may
+// be 0 and the row unrotated), and a factor 2 inside that keeps this test on the CPU's side of
+// its own (|q|² ≥ 2^-126, finite), which the CPU's |q|² (within 4u of this one, or larger where a
+// driver flushes denormal squares) then passes too. A row outside is flagged and the CPU engine
+// decides it.
 fn norm_ok(n2: f32) -> bool {
-    return n2 >= DIV_MIN && n2 <= DIV_MAX;
+    return n2 >= NORM_MIN && n2 <= NORM_MAX;
 }
 
 fn flag_bad(row: u32) {

@@ -12,6 +12,7 @@ mod elementwise;
 mod engine;
 mod filter;
 mod imu;
+mod precision;
 mod scan;
 mod shaders;
 mod steps;
