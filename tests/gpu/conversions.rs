@@ -7,16 +7,19 @@ use glam::{DQuat, DVec3, Mat3, Quat, Vec3, Vec4};
 use quatflux::cpu::f64 as c64;
 use quatflux::{AngleUnit, Error, EulerSeq};
 
-/// Bound (rad) on a rotation recovered through the GPU's transcendental functions: WGSL lets
-/// atan2, sin and cos be off by thousands of ulps (llvmpipe measured up to 4.6e-6 rad here).
-const TRIG_TOL: f64 = 2e-5;
+/// Bound (rad) on a rotation taken through two GPU conversions and back (the kernels' own
+/// trigonometry, shaders/trig.wgsl): each within 1.6e-6 of f64 on any conformant driver
+/// (docs/gpu.md "Precision on any driver"; tests/gpu/precision.rs holds each to 2e-6), plus the
+/// f32 rounding of the intermediate angles or vectors, well inside the sum, 4e-6.
+const TRIG_TOL: f64 = 4e-6;
 
 #[test]
 fn conversions_match_the_f64_reference() {
     each_gpu(|gpu, n| {
         let q = uniform_dquats(n as u64 + 11, n);
         let q32 = f32q(&q);
-        // Matrices: entries within 1e-6.
+        // Matrices: entries within 1e-6 (derived: 2/|q|² within 6u, each entry 3 more roundings
+        // and the f32 input's u per component, about 12u = 7e-7; u = 2^-24).
         let mut m = vec![Mat3::from_cols_array(&[f32::NAN; 9]); n];
         gpu.quat_to_matrix(&q32, &mut m).unwrap();
         let mut want = vec![glam::DMat3::IDENTITY; n];
@@ -198,7 +201,9 @@ fn matrices_to_quaternions_with_projection_and_errors() {
             quatflux::cpu::f32::matrix_to_quat(&m, &mut want).unwrap(),
             skewed
         );
-        // Orthogonal rows: within 1e-6 of the f64 quaternion; projected rows: the CPU's own answer.
+        // Orthogonal rows: within 1e-6 of the f64 quaternion (derived: the f32 matrix's u per
+        // entry, Shepperd's sums 3u, the renormalization's sqrt_c and div_c 6u: about 10u =
+        // 6e-7); projected rows: the CPU's own answer.
         for i in 0..n {
             if (i >= 3) && (i - 3) % 7 == 0 {
                 assert_eq!(got[i], want[i], "{} projected row {i}", gpu.adapter());

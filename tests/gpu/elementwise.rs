@@ -59,7 +59,8 @@ fn products_and_increments_match_the_f64_reference() {
         c64::compose_each(&a, &b, &mut want).unwrap();
         let mut got = poison_quat(n);
         gpu.compose_each(&f32q(&a), &f32q(&b), &mut got).unwrap();
-        // A product of unit quaternions: components within 1e-6 (f32 rounding of 4 products).
+        // A product of unit quaternions: components within 1e-6 (derived: the inputs' f32 rounding
+        // 2u and the 4-term sums' γ4 = 4u, fused or not: 6u = 3.6e-7; u = 2^-24).
         check_quats(gpu, &got, &want, 1e-6, "compose_each");
         // chain: rows of 3.
         let k = 3;
@@ -68,8 +69,11 @@ fn products_and_increments_match_the_f64_reference() {
         c64::chain(&c, k, &mut want).unwrap();
         let mut got = poison_quat(n);
         gpu.chain(&f32q(&c), k, &mut got).unwrap();
+        // Two products: 3 inputs' rounding and two γ4, about 11u = 6.6e-7.
         check_quats(gpu, &got, &want, 2e-6, "chain");
-        // gyro_to_delta: rates up to ~10 rad/s, dt = 5 ms.
+        // gyro_to_delta: rates up to ~10 rad/s, dt = 5 ms: half-angles under 0.06 rad, where
+        // trig.wgsl's cosine is within 1.1u and its sine 1.2u relative; with the f32 rates and
+        // step, components within 6e-8 (derived), under the 1e-7 asserted.
         let w: Vec<DVec3> = gaussian_dvec3s(n as u64 + 3, n)
             .iter()
             .map(|v| *v * 5.0)
@@ -87,7 +91,9 @@ fn products_and_increments_match_the_f64_reference() {
             .collect();
         let mut got = poison_quat(n);
         let worst = gpu.normalize(&f32q(&scaled), &mut got).unwrap();
-        check_quats(gpu, &got, &a, 2e-7, "normalize");
+        // Derived: |q|² within 4u, sqrt_c 1.6u, div_c 2u, the product u, the f32 input u:
+        // 7.6u = 4.5e-7 on any conformant driver (2e-7 was what Mesa measured).
+        check_quats(gpu, &got, &a, 5e-7, "normalize");
         let expected = if n == 0 {
             0.0
         } else {

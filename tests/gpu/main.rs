@@ -110,7 +110,10 @@ fn poison_quat(n: usize) -> Vec<Quat> {
     vec![Quat::from_xyzw(f32::NAN, f32::NAN, f32::NAN, f32::NAN); n]
 }
 
-/// Rotated vectors: within 2e-6 of the f64 reference, relative to |v| (f32 rounding of ~20 ops).
+/// Rotated vectors: within 2e-6 of the f64 reference, relative to |v|. Derived for any
+/// conformant driver: 2/|q|² within 6u (div_c), the cross products' and sums' roundings about
+/// 12u of |v|, the f32 inputs 5u: about 1.4e-6·|v| (u = 2^-24; the matrix path of rotate_all
+/// less).
 fn check_vectors(gpu: &Gpu, got: &[Vec3], want: &[DVec3], scale: &[DVec3], what: &str) {
     for (i, (g, w)) in got.iter().zip(want).enumerate() {
         let err = (g.as_dvec3() - *w).length();

@@ -78,6 +78,79 @@ fn every_kernel_is_valid_wgsl_for_naga_with_one_compute_entry_point() {
     }
 }
 
+/// The kernels whose results docs/gpu.md bounds on any conformant driver: they reach no builtin
+/// whose precision WGSL leaves loose (sin, cos, atan2, …: thousands of ulps), and take the
+/// builtin sqrt and float division only inside trig.wgsl's `sqrt_c` and `div_c`, which correct
+/// them.
+const BOUNDED_KERNELS: &[Kernel] = &[
+    Kernel::RotateEach,
+    Kernel::RotateAll,
+    Kernel::ComposeEach,
+    Kernel::Chain,
+    Kernel::Normalize,
+    Kernel::QuatToMatrix,
+    Kernel::MatrixToQuat,
+    Kernel::QuatToRotvec,
+    Kernel::RotvecToQuat,
+    Kernel::QuatToAxisAngle,
+    Kernel::AxisAngleToQuat,
+    Kernel::EulerToQuat,
+    Kernel::QuatToEuler,
+];
+
+#[test]
+fn the_bounded_kernels_use_no_loose_builtin() {
+    use naga::{BinaryOperator, Expression, MathFunction as M};
+    // Exact or inherited from + − × (WGSL "Floating Point Accuracy"), or integer-only here.
+    let exact = |f: M| {
+        matches!(
+            f,
+            M::Abs | M::Min | M::Max | M::Clamp | M::Floor | M::Dot | M::Transpose | M::Determinant
+        )
+    };
+    for &kernel in BOUNDED_KERNELS {
+        let source = kernel.module_source();
+        let module = naga::front::wgsl::parse_str(&source).unwrap();
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::empty(),
+        )
+        .validate(&module)
+        .unwrap();
+        let functions = module.functions.iter().map(|(h, f)| (f, &info[h])).chain(
+            module
+                .entry_points
+                .iter()
+                .enumerate()
+                .map(|(i, e)| (&e.function, info.get_entry_point(i))),
+        );
+        for (function, finfo) in functions {
+            let name = function.name.as_deref().unwrap_or("?");
+            let corrects = matches!(name, "sqrt_c" | "div_c");
+            for (h, expr) in function.expressions.iter() {
+                let float = matches!(
+                    finfo[h].ty.inner_with(&module.types).scalar_kind(),
+                    Some(naga::ScalarKind::Float)
+                );
+                match *expr {
+                    Expression::Math { fun, .. } => assert!(
+                        exact(fun) || (corrects && fun == M::Sqrt),
+                        "{}: {name} calls {fun:?}",
+                        kernel.file()
+                    ),
+                    Expression::Binary {
+                        op: BinaryOperator::Divide | BinaryOperator::Modulo,
+                        ..
+                    } if float => {
+                        assert!(corrects, "{}: {name} divides floats", kernel.file())
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+}
+
 /// The WGSL element type of an array binding, as the table writes it (`f32`, `u32`, `vec4<f32>`).
 fn element_type(module: &naga::Module, ty: naga::Handle<naga::Type>) -> String {
     let scalar = |s: naga::Scalar| match (s.kind, s.width) {
