@@ -14,8 +14,10 @@ use rand::RngExt;
 
 /// Bound (rad) on the rotation between a GPU conversion and the f64 conversion of the same f32
 /// input, on any conformant driver: derived from WGSL's guarantees for + − × (correctly
-/// rounded, fused or not) and trig.wgsl's functions, at most 1.6e-6 for the worst conversion
-/// (Euler angles to a quaternion); docs/gpu.md "Precision on any driver" gives each sum.
+/// rounded, fused or not) and trig.wgsl's functions, at most 1.8e-6 for the worst conversion
+/// (a rotation vector of 2π to a quaternion); docs/gpu.md "Precision on any driver" gives each
+/// sum. The builtins' kernels before trig.wgsl failed this test on Mesa already: they classed
+/// rows at the lock threshold otherwise than the CPU engine.
 const ROT_TOL: f64 = 2e-6;
 
 /// The largest error seen, per conversion, to print beside the adapter's name.
@@ -218,8 +220,9 @@ fn check_rotvec_and_axis_angle(gpu: &Gpu, worst: &mut Worst) {
                 &|| format!("{unit:?} {} -> {}", q[i], rv[i]),
             );
         }
-        // And back: those vectors, vectors of every angle to 2π (or the same in degrees) and
-        // tiny ones. (Beyond 2π the f32 length of the vector alone is off by about u·|r|.)
+        // And back: those vectors, vectors of every angle to 2π (to 180° in degrees) and tiny
+        // ones. The f32 length of the vector is within 3u·|r| (u = 2^-24) and the f32 factor
+        // π/180 scales it by 2u more, so the bound is derived for |r| ≤ 2π, or 180°.
         let mut vectors = rv.clone();
         let factor = if unit == AngleUnit::Degrees {
             180.0 / std::f64::consts::PI
@@ -228,8 +231,12 @@ fn check_rotvec_and_axis_angle(gpu: &Gpu, worst: &mut Worst) {
         };
         let mut r = rng(8);
         vectors.extend(gaussian_dvec3s(5, 500).iter().map(|v| {
-            let angle = r.random_range(0.0..std::f64::consts::TAU);
-            (v.normalize() * angle * factor).as_vec3()
+            let top = if unit == AngleUnit::Degrees {
+                180.0
+            } else {
+                std::f64::consts::TAU
+            };
+            (v.normalize() * r.random_range(0.0..top)).as_vec3()
         }));
         vectors.extend(
             gaussian_dvec3s(6, 100)
@@ -271,7 +278,13 @@ fn check_rotvec_and_axis_angle(gpu: &Gpu, worst: &mut Worst) {
         let mut rows = aa.clone();
         let mut r = rng(9);
         rows.extend(gaussian_dvec3s(7, 500).iter().map(|v| {
-            let angle = r.random_range(-20.0..20.0) * factor;
+            // Any angle in radians (sincos reduces it exactly); within ±180° in degrees, where
+            // the f32 factor π/180 adds 2u·|angle|.
+            let angle = if unit == AngleUnit::Degrees {
+                r.random_range(-180.0..180.0)
+            } else {
+                r.random_range(-20.0..20.0)
+            };
             (*v * r.random_range(0.01..100.0))
                 .as_vec3()
                 .extend(angle as f32)
