@@ -325,9 +325,9 @@ impl Gpu {
     /// As [`cpu::f32::matrix_to_quat`](crate::cpu::f32::matrix_to_quat), plus [`Error::Gpu`](crate::Error::Gpu).
     pub fn matrix_to_quat(&self, matrices: &[Mat3], out: &mut [Quat]) -> Result<usize> {
         check_len("matrices", matrices.len(), "out", out.len())?;
-        // The kernel's mᵀm − I is within 3e-7 of the CPU's for matrices this close to a rotation
-        // (sums of three products of entries ≤ 1, fused or not): rows within 1e-6 of the
-        // tolerance go to the CPU, which classes them itself.
+        // The kernel's mᵀm − I is within 4e-7 of the CPU's for matrices this close to a rotation
+        // (each a sum of three products of entries ≤ 1, within 3u of exact, fused or not): rows
+        // within 1e-6 of the tolerance go to the CPU, which classes them itself.
         let params = Params::matrix_to_quat(cpu::ORTHOGONAL_TOL - ORTHOGONAL_MARGIN);
         let report = self.elementwise(Kernel::MatrixToQuat, params, matrices, NONE, out)?;
         let mut projected = 0;
