@@ -520,8 +520,9 @@ const QUAT_OPS: &[(&str, Both)] = &[
 
 #[test]
 fn rows_with_huge_or_tiny_norms_get_the_cpu_engines_answer_or_error() {
-    // |q| = 1e19 and 1.5e19: |q|² beyond 2^126, where WGSL's 2/|q|² may be 0; 1.2e-19: |q|² just
-    // above f32's smallest normal, which the CPU accepts; 5e-20: below it, the CPU's error.
+    // |q| = 1e19 and 1.5e19: |q|² beyond 2^126, where WGSL's 2/|q|² may be 0 (Mesa's is exact,
+    // so only the routing to the CPU shows here); 1.2e-19: |q|² just above f32's smallest
+    // normal, which the CPU accepts; 5e-20: below it, the CPU's error.
     let unit = f32q(&uniform_dquats(99, 1200));
     for d in devices() {
         for gpu in [&d.small, &d.full] {
@@ -534,9 +535,12 @@ fn rows_with_huge_or_tiny_norms_get_the_cpu_engines_answer_or_error() {
                     let got = op(gpu, false, &q);
                     match (&got, &want) {
                         (Ok(g), Ok(w)) => {
+                            // Every one of these rows is flagged, and a flagged row the CPU finds
+                            // fine runs the whole call on the CPU: its very bits (a row the GPU
+                            // had kept would differ by rounding somewhere in 1,200).
                             for (i, (x, y)) in g.iter().zip(w).enumerate() {
                                 assert!(
-                                    (x - y).abs() <= 4e-6 * y.abs().max(1.0),
+                                    x.to_bits() == y.to_bits(),
                                     "{} {name} |q|·{scale:e}: float {i}: {x} vs the CPU's {y}",
                                     gpu.adapter()
                                 );
