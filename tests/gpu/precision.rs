@@ -379,8 +379,8 @@ fn lock_and_orthogonality_decisions_are_the_cpu_engines_over_many_workgroups() {
         }
         // normalize's largest correction, from the last workgroup's rows.
         let mut scaled = q.clone();
-        scaled[n - 3] = scaled[n - 3] * 1.75;
-        scaled[1000] = scaled[1000] * 1.5;
+        scaled[n - 3] *= 1.75;
+        scaled[1000] *= 1.5;
         let mut out = poison_quat(n);
         let worst = gpu.normalize(&scaled, &mut out).unwrap();
         let cpu_worst = c32::normalize(&scaled, &mut vec![Quat::IDENTITY; n]).unwrap();
@@ -528,8 +528,8 @@ fn rows_with_huge_or_tiny_norms_get_the_cpu_engines_answer_or_error() {
         for gpu in [&d.small, &d.full] {
             for scale in [1e19f32, 1.5e19, 1.2e-19, 5e-20] {
                 let mut q = unit.clone();
-                q[1100] = q[1100] * scale;
-                q[601] = q[601] * scale;
+                q[1100] *= scale;
+                q[601] *= scale;
                 for (name, op) in QUAT_OPS {
                     let want = op(gpu, true, &q);
                     let got = op(gpu, false, &q);
