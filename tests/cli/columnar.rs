@@ -367,6 +367,9 @@ fn a_jittered_parquet_log_with_nanosecond_timestamps_gives_the_per_sample_track(
         std::fs::copy(columnar(name), &input).unwrap();
         check_jitter_track(&input, extra, &t, &want, name);
     }
+    // The same track on the GPU engine (each sample's step travels with it there too).
+    let input = d.join("jitter_log.parquet");
+    check_jitter_track(&input, &["--backend", "gpu"], &t, &want, "parquet-gpu");
     // A timestamp column's own unit is not contradicted.
     let input = d.join("jitter_log.parquet");
     let e = err(&run_cpu(&[

@@ -79,7 +79,8 @@ pub(crate) fn jitter_track(t: &[f64]) -> Vec<[f64; 13]> {
 
 /// Runs `imu` on the jittered log `input` (with `extra` options) in both precisions and checks
 /// the track against `want`: f64 within 1e-9 (relative to each vector's size), f32 within the
-/// library's f32 bounds.
+/// library's f32 bounds. With `--backend gpu` in `extra`: f32 only, on the GPU (SKIPPED without
+/// an adapter, unless QUATFLUX_REQUIRE_GPU=1).
 pub(crate) fn check_jitter_track(
     input: &Path,
     extra: &[&str],
@@ -88,7 +89,13 @@ pub(crate) fn check_jitter_track(
     tag: &str,
 ) {
     let n = t.len();
-    for (precision, bounds) in [("f64", [1e-9; 4]), ("f32", [2e-4, 2e-3, 1e-2, 3e-2])] {
+    let gpu = extra.windows(2).any(|w| w == ["--backend", "gpu"]);
+    let runs: &[(&str, [f64; 4])] = if gpu {
+        &[("f32", [2e-4, 2e-3, 1e-2, 3e-2])]
+    } else {
+        &[("f64", [1e-9; 4]), ("f32", [2e-4, 2e-3, 1e-2, 3e-2])]
+    };
+    for &(precision, bounds) in runs {
         let out = input.with_file_name(format!("{tag}-{precision}.csv"));
         let mut args = vec![
             "imu",
@@ -106,7 +113,28 @@ pub(crate) fn check_jitter_track(
             "333",
         ];
         args.extend(extra);
-        let o = run_cpu(&args);
+        let o = if gpu {
+            crate::bin()
+                .args(&args)
+                .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+                .output()
+                .unwrap()
+        } else {
+            run_cpu(&args)
+        };
+        let err = String::from_utf8_lossy(&o.stderr);
+        if gpu && !o.status.success() && err.contains("no GPU adapter") {
+            assert!(
+                std::env::var("QUATFLUX_REQUIRE_GPU").as_deref() != Ok("1"),
+                "QUATFLUX_REQUIRE_GPU=1: {err}"
+            );
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr(),
+                "*** SKIPPED: {tag} on --backend gpu, no GPU adapter ***"
+            );
+            return;
+        }
         ok(&o);
         let note = String::from_utf8_lossy(&o.stderr);
         assert!(note.contains("each sample's own step"), "{tag}: {note}");
