@@ -71,3 +71,17 @@ use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
 pub use scan::*;
+
+// Interpolation and the per-group reductions (slerp, mean, align).
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/align.rs"]
+mod align;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/mean.rs"]
+mod mean;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/slerp.rs"]
+mod slerp;
+pub use align::{align, align_groups};
+pub use mean::{mean, mean_groups};
+pub use slerp::slerp;

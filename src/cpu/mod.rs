@@ -16,3 +16,6 @@
 pub mod f32;
 pub mod f64;
 mod simd;
+// The per-group reductions' shared parts (f64, precision-free).
+mod eigen;
+mod groups;
