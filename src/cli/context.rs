@@ -330,7 +330,7 @@ impl Context {
     }
 
     /// The format of output `path`: its extension's, else `--format-out`'s (which `-` needs).
-    fn output_format(&self, path: &Path) -> Result<io::Format> {
+    pub fn output_format(&self, path: &Path) -> Result<io::Format> {
         format_of(path, self.format_out, STDOUT, "--format-out")
     }
 

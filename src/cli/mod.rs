@@ -15,6 +15,12 @@ mod integrate;
 mod rotate;
 mod stream;
 mod values;
+// Interpolation and the per-group reductions (issue 13, items 6–9).
+mod align;
+mod mean;
+mod resample;
+mod slerp;
+mod whole;
 
 use std::cell::{Cell, OnceCell};
 use std::process::ExitCode;
@@ -32,6 +38,11 @@ use integrate::IntegrateArgs;
 use quatflux::QuatOrder;
 use rotate::RotateArgs;
 use values::{List, parse_delimiter, parse_shape};
+// Interpolation and the per-group reductions.
+use align::AlignArgs;
+use mean::MeanArgs;
+use resample::ResampleArgs;
+use slerp::SlerpArgs;
 
 pub use context::Interrupted;
 pub use values::invalid_value;
@@ -228,6 +239,33 @@ pub enum Command {
     Bench(BenchArgs),
     /// Show the engines this build has and the machine they run on.
     Info,
+    // Interpolation and the per-group reductions (issue 13, items 6–9).
+    /// Interpolate key rotations at other times (scipy's Slerp: the shorter arc between neighbouring keys).
+    #[command(
+        after_help = "Example:\n  quatflux slerp --times keys.csv --quats keys.csv --at frames.csv --out interpolated.csv\n\n\
+        keys.csv: header t,qx,qy,qz,qw (t strictly increasing); frames.csv: a t column. Output t,qx,qy,qz,qw,\n\
+        one row per --at time; a time outside the keys is refused, or takes the nearest key with --clamp."
+    )]
+    Slerp(SlerpArgs),
+    /// Resample a track (the imu output, or any file with t and named columns) at new times.
+    #[command(
+        after_help = "Examples:\n  quatflux resample --input track.csv --rate 100 --out track_100hz.csv\n  \
+        quatflux resample --input track.csv --at camera_times.csv --out at_frames.csv\n\n\
+        qx,qy,qz,qw are interpolated by slerp, every other column linearly; t is kept as the first column."
+    )]
+    Resample(ResampleArgs),
+    /// The mean rotation (scipy's Rotation.mean, the chordal L2 mean), or one per group.
+    #[command(
+        after_help = "Example:\n  quatflux mean --quats q.csv --weights q.csv --groups q.csv --out means.csv\n\n\
+        q.csv: header group,weight,qx,qy,qz,qw. Output: group,qx,qy,qz,qw, one row per group, labels ascending."
+    )]
+    Mean(MeanArgs),
+    /// The rotation best mapping vectors b onto vectors a (scipy's align_vectors), or one per group.
+    #[command(
+        after_help = "Example:\n  quatflux align --a pairs.csv --b pairs.csv --groups pairs.csv --out rotations.csv\n\n\
+        pairs.csv: header group,ax,ay,az,bx,by,bz[,weight]. Output: group,qx,qy,qz,qw,rssd, one row per group."
+    )]
+    Align(AlignArgs),
 }
 
 /// Runs the parsed command line; `main` prints an error as `quatflux: error: …` (exit status 1,
@@ -280,6 +318,10 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(args) => bench::bench(&args, ctx.quiet)?,
         Command::Convert(args) => convert::convert(&ctx, args)?,
         Command::Info => info::info(),
+        Command::Slerp(args) => slerp::slerp(&ctx, args)?,
+        Command::Resample(args) => resample::resample(&ctx, args)?,
+        Command::Mean(args) => mean::mean(&ctx, args)?,
+        Command::Align(args) => align::align(&ctx, args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -119,6 +119,11 @@ impl IntegerStamps {
         }))
     }
 
+    /// The first timestamp, in the column's own integer units.
+    pub fn first(&self) -> i64 {
+        self.first
+    }
+
     /// The first timestamp, in seconds (`factor` seconds per unit), rounded once.
     pub fn first_seconds(&self, factor: f64) -> f64 {
         self.first as f64 * factor
