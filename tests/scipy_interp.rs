@@ -156,6 +156,7 @@ fn slerp_unsorted_and_sorted_queries_agree_over_many_chunks() {
 
 type MeanGroup = (Vec<DQuat>, Option<Vec<f64>>);
 
+#[allow(clippy::type_complexity)]
 fn mean_fixture() -> (
     Vec<i64>,
     Vec<DQuat>,
@@ -242,6 +243,7 @@ struct AlignGroup {
     w: Option<Vec<f64>>,
 }
 
+#[allow(clippy::type_complexity)]
 fn align_fixture() -> (BTreeMap<i64, AlignGroup>, Vec<(i64, DQuat, f64)>) {
     let mut groups: BTreeMap<i64, AlignGroup> = BTreeMap::new();
     for r in rows("scipy_align_in.csv") {

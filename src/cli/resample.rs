@@ -149,11 +149,11 @@ pub fn resample(ctx: &Context, args: ResampleArgs) -> Result<()> {
     let (first, last) = (times[0], times[times.len() - 1]);
     let mut header = vec!["t".to_string()];
     let mut out_cols: Vec<usize> = Vec::new();
-    for c in 0..width {
-        if is_time(&names[c]) {
+    for (c, name) in names.iter().enumerate() {
+        if is_time(name) {
             continue;
         }
-        header.push(names[c].clone());
+        header.push(name.clone());
         out_cols.push(c);
     }
     let mut out = Vec::with_capacity(at_s.len() * header.len());

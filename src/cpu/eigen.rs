@@ -3,6 +3,9 @@
 //! linear-algebra crate and accurate to rounding (Jacobi keeps small eigenvalues' relative
 //! accuracy, and 4×4 converges in a handful of sweeps).
 
+// Matrix indices read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 /// The eigenvalues and the eigenvectors (as columns: `vectors[row][k]` is component `row` of
 /// eigenvector `k`) of the symmetric matrix `a` (its upper triangle is read).
 pub(crate) fn symmetric_eigen4(mut a: [[f64; 4]; 4]) -> ([f64; 4], [[f64; 4]; 4]) {
@@ -22,7 +25,8 @@ pub(crate) fn symmetric_eigen4(mut a: [[f64; 4]; 4]) -> ([f64; 4], [[f64; 4]; 4]
             .flat_map(|p| (p + 1..4).map(move |q| (p, q)))
             .map(|(p, q)| a[p][q] * a[p][q])
             .sum();
-        if !(off > scale * 1e-36) {
+        // Written so that NaN stops too.
+        if off.is_nan() || off <= scale * 1e-36 {
             break;
         }
         for p in 0..3 {

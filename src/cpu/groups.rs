@@ -51,7 +51,7 @@ impl Groups {
         Groups {
             labels: vec![0],
             order: None,
-            ranges: vec![0..rows],
+            ranges: std::iter::once(0..rows).collect(),
         }
     }
 }

@@ -1,8 +1,8 @@
 //! The rotation that best maps one set of vectors onto another (Wahba's problem), of all rows
 //! or per group: scipy's `Rotation.align_vectors`.
 
-// The f64 copy of this file narrows f64 to `Real` = f64: a no-op cast there.
-#![allow(clippy::unnecessary_cast)]
+// The f64 copy of this file widens and narrows `Real` = f64 to f64: no-ops there.
+#![allow(clippy::unnecessary_cast, clippy::useless_conversion)]
 
 use glam::{DQuat, DVec3};
 use rayon::prelude::*;
@@ -195,7 +195,7 @@ fn check_inputs(a: &[Vec3], b: &[Vec3], weights: Option<&[Real]>) -> Result<()> 
     if let Some(w) = weights {
         check_len("weights", w.len(), "a", a.len())?;
         for (row, x) in w.iter().enumerate() {
-            if !(*x >= 0.0) {
+            if x.is_nan() || *x < 0.0 {
                 return Err(Error::InvalidParameter {
                     name: "weights",
                     reason: format!(

@@ -1,7 +1,7 @@
 //! The mean rotation, of all rows or per group: scipy's `Rotation.mean`.
 
-// The f64 copy of this file narrows f64 to `Real` = f64: a no-op cast there.
-#![allow(clippy::unnecessary_cast)]
+// The f64 copy of this file widens and narrows `Real` = f64 to f64: no-ops there.
+#![allow(clippy::unnecessary_cast, clippy::useless_conversion)]
 
 use rayon::prelude::*;
 
@@ -16,7 +16,7 @@ pub(super) fn check_weights(weights: Option<&[Real]>, rows: usize) -> Result<()>
     let Some(w) = weights else { return Ok(()) };
     check_len("weights", w.len(), "rows", rows)?;
     for (row, x) in w.iter().enumerate() {
-        if !(*x >= 0.0) || x.is_infinite() {
+        if !x.is_finite() || *x < 0.0 {
             return Err(Error::InvalidParameter {
                 name: "weights",
                 reason: format!("row {row}: {x} is not a finite weight at or above 0"),
@@ -52,7 +52,7 @@ fn mean_of(quats: &[Quat], weights: Option<&[Real]>, groups: &Groups, k: usize) 
             }
         }
     }
-    if !(total > 0.0) {
+    if total.is_nan() || total <= 0.0 {
         return Err(Error::InvalidParameter {
             name: "weights",
             reason: format!(

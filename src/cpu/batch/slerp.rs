@@ -83,7 +83,7 @@ pub fn slerp(
                 row,
             });
         }
-        if row > 0 && !(*t > times[row - 1]) {
+        if row > 0 && *t <= times[row - 1] {
             return Err(Error::InvalidParameter {
                 name: "times",
                 reason: format!(
