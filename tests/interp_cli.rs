@@ -402,3 +402,37 @@ fn resample_interpolates_quaternions_by_slerp_and_the_rest_linearly() {
     assert_eq!(got[1][5..], [3.0, 2.0, -1.0]);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn resample_reads_and_writes_a_tum_trajectory() {
+    let d = dir("tum");
+    let track = d.join("traj.tum");
+    let h = 0.5f64.sqrt();
+    std::fs::write(
+        &track,
+        format!("# t tx ty tz qx qy qz qw\n0 0 0 0 0 0 0 1\n1 1 2 3 0 0 {h} {h}\n"),
+    )
+    .unwrap();
+    let out = d.join("out.tum");
+    ok(&[
+        "resample",
+        "--input",
+        track.to_str().unwrap(),
+        "--rate",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 5);
+    let mid = &rows[2];
+    assert_eq!(mid[..4], [0.5, 0.5, 1.0, 1.5]);
+    let want = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_4).to_array();
+    assert!(up_to_sign(&mid[4..], &want) < 1e-12, "{mid:?}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -52,9 +52,24 @@ pub fn resample(ctx: &Context, args: ResampleArgs) -> Result<()> {
         bail!("resample reads its columns by name: --no-header does not apply");
     }
     let keys = read_times(ctx, &args.input, "input", args.time_unit, &args.columns)?;
-    // Every column, by the file's own names.
-    let mut all = Expect::rows("track", 0);
-    all.dims = vec![None];
+    // Every column, by the file's own names (a TUM trajectory's are fixed).
+    let all = if ctx.input_format(&args.input)? == io::Format::Tum {
+        let names: [&[&str]; 8] = [
+            &["t"],
+            &["tx"],
+            &["ty"],
+            &["tz"],
+            &["qx"],
+            &["qy"],
+            &["qz"],
+            &["qw"],
+        ];
+        Expect::named("track", &names)
+    } else {
+        let mut all = Expect::rows("track", 0);
+        all.dims = vec![None];
+        all
+    };
     let mut source = ctx.open_input(&args.input, &all, "input", &[])?;
     let names: Vec<String> = source.header().to_vec();
     let width = names.len();
