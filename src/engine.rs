@@ -519,28 +519,51 @@ impl F64 {
     }
 }
 
-// Interpolation and the per-group reductions (issue 13: slerp, mean, align). They run on the
-// CPU engine in both facades: slerp is memory-bound and the reductions' groups are small, so a
-// GPU kernel has yet to be shown to gain (see docs/library.md).
+// Interpolation and the per-group reductions (issue 13: slerp, mean, align). slerp runs on the
+// GPU when the f32 facade has one; the reductions run on the CPU engine in both facades (their
+// groups are small f64 eigen problems: see docs/library.md).
+impl F32<'_> {
+    /// Rotations at times `at` interpolated between `keys` at strictly increasing `times`, as
+    /// scipy's `Slerp`: see [`crate::cpu::f32::slerp`] (on the GPU, [`Gpu::slerp`]).
+    ///
+    /// # Errors
+    /// As [`crate::cpu::f32::slerp`], plus [`Error::Gpu`].
+    pub fn slerp(
+        &self,
+        times: &[f64],
+        keys: &[glam::Quat],
+        at: &[f64],
+        clamp: bool,
+        out: &mut [glam::Quat],
+    ) -> Result<()> {
+        match self.gpu {
+            Some(gpu) => gpu.slerp(times, keys, at, clamp, out),
+            None => crate::cpu::f32::slerp(times, keys, at, clamp, out),
+        }
+    }
+}
+
+impl F64 {
+    /// Rotations at times `at` interpolated between `keys` at strictly increasing `times`, as
+    /// scipy's `Slerp`: see [`crate::cpu::f64::slerp`].
+    ///
+    /// # Errors
+    /// As [`crate::cpu::f64::slerp`].
+    pub fn slerp(
+        &self,
+        times: &[f64],
+        keys: &[glam::DQuat],
+        at: &[f64],
+        clamp: bool,
+        out: &mut [glam::DQuat],
+    ) -> Result<()> {
+        crate::cpu::f64::slerp(times, keys, at, clamp, out)
+    }
+}
+
 macro_rules! interp_methods {
     ($facade:ty, $m:ident, $Quat:ty, $Vec3:ty, $Real:ty) => {
         impl $facade {
-            /// Rotations at times `at` interpolated between `keys` at strictly increasing
-            /// `times`, as scipy's `Slerp`: see [`crate::cpu::f64::slerp`].
-            ///
-            /// # Errors
-            /// As [`crate::cpu::f64::slerp`].
-            pub fn slerp(
-                &self,
-                times: &[f64],
-                keys: &[$Quat],
-                at: &[f64],
-                clamp: bool,
-                out: &mut [$Quat],
-            ) -> Result<()> {
-                crate::cpu::$m::slerp(times, keys, at, clamp, out)
-            }
-
             /// The chordal mean rotation, as scipy's `Rotation.mean`: see
             /// [`crate::cpu::f64::mean`].
             ///

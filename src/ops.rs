@@ -65,6 +65,12 @@ kernels! {
         write(3, "out", Row::Opaque("f32")),
         write(5, "states", Row::Opaque("vec4<f32>")),
     ];
+    // Interpolation (issue 13): driven by src/gpu/interp.rs; a key table, not rows, in binding 6.
+    Slerp => "slerp.wgsl", Scan, Common, &[
+        read(1, "at", Row::Opaque("vec2<f32>")),
+        write(3, "out", Row::Opaque("vec4<f32>")),
+        read(6, "keys", Row::Opaque("vec4<f32>")),
+    ];
 }
 
 /// The elementwise operations of the engines, handed to `$emit` all at once, each in braces.

@@ -13,6 +13,7 @@ mod dispatch;
 mod filter;
 mod imu;
 mod imu_many;
+mod interp;
 pub(crate) mod kernels;
 #[cfg(feature = "measure")]
 mod measure;
