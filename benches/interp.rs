@@ -4,8 +4,8 @@
 //! session):
 //!
 //! - `slerp`: N sorted query times over 1,000 keys (`glam_rayon`: a binary search and glam's
-//!   `Quat::slerp` per query; `cpu_f32`, `cpu_f64`, and `cpu_f32_unsorted` with the queries
-//!   shuffled);
+//!   `Quat::slerp` per query; `cpu_f32`, `cpu_f64`, `cpu_f32_unsorted` with the queries
+//!   shuffled, and `gpu_end_to_end`, `Gpu::slerp` with upload and readback, on any adapter);
 //! - `mean_groups`: N rows in groups of 10 (`glam_rayon`: Σ q qᵀ in a `DMat4` per group, then
 //!   power iteration; `cpu_f64`, `cpu_f32`), and `mean_one`: one mean of all N rows;
 //! - `align_groups`: N vector pairs in groups of 10 (`glam_rayon`: Davenport's matrix in a
@@ -187,6 +187,31 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    match quatflux::gpu::Gpu::new(Default::default()) {
+        Ok(gpu) => {
+            eprintln!("slerp gpu_end_to_end on: {}", gpu.adapter());
+            gpu.slerp(&times, &keys32, &at, false, &mut out32).unwrap();
+            let worst = out32
+                .iter()
+                .zip(&want)
+                .map(|(a, b)| a.as_dquat().angle_between(b.as_dquat()))
+                .fold(0.0, f64::max);
+            assert!(worst < 5e-3, "the GPU slerp is {worst} rad from glam's");
+            g.bench_function("gpu_end_to_end", |b| {
+                b.iter(|| {
+                    gpu.slerp(
+                        black_box(&times),
+                        &keys32,
+                        black_box(&at),
+                        false,
+                        &mut out32,
+                    )
+                    .unwrap()
+                })
+            });
+        }
+        Err(e) => eprintln!("slerp gpu_end_to_end skipped: {e}"),
+    }
     g.finish();
 
     // mean: N rows in groups of GROUP, and one mean of all.
