@@ -152,8 +152,12 @@ pub fn resample(ctx: &Context, args: ResampleArgs) -> Result<()> {
                 factor: keys.factor,
                 raw: Vec::new(),
             };
+            let engine = match p {
+                super::Precision::F32 => Some(ctx.engine()?.f32()),
+                super::Precision::F64 => None,
+            };
             Some(
-                interpolate(&keys, &q, &at_times, args.clamp, p)
+                interpolate(engine, &keys, &q, &at_times, args.clamp)
                     .map_err(|e| in_file(e, &args.input))?,
             )
         }

@@ -58,7 +58,11 @@ pub fn slerp(ctx: &Context, args: SlerpArgs) -> Result<()> {
     same_rows(("times", keys_t.seconds.len()), ("quats", keys.len()))?;
     let at = read_times(ctx, &args.at, "at", args.time_unit, &args.columns)?;
     let p = ctx.precision(&[&source])?;
-    let out = interpolate(&keys_t, &keys, &at, args.clamp, p).map_err(|e| {
+    let engine = match p {
+        Precision::F32 => Some(ctx.engine()?.f32()),
+        Precision::F64 => None,
+    };
+    let out = interpolate(engine, &keys_t, &keys, &at, args.clamp).map_err(|e| {
         let path = match super::whole::subject(&e) {
             Some("keys") => &args.quats,
             Some("at") => &args.at,
@@ -83,29 +87,30 @@ pub fn slerp(ctx: &Context, args: SlerpArgs) -> Result<()> {
     Ok(())
 }
 
-/// The interpolated rotations, x, y, z, w, in precision `p`.
+/// The interpolated rotations, x, y, z, w: on the f32 facade `engine` (the GPU under
+/// `--backend gpu`), else in f64.
 pub fn interpolate(
+    engine: Option<quatflux::F32<'_>>,
     keys_t: &Times,
     keys: &[[f64; 4]],
     at: &Times,
     clamp: bool,
-    p: Precision,
 ) -> quatflux::Result<Vec<[f64; 4]>> {
     let at_s = at.on_line_of(keys_t);
-    Ok(match p {
-        Precision::F64 => {
+    Ok(match engine {
+        None => {
             let keys: Vec<DQuat> = keys.iter().map(|q| DQuat::from_array(*q)).collect();
             let mut out = vec![DQuat::IDENTITY; at_s.len()];
             quatflux::F64.slerp(&keys_t.seconds, &keys, &at_s, clamp, &mut out)?;
             out.iter().map(|q| q.to_array()).collect()
         }
-        Precision::F32 => {
+        Some(engine) => {
             let keys: Vec<Quat> = keys
                 .iter()
                 .map(|q| Quat::from_array(q.map(|x| x as f32)))
                 .collect();
             let mut out = vec![Quat::IDENTITY; at_s.len()];
-            quatflux::cpu::f32::slerp(&keys_t.seconds, &keys, &at_s, clamp, &mut out)?;
+            engine.slerp(&keys_t.seconds, &keys, &at_s, clamp, &mut out)?;
             out.iter().map(|q| q.to_array().map(f64::from)).collect()
         }
     })
