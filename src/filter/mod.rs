@@ -158,6 +158,7 @@ pub(crate) fn bad_sample(offsets: &[usize], field: &'static str, i: usize) -> Er
 
 pub mod f32;
 pub mod f64;
+pub mod vqf;
 
 /// The running state of one recording's filter, carried from call to call (so a recording can
 /// be streamed in chunks).

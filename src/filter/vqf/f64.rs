@@ -1,0 +1,20 @@
+//! VQF in f64: the reference (recordings in parallel).
+//!
+//! This file is the precision contract of the shared step code (`step.rs`): the types it
+//! computes in.
+
+use glam::{DMat3, DQuat, DVec3};
+
+/// The scalar type.
+pub type Real = f64;
+type Q = DQuat;
+type V = DVec3;
+type M = DMat3;
+
+// The step code, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one file
+// twice by mistake; here it is the point).
+#[allow(clippy::duplicate_mod)]
+#[path = "step.rs"]
+mod step;
+
+pub use step::{VqfState, run};
