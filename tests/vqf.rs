@@ -63,7 +63,12 @@ fn angle_deg(a: DQuat, b: DQuat) -> f64 {
 }
 
 /// Runs one recording in f64 from the start: orientations and bias estimates.
-fn run64(cfg: &VqfConfig, g: &[DVec3], a: &[DVec3], m: Option<&[DVec3]>) -> (Vec<DQuat>, Vec<DVec3>) {
+fn run64(
+    cfg: &VqfConfig,
+    g: &[DVec3],
+    a: &[DVec3],
+    m: Option<&[DVec3]>,
+) -> (Vec<DQuat>, Vec<DVec3>) {
     let n = g.len();
     let (mut out, mut bias) = (vec![DQuat::IDENTITY; n], vec![DVec3::ZERO; n]);
     let mut states = [v64::VqfState::new(cfg)];
@@ -84,7 +89,10 @@ fn to32(v: &[DVec3]) -> Vec<Vec3> {
 /// Largest orientation and bias differences to the package, degrees and degrees/s.
 fn worst(q: &[DQuat], want_q: &[DQuat], b: &[DVec3], want_b: &[DVec3]) -> (f64, f64) {
     let dq = q.iter().zip(want_q).map(|(a, b)| angle_deg(*a, *b));
-    let db = b.iter().zip(want_b).map(|(a, b)| (*a - *b).abs().max_element().to_degrees());
+    let db = b
+        .iter()
+        .zip(want_b)
+        .map(|(a, b)| (*a - *b).abs().max_element().to_degrees());
     (dq.fold(0.0, f64::max), db.fold(0.0, f64::max))
 }
 
@@ -139,8 +147,10 @@ fn stationary(n: usize, seed: u64) -> (Vec<DVec3>, Vec<DVec3>, Vec<DVec3>) {
     let mut out = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..n {
         out.0.push(bias + gaussian_dvec3(&mut r) * 0.005);
-        out.1.push(q.conjugate() * g + gaussian_dvec3(&mut r) * 0.03);
-        out.2.push(q.conjugate() * FIELD_ENU + gaussian_dvec3(&mut r) * 0.3);
+        out.1
+            .push(q.conjugate() * g + gaussian_dvec3(&mut r) * 0.03);
+        out.2
+            .push(q.conjugate() * FIELD_ENU + gaussian_dvec3(&mut r) * 0.3);
     }
     out
 }
@@ -154,19 +164,31 @@ fn a_stationary_bias_of_half_a_degree_per_second_is_estimated_within_0_05() {
     let truth = DVec3::splat(0.5f64.to_radians());
     let err = |k: usize| (b[k] - truth).abs().max_element().to_degrees();
     // The first sample from which the estimate stays within 0.05 °/s to the end.
-    let settled = (0..b.len()).rev().take_while(|&k| err(k) < 0.05).last().unwrap_or(b.len());
+    let settled = (0..b.len())
+        .rev()
+        .take_while(|&k| err(k) < 0.05)
+        .last()
+        .unwrap_or(b.len());
     eprintln!(
         "stationary 0.5 °/s bias: within 0.05 °/s from {:.2} s on, final error {:.4} °/s",
         settled as f64 * dt,
         err(b.len() - 1)
     );
     assert!(err(b.len() - 1) < 0.05);
-    assert!(settled as f64 * dt < 10.0, "settled only at {} s", settled as f64 * dt);
+    assert!(
+        settled as f64 * dt < 10.0,
+        "settled only at {} s",
+        settled as f64 * dt
+    );
 }
 
 /// RMS heading errors (degrees) of VQF and Madgwick over samples `from..to`, and VQF's final
 /// bias error (°/s), on the turning sensor with 0.5 °/s of gyro bias per axis.
-fn vqf_and_madgwick_headings(rec: &common::FilterRecording, from: usize, to: usize) -> (f64, f64, f64) {
+fn vqf_and_madgwick_headings(
+    rec: &common::FilterRecording,
+    from: usize,
+    to: usize,
+) -> (f64, f64, f64) {
     let dt = 0.01;
     let bias = DVec3::splat(0.5f64.to_radians());
     let cfg = VqfConfig::new(VqfParams::default(), dt, EarthFrame::Enu);
@@ -183,7 +205,9 @@ fn vqf_and_madgwick_headings(rec: &common::FilterRecording, from: usize, to: usi
     let mut states = [FilterState::<DQuat, DVec3>::new(rec.truth[0])];
     quatflux::filter::f64::run(&mcfg, &batch, &mut states, &mut madgwick).unwrap();
     let rms = |est: &[DQuat]| {
-        let s: f64 = (from..to).map(|k| heading_error(rec.truth[k], est[k]).powi(2)).sum();
+        let s: f64 = (from..to)
+            .map(|k| heading_error(rec.truth[k], est[k]).powi(2))
+            .sum();
         (s / (to - from) as f64).sqrt().to_degrees()
     };
     let bias_err = (b[n - 1] - bias).abs().max_element().to_degrees();
@@ -226,7 +250,10 @@ fn a_recording_streamed_in_chunks_continues_exactly() {
     let mut start = 0usize;
     for len in [1, 255, 256, 257, 5000, usize::MAX].into_iter().cycle() {
         let end = start.saturating_add(len).min(n);
-        let (mut out, mut bias) = (vec![DQuat::IDENTITY; end - start], vec![DVec3::ZERO; end - start]);
+        let (mut out, mut bias) = (
+            vec![DQuat::IDENTITY; end - start],
+            vec![DVec3::ZERO; end - start],
+        );
         let batch = Batch {
             offsets: &[0, end - start],
             gyro: &f.gyro[start..end],
@@ -251,7 +278,13 @@ fn many_recordings_in_one_call_equal_each_alone() {
     let cfg = VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Enu);
     let (g, a, m) = (to32(&f.gyro), to32(&f.accel), to32(&f.mag));
     // Different lengths (0 and 1 included) cut from the same data at different places.
-    let cuts = [(0, 3000), (500, 500), (1000, 1001), (2000, 7000), (4000, 4257)];
+    let cuts = [
+        (0, 3000),
+        (500, 500),
+        (1000, 1001),
+        (2000, 7000),
+        (4000, 4257),
+    ];
     let mut offsets = vec![0];
     let (mut pg, mut pa, mut pm) = (Vec::new(), Vec::new(), Vec::new());
     for &(s, e) in &cuts {
@@ -280,7 +313,11 @@ fn many_recordings_in_one_call_equal_each_alone() {
             mag: Some(&m[s..e]),
         };
         v32::run(&cfg, &one, &mut state, &mut alone, None).unwrap();
-        assert_eq!(&out[offsets[r]..offsets[r + 1]], &alone[..], "recording {r}");
+        assert_eq!(
+            &out[offsets[r]..offsets[r + 1]],
+            &alone[..],
+            "recording {r}"
+        );
         assert_eq!(states[r], state[0], "recording {r}");
     }
 }
@@ -290,9 +327,27 @@ fn other_earth_frames_are_the_enu_result_turned() {
     let f = fixture("broad07_head");
     let n = 3000;
     let (g, a, m) = (&f.gyro[..n], &f.accel[..n], &f.mag[..n]);
-    let enu = run64(&VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Enu), g, a, Some(m)).0;
-    let nwu = run64(&VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Nwu), g, a, Some(m)).0;
-    let ned = run64(&VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Ned), g, a, Some(m)).0;
+    let enu = run64(
+        &VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Enu),
+        g,
+        a,
+        Some(m),
+    )
+    .0;
+    let nwu = run64(
+        &VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Nwu),
+        g,
+        a,
+        Some(m),
+    )
+    .0;
+    let ned = run64(
+        &VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Ned),
+        g,
+        a,
+        Some(m),
+    )
+    .0;
     for k in (0..n).step_by(97) {
         // A vector east in ENU is west's opposite in NWU (−y) and east in NED (+y).
         let v = DVec3::new(0.3, -0.5, 0.8);
@@ -308,7 +363,11 @@ fn other_earth_frames_are_the_enu_result_turned() {
 fn bad_input_is_named_by_recording_and_row() {
     let f = fixture("broad07_head");
     let cfg = VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Enu);
-    let (mut g, a, m) = (to32(&f.gyro[..60]), to32(&f.accel[..60]), to32(&f.mag[..60]));
+    let (mut g, a, m) = (
+        to32(&f.gyro[..60]),
+        to32(&f.accel[..60]),
+        to32(&f.mag[..60]),
+    );
     let offsets = [0, 10, 30, 60];
     let mut states = vec![v32::VqfState::new(&cfg); 3];
     // Run a little first, so that "left as it was" means something.
@@ -342,7 +401,16 @@ fn bad_input_is_named_by_recording_and_row() {
     assert_eq!(states[2], before[2], "a failed recording keeps its state");
     let mut bad_mag = m.clone();
     bad_mag[3].z = f32::INFINITY;
-    let e = v32::run(&cfg, &Batch { mag: Some(&bad_mag), ..good }, &mut states, &mut out, None);
+    let e = v32::run(
+        &cfg,
+        &Batch {
+            mag: Some(&bad_mag),
+            ..good
+        },
+        &mut states,
+        &mut out,
+        None,
+    );
     assert!(matches!(
         e,
         Err(Error::InRecording { index: 0, source }) if *source == Error::NonFinite { field: "mag", row: 3 }
@@ -366,7 +434,10 @@ fn bad_input_is_named_by_recording_and_row() {
     };
     assert!(matches!(
         v32::run(&cfg, &bad_offsets, &mut states, &mut out, None),
-        Err(Error::InvalidParameter { name: "offsets", .. })
+        Err(Error::InvalidParameter {
+            name: "offsets",
+            ..
+        })
     ));
     let mut zero_ts = cfg;
     zero_ts.acc_ts = 0.0;
@@ -378,7 +449,10 @@ fn bad_input_is_named_by_recording_and_row() {
     nan_tau.params.tau_mag = f64::NAN;
     assert!(matches!(
         v32::run(&nan_tau, &good, &mut states, &mut out, None),
-        Err(Error::InvalidParameter { name: "tau_mag", .. })
+        Err(Error::InvalidParameter {
+            name: "tau_mag",
+            ..
+        })
     ));
     let mut bad_state = states.clone();
     bad_state[1].bias.x = f32::NAN;
@@ -406,7 +480,11 @@ fn every_parameter_reaches_the_filter() {
     let mut no_rejection = base;
     no_rejection.params.mag_dist_rejection_enabled = false;
     let (q1, _) = run64(&no_rejection, &f.gyro, &f.accel, Some(&f.mag));
-    let worst = q0.iter().zip(&q1).map(|(a, b)| angle_deg(*a, *b)).fold(0.0, f64::max);
+    let worst = q0
+        .iter()
+        .zip(&q1)
+        .map(|(a, b)| angle_deg(*a, *b))
+        .fold(0.0, f64::max);
     eprintln!("disturbed trial, rejection off: up to {worst:.2}° apart");
     assert!(worst > 1.0, "{worst}°");
 }

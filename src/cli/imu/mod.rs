@@ -5,6 +5,7 @@ pub mod inputs;
 pub mod stamps;
 pub mod time_step;
 pub mod units;
+pub mod vqf;
 
 use std::path::{Path, PathBuf};
 
@@ -34,6 +35,12 @@ pub enum OrientationArg {
     Madgwick,
     /// Mahony's complementary filter: gains --kp, --ki.
     Mahony,
+    /// VQF (Laidig & Seel 2023): gyro + accelerometer + magnetometer, with gyro bias estimation
+    /// and magnetic disturbance rejection (--tau-acc, --tau-mag, …; fixed rate).
+    Vqf,
+    /// VQF without the magnetometer: inclination and bias, heading from the gyro alone.
+    #[value(name = "vqf6d")]
+    Vqf6d,
 }
 
 /// The earth frame of the results.
@@ -118,6 +125,9 @@ pub struct ImuArgs {
     /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
     #[arg(long, default_value = "", value_parser = parse_columns)]
     pub columns: List<(String, String)>,
+    /// VQF's parameters and --bias.
+    #[command(flatten)]
+    pub vqf: vqf::VqfArgs,
 }
 
 /// Runs `quatflux imu`.
@@ -139,7 +149,19 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     if let Some(dt) = args.dt {
         quatflux::imu::check_time_step(dt)?;
     }
+    let use_vqf = matches!(
+        args.orientation,
+        OrientationArg::Vqf | OrientationArg::Vqf6d
+    );
+    if args.vqf.bias && !use_vqf {
+        bail!("--bias is the estimate of --orientation vqf or vqf6d");
+    }
     let (mut inputs, layout) = imu_inputs(ctx, &args)?;
+    if args.orientation == OrientationArg::Vqf && layout.mag.is_none() {
+        bail!(
+            "--orientation vqf needs a magnetometer (--mag, or mx,my,mz columns); without one use --orientation vqf6d"
+        );
+    }
     let frame = match args.frame {
         EarthFrameArg::Enu => quatflux::imu::EarthFrame::Enu,
         EarthFrameArg::Nwu => quatflux::imu::EarthFrame::Nwu,
@@ -166,6 +188,9 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     if layout.mag.is_some() {
         names.extend(["mx", "my", "mz"].map(String::from));
     }
+    if args.vqf.bias {
+        names.extend(["bx", "by", "bz"].map(String::from));
+    }
     let width = names.len();
     let mut sink = ctx.create(&args.out, &names, &[width], p)?;
     let total: u64 = inputs.iter().map(|i| i.source.len()).sum();
@@ -180,7 +205,10 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             kp: args.kp,
             ki: args.ki,
         }),
+        // VQF runs here, ahead of the pipeline, which takes its orientation as given.
+        OrientationArg::Vqf | OrientationArg::Vqf6d => StreamOrientation::Given,
     };
+    let vqf_params = args.vqf.params();
     let widths: Vec<usize> = inputs.iter().map(|i| i.source.width()).collect();
     let mut time_step = TimeStep::new(args.dt, args.force_dt);
     let (gyro_factor, accel_factor) = (args.gyro_unit.factor(), args.accel_unit.factor());
@@ -204,6 +232,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
         // The library's stream carries the pipeline (and the filter) across chunks; it is made
         // once the first chunk has given the time step. Every buffer is reused.
         let mut stream: Option<imu_p::ImuStream> = None;
+        let mut vqf_run: Option<vqf::VqfRun<m::Vec3>> = None;
         let mut bufs: Vec<Vec<m::Real>> = vec![Vec::new(); inputs.len()];
         let (mut times, mut time_rows) = (Vec::<f64>::new(), Vec::<f64>::new());
         let mut steps = Vec::<f64>::new();
@@ -278,6 +307,14 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                 }
                 let cfg = ImuConfig { dt, ..base };
                 stream = Some(imu_p::ImuStream::new(cfg, source).map_err(|e| anyhow::anyhow!("{e}"))?);
+                if use_vqf {
+                    let vc = quatflux::filter::vqf::VqfConfig::new(vqf_params, dt, frame);
+                    let with_mag = args.orientation == OrientationArg::Vqf;
+                    vqf_run = Some(vqf::VqfRun::new(vc, with_mag));
+                }
+            }
+            if use_vqf && uneven {
+                bail!("VQF runs at a fixed rate and these timestamps are not evenly spaced: resample first (or give --dt with --force-dt)");
             }
             let stream = stream.as_mut().expect("made above");
             if let Some((i, c)) = layout.gyro {
@@ -292,6 +329,14 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
             if let Some((i, c)) = layout.quats {
                 gather(&bufs[i], widths[i], c, &mut quats);
             }
+            if let Some(run) = &mut vqf_run {
+                run.push(&gyro, &accel, layout.mag.map(|_| &mag[..]))
+                    .map_err(|e| locate_imu_error(e, &inputs, &layout))?;
+            }
+            let given = match &vqf_run {
+                Some(run) => Some(&run.quats[..]),
+                None => layout.quats.map(|_| &quats[..]),
+            };
             // Uneven chunks run where even ones do (the GPU takes each sample's own step too).
             let track = stream
                 .push_steps(
@@ -299,7 +344,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                     &gyro,
                     &accel,
                     layout.mag.map(|_| &mag[..]),
-                    layout.quats.map(|_| &quats[..]),
+                    given,
                     uneven.then_some(&steps[..]),
                 )
                 .map_err(|e| locate_imu_error(e, &inputs, &layout))?;
@@ -316,6 +361,9 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                 out.extend(track.position[k].to_array());
                 if let Some(m) = track.mag {
                     out.extend(m[k].to_array());
+                }
+                if let (true, Some(run)) = (args.vqf.bias, &vqf_run) {
+                    out.extend(run.bias[k].to_array());
                 }
             }
             sink.write_as(&out)?;
