@@ -156,7 +156,10 @@ impl VqfConfig {
             ("bias_sigma_init", p.bias_sigma_init),
             ("bias_clip", p.bias_clip),
             ("bias_sigma_motion", p.bias_sigma_motion),
-            ("bias_vertical_forgetting_factor", p.bias_vertical_forgetting_factor),
+            (
+                "bias_vertical_forgetting_factor",
+                p.bias_vertical_forgetting_factor,
+            ),
             ("bias_sigma_rest", p.bias_sigma_rest),
             ("rest_min_t", p.rest_min_t),
             ("rest_th_gyr", p.rest_th_gyr),

@@ -266,8 +266,7 @@ impl Coeffs {
             bias_p0: (p.bias_sigma_init * 100.0).powi(2) as Real,
             bias_v: bias_v as Real,
             bias_motion_w: bias_motion_w as Real,
-            bias_vertical_w: (bias_motion_w / p.bias_vertical_forgetting_factor.max(1e-10))
-                as Real,
+            bias_vertical_w: (bias_motion_w / p.bias_vertical_forgetting_factor.max(1e-10)) as Real,
             bias_rest_w: (p_rest * p_rest / bias_v + p_rest) as Real,
             bias_clip: p.bias_clip as Real * DEG,
             frame,
