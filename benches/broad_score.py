@@ -53,7 +53,7 @@ def initial_enu(acc, mag):
     x = mag - np.dot(mag, z) * z
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
-    r = np.stack([x, y, z], axis=1)  # sensor -> NWU
+    r = np.stack([x, y, z], axis=0)  # sensor -> NWU: the NWU axes are its rows
     r = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1]]) @ r  # NWU -> ENU: 90 deg about z
     w = np.sqrt(max(0.0, 1 + np.trace(r))) / 2
     q = np.array([(r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w),

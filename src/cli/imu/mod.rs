@@ -125,9 +125,9 @@ pub struct ImuArgs {
     /// Column names of the log, as NAME=HEADER pairs (e.g. gx=GyroX,gy=GyroY,ax=AccX).
     #[arg(long, default_value = "", value_parser = parse_columns)]
     pub columns: List<(String, String)>,
-    /// VQF's parameters and --bias.
+    /// VQF's parameters and --bias (boxed: they are many, and `Command` holds every subcommand's options).
     #[command(flatten)]
-    pub vqf: vqf::VqfArgs,
+    pub vqf: Box<vqf::VqfArgs>,
 }
 
 /// Runs `quatflux imu`.

@@ -9,6 +9,11 @@ use glam::{Mat3, Quat, Vec3};
 pub type Real = f32;
 type Q = Quat;
 type V = Vec3;
+/// A value widened to the f64 of the low-pass filters.
+fn wide(x: Real) -> f64 {
+    f64::from(x)
+}
+
 type M = Mat3;
 
 // The step code, loaded here and in `f64.rs` (clippy's `duplicate_mod` is about loading one file

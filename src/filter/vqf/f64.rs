@@ -9,6 +9,11 @@ use glam::{DMat3, DQuat, DVec3};
 pub type Real = f64;
 type Q = DQuat;
 type V = DVec3;
+/// A value widened to the f64 of the low-pass filters.
+fn wide(x: Real) -> f64 {
+    x
+}
+
 type M = DMat3;
 
 // The step code, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one file

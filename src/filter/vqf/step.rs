@@ -5,7 +5,7 @@
 
 use rayon::prelude::*;
 
-use super::{M, Q, Real, V};
+use super::{M, Q, Real, V, wide};
 use crate::error::{Error, Result};
 use crate::filter::Batch;
 use crate::filter::vqf::{LowPass, VqfConfig, VqfParams, butterworth, gain_from_tau};
@@ -188,22 +188,22 @@ impl Filter {
         let [a1, a2] = self.a;
         if !lp.started {
             lp.count += 1.0;
-            let mut out = [0.0; N];
-            for i in 0..N {
-                lp.sum[i] += x[i] as f64;
-                out[i] = (lp.sum[i] / lp.count) as Real;
-            }
-            if lp.count as Real * self.ts >= self.tau {
-                for i in 0..N {
-                    let y = out[i] as f64;
-                    lp.z[i] = [y * (1.0 - b0), y * (b2 - a2)];
+            let count = lp.count;
+            let out: [Real; N] = std::array::from_fn(|i| {
+                lp.sum[i] += wide(x[i]);
+                (lp.sum[i] / count) as Real
+            });
+            if count as Real * self.ts >= self.tau {
+                for (z, &y) in lp.z.iter_mut().zip(&out) {
+                    let y = wide(y);
+                    *z = [y * (1.0 - b0), y * (b2 - a2)];
                 }
                 lp.started = true;
             }
             return out;
         }
         std::array::from_fn(|i| {
-            let x = x[i] as f64;
+            let x = wide(x[i]);
             let z = &mut lp.z[i];
             let y = b0 * x + z[0];
             z[0] = b1 * x - a1 * y + z[1];
