@@ -156,6 +156,9 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
     if args.vqf.bias && !use_vqf {
         bail!("--bias is the estimate of --orientation vqf or vqf6d");
     }
+    if use_vqf && args.initial != [0.0, 0.0, 0.0, 1.0] {
+        ctx.note("--initial is not used by VQF, which starts at the identity (as the vqf package does) and converges in its first seconds");
+    }
     let (mut inputs, layout) = imu_inputs(ctx, &args)?;
     if args.orientation == OrientationArg::Vqf && layout.mag.is_none() {
         bail!(
