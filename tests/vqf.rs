@@ -114,6 +114,37 @@ fn broad_recordings_match_the_vqf_package_in_9d_and_6d() {
 }
 
 #[test]
+fn other_sample_times_and_parameters_match_the_package() {
+    // tests/data/make_vqf_fixtures.py: VQF(ts, 2 ts, 3 ts, tauAcc=1.5, tauMag=5,
+    // magCurrentTau=0, biasSigmaInit=1, restThGyr=3, magNormTh=0.2).
+    let f = fixture("broad03_params");
+    let params = VqfParams {
+        tau_acc: 1.5,
+        tau_mag: 5.0,
+        mag_current_tau: 0.0,
+        bias_sigma_init: 1.0,
+        rest_th_gyr: 3.0,
+        mag_norm_th: 0.2,
+        ..VqfParams::default()
+    };
+    let cfg = VqfConfig {
+        params,
+        gyr_ts: f.ts,
+        acc_ts: 2.0 * f.ts,
+        mag_ts: 3.0 * f.ts,
+        frame: EarthFrame::Enu,
+    };
+    let (q, b) = run64(&cfg, &f.gyro, &f.accel, Some(&f.mag));
+    let (dq, db) = worst(&q, &f.quat_9d, &b, &f.bias);
+    eprintln!("broad03_params 9D, f64: worst {dq:.2e}°, bias {db:.2e} °/s");
+    assert!(dq < 0.1 && db < 0.01, "{dq}° {db} °/s");
+    // The defaults would not match: the parameters do reach the filter.
+    let defaults = VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Enu);
+    let (q, _) = run64(&defaults, &f.gyro, &f.accel, Some(&f.mag));
+    assert!(worst(&q, &f.quat_9d, &b, &f.bias).0 > 0.1);
+}
+
+#[test]
 fn the_f32_path_matches_the_vqf_package_within_0_2_degrees() {
     for name in ["broad07_head", "broad30_dec3"] {
         let f = fixture(name);
