@@ -1,7 +1,8 @@
 //! Orientation filters that fuse the gyroscope with the accelerometer (gravity gives tilt) and the
-//! magnetometer (heading): Madgwick's gradient-descent filter and Mahony's complementary filter,
-//! for many recordings at once. Each recording is sequential; the parallelism is across
-//! recordings (rayon on the CPU, one recording per thread on the GPU: [`crate::gpu::Gpu::filter`]).
+//! magnetometer (heading): Madgwick's gradient-descent filter and Mahony's complementary filter
+//! (and VQF, with gyro-bias estimation: [`vqf`]), for many recordings at once. Each recording is
+//! sequential; the parallelism is across recordings (rayon on the CPU, one recording per thread
+//! on the GPU: [`crate::gpu::Gpu::filter`]).
 //!
 //! Followed: S. Madgwick, "An efficient orientation filter for inertial and inertial/magnetic
 //! sensor arrays" (2010), and R. Mahony, T. Hamel, J.-M. Pflimlin, "Nonlinear complementary

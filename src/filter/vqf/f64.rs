@@ -1,7 +1,7 @@
 //! VQF in f64: the reference (recordings in parallel).
 //!
-//! This file is the precision contract of the shared step code (`step.rs`): the types it
-//! computes in.
+//! This file is the precision contract of the shared code (`state.rs`, `step.rs`): the types
+//! it computes in.
 
 use glam::{DMat3, DQuat, DVec3};
 
@@ -9,17 +9,21 @@ use glam::{DMat3, DQuat, DVec3};
 pub type Real = f64;
 type Q = DQuat;
 type V = DVec3;
+type M = DMat3;
+
 /// A value widened to the f64 of the low-pass filters.
 fn wide(x: Real) -> f64 {
     x
 }
 
-type M = DMat3;
-
-// The step code, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one file
-// twice by mistake; here it is the point).
+// The state and step code, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about
+// loading one file twice by mistake; here it is the point).
+#[allow(clippy::duplicate_mod)]
+#[path = "state.rs"]
+mod state;
 #[allow(clippy::duplicate_mod)]
 #[path = "step.rs"]
 mod step;
 
-pub use step::{VqfState, run};
+pub use state::VqfState;
+pub use step::run;
