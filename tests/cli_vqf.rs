@@ -180,6 +180,7 @@ fn vqf6d_runs_without_a_magnetometer_and_vqf_is_refused_naming_it() {
         "--bias",
     ]);
     assert!(!ok && text.contains("--bias"), "{text}");
+    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
@@ -203,4 +204,5 @@ fn uneven_timestamps_are_refused_for_vqf() {
         "vqf6d",
     ]);
     assert!(!ok && text.contains("resample first"), "{text}");
+    std::fs::remove_dir_all(&d).unwrap();
 }
