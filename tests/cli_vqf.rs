@@ -125,6 +125,7 @@ fn vqf_through_the_command_matches_the_package_with_bias_columns() {
         read_table(&out_chunked).1 == got,
         "chunks of 333 rows differ from one chunk"
     );
+    std::fs::remove_dir_all(&d).unwrap();
 }
 
 #[test]
