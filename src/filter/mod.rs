@@ -1,7 +1,8 @@
 //! Orientation filters that fuse the gyroscope with the accelerometer (gravity gives tilt) and the
-//! magnetometer (heading): Madgwick's gradient-descent filter and Mahony's complementary filter,
-//! for many recordings at once. Each recording is sequential; the parallelism is across
-//! recordings (rayon on the CPU, one recording per thread on the GPU: [`crate::gpu::Gpu::filter`]).
+//! magnetometer (heading): Madgwick's gradient-descent filter and Mahony's complementary filter
+//! (and VQF, with gyro-bias estimation: [`vqf`]), for many recordings at once. Each recording is
+//! sequential; the parallelism is across recordings (rayon on the CPU, one recording per thread
+//! on the GPU: [`crate::gpu::Gpu::filter`]).
 //!
 //! Followed: S. Madgwick, "An efficient orientation filter for inertial and inertial/magnetic
 //! sensor arrays" (2010), and R. Mahony, T. Hamel, J.-M. Pflimlin, "Nonlinear complementary
@@ -158,6 +159,7 @@ pub(crate) fn bad_sample(offsets: &[usize], field: &'static str, i: usize) -> Er
 
 pub mod f32;
 pub mod f64;
+pub mod vqf;
 
 /// The running state of one recording's filter, carried from call to call (so a recording can
 /// be streamed in chunks).
