@@ -50,6 +50,21 @@ kernels! {
         &[read(1, "angles", Row::Vec3), write(3, "out", Row::Quat)];
     QuatToEuler => "quat_to_euler.wgsl", Elementwise, Common,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
+    // Issue 13: inverse, relative rotations, angles, signs, broadcasting, rigid transforms.
+    Inverse => "inverse.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Quat)];
+    Canonical => "canonical.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Quat)];
+    Relative => "relative.wgsl", Elementwise, Common,
+        &[read(1, "left", Row::Quat), read(2, "right", Row::Quat), write(3, "out", Row::Quat)];
+    Angle => "angle.wgsl", Elementwise, Common,
+        &[read(1, "left", Row::Quat), read(2, "right", Row::Quat), write(3, "out", Row::Scalar)];
+    RotateVector => "rotate_vector.wgsl", Elementwise, Common,
+        &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec3)];
+    Transform => "transform.wgsl", Elementwise, Common,
+        &[read(1, "poses", Row::Pose), read(2, "points", Row::Vec3), write(3, "out", Row::Vec3)];
+    TransformAll => "transform_all.wgsl", Elementwise, Common,
+        &[read(1, "points", Row::Vec3), write(3, "out", Row::Vec3)];
     ScanReduce => "scan_reduce.wgsl", Scan, Scan, SCAN_BINDINGS;
     ScanPartials => "scan_partials.wgsl", Scan, Scan, SCAN_BINDINGS;
     ScanDownsweep => "scan_downsweep.wgsl", Scan, Scan, SCAN_BINDINGS;
@@ -168,6 +183,85 @@ macro_rules! elementwise_ops {
             /// (world) from `q_{−1} = initial`, renormalized; row k is the orientation after
             /// sample k.
             fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame; out: &mut [Quat]) -> ()
+        }
+
+        // Issue 13: inverse, relative rotations, angles, signs, broadcasting, rigid transforms,
+        // random rotations.
+        {
+            /// The inverse rotation of each quaternion: `out[i] = q[i]* / |q[i]|` (unit).
+            fn inverse(quats: &[Quat]; out: &mut [Quat]) -> ()
+                => Inverse(quats), Params::default()
+        }
+        {
+            /// Normalizes each quaternion with scipy's canonical sign (w > 0, or with w = 0 the
+            /// first non-zero of x, y, z positive).
+            fn canonical(quats: &[Quat]; out: &mut [Quat]) -> ()
+                => Canonical(quats), Params::default()
+        }
+        {
+            /// The rotation angle of each quaternion, in [0, π] (scipy `magnitude()`).
+            fn magnitude(quats: &[Quat], unit: AngleUnit; out: &mut [Real]) -> ()
+                => Angle(quats), Params::angle_factor(from_radians_factor(unit))
+        }
+        {
+            /// Normalizes each quaternion, flipping signs so that consecutive rows have a
+            /// non-negative dot product.
+            fn continuous(quats: &[Quat]; out: &mut [Quat]) -> ()
+        }
+        {
+            /// The rotation of each `to` relative to its `from`: `from⁻¹ ⊗ to` (body) or
+            /// `to ⊗ from⁻¹` (world), unit; one row of either stands for all rows of the other.
+            fn relative(from: &[Quat], to: &[Quat], frame: Frame; out: &mut [Quat]) -> ()
+        }
+        {
+            /// The angle of `left⁻¹ ⊗ right` for each pair, in [0, π]; one row of either stands
+            /// for all rows of the other.
+            fn angle_between(left: &[Quat], right: &[Quat], unit: AngleUnit; out: &mut [Real]) -> ()
+        }
+        {
+            /// The raw product `left[i] ⊗ right[i]`, one row of either standing for all rows of
+            /// the other.
+            fn compose(left: &[Quat], right: &[Quat]; out: &mut [Quat]) -> ()
+        }
+        {
+            /// Rotates vectors by quaternions, one row of either standing for all rows of the
+            /// other.
+            fn rotate(quats: &[Quat], vectors: &[Vec3]; out: &mut [Vec3]) -> ()
+        }
+        {
+            /// Rotates one vector by each quaternion: `out[i] = q[i] ⊗ v ⊗ q[i]*`.
+            fn rotate_vector(quats: &[Quat], vector: Vec3; out: &mut [Vec3]) -> ()
+        }
+        {
+            /// Rotates one vector by the inverse of each quaternion: `out[i] = q[i]* ⊗ v ⊗ q[i]`.
+            fn rotate_vector_inverse(quats: &[Quat], vector: Vec3; out: &mut [Vec3]) -> ()
+        }
+        {
+            /// Applies each pose to its point, `R(q)·p + t`; one pose may stand for all points,
+            /// or one point for all poses.
+            fn transform(quats: &[Quat], translations: &[Vec3], points: &[Vec3]; out: &mut [Vec3]) -> ()
+        }
+        {
+            /// Applies the inverse of each pose, `R(q)⁻¹·(p − t)`, broadcasting as `transform`.
+            fn transform_inverse(quats: &[Quat], translations: &[Vec3], points: &[Vec3]; out: &mut [Vec3]) -> ()
+        }
+        {
+            /// Composes each pair of poses, `right` applied first; one pose of either side
+            /// stands for all poses of the other.
+            fn pose_compose(left_quats: &[Quat], left_translations: &[Vec3], right_quats: &[Quat], right_translations: &[Vec3]; out_quats: &mut [Quat], out_translations: &mut [Vec3]) -> ()
+        }
+        {
+            /// The inverse of each pose: `(q*/|q|, −R(q)⁻¹·t)`.
+            fn pose_invert(quats: &[Quat], translations: &[Vec3]; out_quats: &mut [Quat], out_translations: &mut [Vec3]) -> ()
+        }
+        {
+            /// Chains each row of `k` poses, the first applied first.
+            fn pose_chain(quats: &[Quat], translations: &[Vec3], k: usize; out_quats: &mut [Quat], out_translations: &mut [Vec3]) -> ()
+        }
+        {
+            /// Uniform random rotations: rows `first ..` of the documented stream of `seed`,
+            /// the same on every machine and thread count.
+            fn random_rotations(seed: u64, first: u64; out: &mut [Quat]) -> ()
         }
         }
     };

@@ -36,6 +36,10 @@ pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) ->
 
 // The shared sources, loaded here and in `f64.rs` (clippy's `duplicate_mod` is about loading one
 // file twice by mistake; here it is the point).
+// The operations of issue 13 (inverse, relative, angles, signs, broadcasting, poses, random).
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/angle.rs"]
+mod angle;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/check.rs"]
 mod check;
@@ -43,14 +47,23 @@ mod check;
 #[path = "batch/euler.rs"]
 mod euler;
 #[allow(clippy::duplicate_mod)]
+#[path = "batch/inverse.rs"]
+mod inverse;
+#[allow(clippy::duplicate_mod)]
 #[path = "batch/matrix.rs"]
 mod matrix;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/plane.rs"]
 mod plane;
 #[allow(clippy::duplicate_mod)]
+#[path = "batch/pose.rs"]
+mod pose;
+#[allow(clippy::duplicate_mod)]
 #[path = "batch/product.rs"]
 mod product;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/random.rs"]
+mod random;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/rotate.rs"]
 mod rotate;
@@ -60,14 +73,22 @@ mod rotvec;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/scan.rs"]
 mod scan;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/sign.rs"]
+mod sign;
 
+pub use angle::*;
 /// The row check of a quaternion (finite, a norm the precision can normalize), shared with the GPU.
 pub(crate) use check::check_quat;
 pub use euler::*;
+pub use inverse::{compose, inverse, relative, rotate, rotate_vector, rotate_vector_inverse};
 pub use matrix::*;
 pub use plane::*;
+pub use pose::*;
 pub use product::*;
+pub use random::*;
 use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
 pub use scan::*;
+pub use sign::*;

@@ -32,6 +32,10 @@ fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3
 
 // The shared sources, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one
 // file twice by mistake; here it is the point).
+// The operations of issue 13 (inverse, relative, angles, signs, broadcasting, poses, random).
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/angle.rs"]
+mod angle;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/check.rs"]
 mod check;
@@ -39,14 +43,23 @@ mod check;
 #[path = "batch/euler.rs"]
 mod euler;
 #[allow(clippy::duplicate_mod)]
+#[path = "batch/inverse.rs"]
+mod inverse;
+#[allow(clippy::duplicate_mod)]
 #[path = "batch/matrix.rs"]
 mod matrix;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/plane.rs"]
 mod plane;
 #[allow(clippy::duplicate_mod)]
+#[path = "batch/pose.rs"]
+mod pose;
+#[allow(clippy::duplicate_mod)]
 #[path = "batch/product.rs"]
 mod product;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/random.rs"]
+mod random;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/rotate.rs"]
 mod rotate;
@@ -56,12 +69,20 @@ mod rotvec;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/scan.rs"]
 mod scan;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/sign.rs"]
+mod sign;
 
+pub use angle::*;
 pub use euler::*;
+pub use inverse::{compose, inverse, relative, rotate, rotate_vector, rotate_vector_inverse};
 pub use matrix::*;
 pub use plane::*;
+pub use pose::*;
 pub use product::*;
+pub use random::*;
 use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
 pub use scan::*;
+pub use sign::*;

@@ -36,6 +36,18 @@ impl Params {
         }
     }
 
+    /// The broadcasting two-input kernels (`relative`, `angle`, `transform`): `flags` as the
+    /// kernel says, `m0` = the one row standing for every row (a quaternion, or a vector's xyz),
+    /// `m1` = a translation's xyz, `s0` = the angle-unit factor.
+    pub fn broadcast(flags: u32, one: [f32; 4], translation: [f32; 4], factor: f32) -> Params {
+        Params {
+            flags,
+            s0: factor,
+            m: [one, translation, [0.0; 4]],
+            ..Default::default()
+        }
+    }
+
     /// `chain`: `k` = quaternions per row.
     pub fn chain(k: usize) -> Params {
         Params {
@@ -203,6 +215,11 @@ pub enum Row {
     Mat3,
     /// `k` quaternions (a chain; `k` from the call): `array<vec4<f32>>`, 16·k bytes.
     Quats,
+    /// One float (an angle): `array<f32>`, 4 bytes.
+    Scalar,
+    /// A rigid transform: its quaternion, then its translation padded to four floats:
+    /// `array<vec4<f32>>`, two per row, 32 bytes.
+    Pose,
     /// Not a per-row binding (a scan's samples, partials, carries; a batch's states): the WGSL
     /// element type is given as it is declared.
     Opaque(&'static str),
@@ -212,8 +229,8 @@ impl Row {
     /// The WGSL element type of the binding's `array<…>`.
     pub fn wgsl(self) -> &'static str {
         match self {
-            Row::Quat | Row::Vec4 | Row::Quats => "vec4<f32>",
-            Row::Vec3 | Row::Mat3 => "f32",
+            Row::Quat | Row::Vec4 | Row::Quats | Row::Pose => "vec4<f32>",
+            Row::Vec3 | Row::Mat3 | Row::Scalar => "f32",
             Row::Opaque(t) => t,
         }
     }
@@ -225,6 +242,8 @@ impl Row {
             Row::Vec3 => Some(12),
             Row::Mat3 => Some(36),
             Row::Quats => Some(16 * k),
+            Row::Scalar => Some(4),
+            Row::Pose => Some(32),
             Row::Opaque(_) => None,
         }
     }

@@ -17,6 +17,7 @@ pub(crate) mod kernels;
 #[cfg(feature = "measure")]
 mod measure;
 mod ops;
+mod ops_broadcast;
 mod pool;
 mod records;
 mod scan;

@@ -17,7 +17,7 @@ use crate::error::{Result, check_len, check_positive};
 
 /// The CPU engine's verdict on the row a kernel flagged: its error, offset to the row; or, when
 /// the CPU finds the row fine, the whole call on the CPU.
-fn confirm(
+pub(super) fn confirm(
     first_bad: Option<usize>,
     row: impl FnOnce(usize) -> Result<()>,
     whole_on_cpu: impl FnOnce() -> Result<()>,
@@ -38,7 +38,7 @@ fn to_radians_factor(unit: AngleUnit) -> f32 {
     }
 }
 
-fn from_radians_factor(unit: AngleUnit) -> f32 {
+pub(super) fn from_radians_factor(unit: AngleUnit) -> f32 {
     match unit {
         AngleUnit::Radians => 1.0,
         AngleUnit::Degrees => 1.0f32.to_degrees(),
@@ -99,7 +99,7 @@ impl Gpu {
     }
 
     /// [`Gpu::elementwise_rows`] into `out`, one output row per element of `out`.
-    fn elementwise<A: Pod, B: Pod, O: Pod>(
+    pub(super) fn elementwise<A: Pod, B: Pod, O: Pod>(
         &self,
         kernel: Kernel,
         params: Params,
@@ -123,7 +123,7 @@ impl Gpu {
 }
 
 /// No second input.
-const NONE: Option<&[u8]> = None;
+pub(super) const NONE: Option<&[u8]> = None;
 
 /// An argument of an operation narrowed to one row, for the CPU engine's verdict on a row a
 /// kernel flagged: a slice to its row, a parameter unchanged.

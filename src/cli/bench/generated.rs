@@ -128,6 +128,13 @@ impl Out for Quat {
     const WIDE_ZERO: Self::Wide = DQuat::IDENTITY;
 }
 
+impl Out for f32 {
+    type Wide = f64;
+    const QUATS: bool = false;
+    const ZERO: Self = 0.0;
+    const WIDE_ZERO: Self::Wide = 0.0;
+}
+
 impl Out for Mat3 {
     type Wide = DMat3;
     const QUATS: bool = false;
