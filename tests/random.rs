@@ -18,7 +18,10 @@ fn the_stream_is_pinned_by_golden_values() {
     let want: [[u64; 4]; 3] = GOLDEN;
     assert_eq!(bits, want, "seed 0, rows 0..3: {q:?}");
     for (got, py) in q.iter().zip(PYTHON) {
-        assert!((*got - DQuat::from_array(py)).length() < 1e-15, "{got} against Python's {py:?}");
+        assert!(
+            (*got - DQuat::from_array(py)).length() < 1e-15,
+            "{got} against Python's {py:?}"
+        );
     }
     // f32 is the f64 row rounded once.
     let mut f = [glam::Quat::IDENTITY; 3];
@@ -34,15 +37,45 @@ fn the_stream_is_pinned_by_golden_values() {
 /// -0.46011329767460507), (-0.9006014925302994, 0.12267471496813907, 0.4168216981866037,
 /// 0.011293267043628529).
 const PYTHON: [[f64; 4]; 3] = [
-    [0.1424712467759032, -0.31046921848788345, 0.15538076042371954, 0.9269129557319766],
-    [0.10572360733745068, 0.13394230361513149, 0.8713080577251817, -0.46011329767460507],
-    [-0.9006014925302994, 0.12267471496813907, 0.4168216981866037, 0.011293267043628529],
+    [
+        0.1424712467759032,
+        -0.31046921848788345,
+        0.15538076042371954,
+        0.9269129557319766,
+    ],
+    [
+        0.10572360733745068,
+        0.13394230361513149,
+        0.8713080577251817,
+        -0.46011329767460507,
+    ],
+    [
+        -0.9006014925302994,
+        0.12267471496813907,
+        0.4168216981866037,
+        0.011293267043628529,
+    ],
 ];
 
 const GOLDEN: [[u64; 4]; 3] = [
-    [4594301087921663165, 13822636572999449891, 4594766202168493885, 4606524109229355246],
-    [4592282609440912248, 4593993800359737440, 4606023264833468494, 13825332321076503977],
-    [13829659153492389762, 4593504065473057606, 4601180412096438424, 4577663746996986959],
+    [
+        4594301087921663165,
+        13822636572999449891,
+        4594766202168493885,
+        4606524109229355246,
+    ],
+    [
+        4592282609440912248,
+        4593993800359737440,
+        4606023264833468494,
+        13825332321076503977,
+    ],
+    [
+        13829659153492389762,
+        4593504065473057606,
+        4601180412096438424,
+        4577663746996986959,
+    ],
 ];
 
 #[test]
@@ -50,9 +83,17 @@ fn the_same_bits_for_any_thread_count_and_any_split() {
     let n = 100_000;
     let whole = draw(12345, n);
     for threads in [1, 3, 8] {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         let got = pool.install(|| draw(12345, n));
-        assert!(got.iter().zip(&whole).all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)), "{threads} threads");
+        assert!(
+            got.iter()
+                .zip(&whole)
+                .all(|(a, b)| a.to_array().map(f64::to_bits) == b.to_array().map(f64::to_bits)),
+            "{threads} threads"
+        );
     }
     // Rows first.. of a later call continue the stream.
     let mut parts = vec![DQuat::IDENTITY; n];
@@ -81,8 +122,14 @@ fn the_angles_follow_the_haar_distribution() {
     let mean = theta.iter().sum::<f64>() / n as f64;
     let mean2 = theta.iter().map(|t| t * t).sum::<f64>() / n as f64;
     let se = 0.646 / (n as f64).sqrt();
-    assert!((mean - (pi / 2.0 + 2.0 / pi)).abs() < 5.0 * se, "E[θ] = {mean}");
-    assert!((mean2 - (pi * pi / 3.0 + 2.0)).abs() < 5.0 * 2.0 * se * 2.2, "E[θ²] = {mean2}");
+    assert!(
+        (mean - (pi / 2.0 + 2.0 / pi)).abs() < 5.0 * se,
+        "E[θ] = {mean}"
+    );
+    assert!(
+        (mean2 - (pi * pi / 3.0 + 2.0)).abs() < 5.0 * 2.0 * se * 2.2,
+        "E[θ²] = {mean2}"
+    );
     // Kolmogorov–Smirnov against F(θ) = (θ − sin θ)/π: D below the 0.1 % critical value
     // 1.95/√n. A uniform angle, or quaternions normalized from a cube, give D > 0.05.
     theta.sort_by(f64::total_cmp);
@@ -91,7 +138,9 @@ fn the_angles_follow_the_haar_distribution() {
         .enumerate()
         .map(|(i, &t)| {
             let f = (t - t.sin()) / pi;
-            (f - i as f64 / n as f64).abs().max(((i + 1) as f64 / n as f64 - f).abs())
+            (f - i as f64 / n as f64)
+                .abs()
+                .max(((i + 1) as f64 / n as f64 - f).abs())
         })
         .fold(0.0, f64::max);
     assert!(d < 1.95 / (n as f64).sqrt(), "KS D = {d}");
@@ -114,7 +163,9 @@ fn a_wrong_generator_fails_the_ks_bound() {
     let n = 200_000;
     let mut s = 99u64;
     let mut next = || {
-        s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
     let pi = std::f64::consts::PI;

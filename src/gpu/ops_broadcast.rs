@@ -54,6 +54,9 @@ impl Gpu {
         b: (&'static str, &[Quat]),
         out: &mut [O],
     ) -> Result<Option<usize>> {
+        if out.is_empty() {
+            return Ok(None);
+        }
         let side = one_side(a.1.len(), b.1.len(), out.len());
         let report = match side {
             0 => {
@@ -235,6 +238,9 @@ impl Gpu {
         };
         check_len("quats", quats.len(), "translations", translations.len())?;
         let n = broadcast_len(("quats", quats.len()), ("points", points.len()), out.len())?;
+        if n == 0 {
+            return Ok(());
+        }
         let flag = inverse as u32;
         let report = match one_side(quats.len(), points.len(), n) {
             8 => {

@@ -12,6 +12,7 @@ mod elementwise;
 mod engine;
 mod filter;
 mod imu;
+mod ops13;
 mod scan;
 mod shaders;
 mod steps;
