@@ -12,8 +12,17 @@ mod convert;
 mod imu;
 mod info;
 mod integrate;
+mod pair;
+// Issue 13 (inverse, relative, angle, normalize, transform, pose, random).
+mod angle;
+mod inverse;
+mod normalize;
+mod pose;
+mod random;
+mod relative;
 mod rotate;
 mod stream;
+mod transform;
 mod values;
 
 use std::cell::{Cell, OnceCell};
@@ -29,8 +38,16 @@ use context::{Context, catch_interrupts};
 use convert::ConvertArgs;
 use imu::ImuArgs;
 use integrate::IntegrateArgs;
+// Issue 13.
+use angle::AngleArgs;
+use inverse::InverseArgs;
+use normalize::NormalizeArgs;
+use pose::PoseArgs;
 use quatflux::QuatOrder;
+use random::RandomArgs;
+use relative::RelativeArgs;
 use rotate::RotateArgs;
+use transform::TransformArgs;
 use values::{List, parse_delimiter, parse_shape};
 
 pub use context::Interrupted;
@@ -176,14 +193,19 @@ pub enum Precision {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Rotate vectors: out[i] = q[i] ⊗ v[i] ⊗ q[i]* (or one quaternion for all vectors).
+    /// Rotate vectors: out[i] = q[i] ⊗ v[i] ⊗ q[i]* (or one quaternion for all vectors, or one
+    /// vector by every quaternion).
     #[command(
         after_help = "Example:\n  quatflux rotate --quats q.csv --vectors v.csv --out rotated.csv\n\n\
-        q.csv: header then qx,qy,qz,qw rows (N rows, or 1 row for all vectors); v.csv: x,y,z rows."
+        q.csv: header then qx,qy,qz,qw rows (N rows, or 1 row for all vectors); v.csv: x,y,z rows\n\
+        (N rows, or 1 row rotated by every quaternion)."
     )]
     Rotate(RotateArgs),
     /// Compose row by row: out[i] = left[i] ⊗ right[i] (right applied first).
-    #[command(after_help = "Example:\n  quatflux compose --left a.csv --right b.csv --out ab.csv")]
+    #[command(
+        after_help = "Example:\n  quatflux compose --left a.csv --right b.csv --out ab.csv\n\n\
+        a.csv, b.csv: qx,qy,qz,qw rows, N each, or 1 row on either side for every row of the other."
+    )]
     Compose(ComposeArgs),
     /// Chain K quaternions per row, the first applied first: out[n] = q[n,K−1] ⊗ … ⊗ q[n,0].
     #[command(
@@ -228,6 +250,60 @@ pub enum Command {
     Bench(BenchArgs),
     /// Show the engines this build has and the machine they run on.
     Info,
+    // Issue 13: inverse, relative rotations, angles, signs, rigid transforms, random rotations.
+    /// Invert rotations: out[i] = q[i]* / |q[i]| (scipy `inv()`).
+    #[command(
+        after_help = "Example:\n  quatflux inverse --quats q.csv --out q_inv.csv\n\n\
+        q.csv: qx,qy,qz,qw rows; q_inv.csv: the same columns, unit."
+    )]
+    Inverse(InverseArgs),
+    /// Relative rotations: from⁻¹ ⊗ to (body, scipy `a.inv() * b`) or to ⊗ from⁻¹ (world); one
+    /// row of either input may stand for every row of the other.
+    #[command(
+        after_help = "Example:\n  quatflux relative --from reference.csv --to track.csv --out seen_from_reference.csv\n  \
+        quatflux relative --from start.csv --to track.csv --frame world --out turn.csv\n\n\
+        Inputs: qx,qy,qz,qw rows (N rows each, or 1 row for every row of the other); output: unit quaternions."
+    )]
+    Relative(RelativeArgs),
+    /// Rotation angles in [0, π]: each quaternion's (scipy `magnitude()`), or between two
+    /// orientations (the angle of left⁻¹ ⊗ right; one row may stand for every row of the other).
+    #[command(
+        after_help = "Examples:\n  quatflux angle --quats q.csv --out angle.csv --degrees\n  \
+        quatflux angle --left estimate.csv --right truth.csv --out error.csv\n\n\
+        Output: one column, angle (radians, or degrees with --degrees), accurate near 0 and π."
+    )]
+    Angle(AngleArgs),
+    /// Normalize quaternions, optionally with scipy's canonical sign (w > 0) or with signs made
+    /// continuous along the track.
+    #[command(
+        after_help = "Examples:\n  quatflux normalize --quats q.csv --out unit.csv --canonical\n  \
+        quatflux normalize --quats track.csv --out smooth.csv --continuous\n\n\
+        --canonical: w > 0, or at w = 0 the first non-zero of x, y, z positive (scipy as_quat(canonical=True));\n\
+        --continuous: consecutive rows have a non-negative dot product (the first row keeps its sign)."
+    )]
+    Normalize(NormalizeArgs),
+    /// Move points by rigid transforms: p′ = R(q)·p + t (scipy `RigidTransform.apply`), one pose
+    /// for every point or one per point.
+    #[command(
+        after_help = "Example:\n  quatflux transform --quats q.csv --translations t.csv --points cloud.csv --out moved.csv\n\n\
+        q.csv: qx,qy,qz,qw rows; t.csv: tx,ty,tz rows (as many as q.csv: 1 for every point, or N);\n\
+        cloud.csv: x,y,z rows; moved.csv: x,y,z rows. --inverse applies R(q)⁻¹·(p − t)."
+    )]
+    Transform(TransformArgs),
+    /// Compose or invert rigid transforms (poses): `pose compose`, `pose invert`.
+    #[command(
+        after_help = "Examples:\n  quatflux pose invert --quats poses.csv --translations poses.csv --out inverse.csv\n  \
+        quatflux pose compose --left-quats a.csv --left-translations a.csv --right-quats b.csv --right-translations b.csv --out ab.csv\n\n\
+        A pose: qx,qy,qz,qw and tx,ty,tz columns (one CSV with all seven serves both options); output: qx,qy,qz,qw,tx,ty,tz."
+    )]
+    Pose(PoseArgs),
+    /// Uniform random rotations from a documented seeded stream, the same on every machine.
+    #[command(
+        after_help = "Example:\n  quatflux random --n 1000000 --seed 7 --out q.npy\n\n\
+        Output: qx,qy,qz,qw rows, uniform on SO(3) (Shoemake's method on a counter-based SplitMix64 stream,\n\
+        see docs/command.md); f64 unless --precision f32 (the f64 rows rounded)."
+    )]
+    Random(RandomArgs),
 }
 
 /// Runs the parsed command line; `main` prints an error as `quatflux: error: …` (exit status 1,
@@ -280,6 +356,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Bench(args) => bench::bench(&args, ctx.quiet)?,
         Command::Convert(args) => convert::convert(&ctx, args)?,
         Command::Info => info::info(),
+        Command::Inverse(args) => inverse::inverse(&ctx, args)?,
+        Command::Relative(args) => relative::relative(&ctx, args)?,
+        Command::Angle(args) => angle::angle(&ctx, args)?,
+        Command::Normalize(args) => normalize::normalize(&ctx, args)?,
+        Command::Transform(args) => transform::transform(&ctx, args)?,
+        Command::Pose(args) => pose::pose(&ctx, args)?,
+        Command::Random(args) => random::random(&ctx, args)?,
     }
     Ok(ExitCode::SUCCESS)
 }

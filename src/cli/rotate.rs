@@ -1,4 +1,5 @@
-//! `quatflux rotate`: vectors rotated by one quaternion each, or by one quaternion for all.
+//! `quatflux rotate`: vectors rotated by one quaternion each, by one quaternion for all, or one
+//! vector by every quaternion.
 
 // `by_precision!` expands each body for f32 and f64; its `as f64` casts are no-ops in the f64 copy.
 #![allow(clippy::unnecessary_cast)]
@@ -9,6 +10,7 @@ use anyhow::Result;
 use clap::Args;
 
 use super::context::{Context, by_precision, check_columns, header, quats_expect};
+use super::pair::{open_maybe_one, open_streamed, vec3_of};
 use super::stream::{Input, Output, RowKind, fill_rows, rows_of, stream_rows};
 use super::values::{List, parse_columns};
 
@@ -25,7 +27,7 @@ pub struct RotateArgs {
     /// Quaternions: N rows, or one row applied to every vector.
     #[arg(long)]
     pub quats: PathBuf,
-    /// Vectors, x,y,z rows.
+    /// Vectors, x,y,z rows: N rows, or one row rotated by every quaternion.
     #[arg(long)]
     pub vectors: PathBuf,
     /// Output CSV (written atomically; never one of the inputs).
@@ -48,13 +50,34 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
     let vectors = Expect::vectors("vectors", "");
     check_columns(&args.columns, &[("quats", &single), ("vectors", &vectors)])?;
     let mut quat_file = ctx.open_input(&args.quats, &single, "quats", &args.columns)?;
-    let vector_file = ctx.open_input(&args.vectors, &vectors, "vectors", &args.columns)?;
     // One quaternion for all vectors, or one per vector.
     let mut first = Vec::new();
     let broadcast = match quat_file.rows() {
         Some(n) => n == 1,
         None => quat_file.read(2, &mut first)? == 1,
     };
+    // Many quaternions: the vectors may be one row, for every quaternion.
+    let vectors_in = if broadcast {
+        open_streamed(
+            ctx,
+            &args.vectors,
+            &vectors,
+            RowKind::Values,
+            "vectors",
+            &args.columns,
+        )?
+    } else {
+        open_maybe_one(
+            ctx,
+            &args.vectors,
+            &vectors,
+            RowKind::Values,
+            "vectors",
+            &args.columns,
+        )?
+    };
+    let one_vector = vectors_in.one;
+    let vector_file = vectors_in.source;
     let p = ctx.precision(&[&quat_file, &vector_file])?;
     let mut sink = ctx.create(&args.out, &header(&["x", "y", "z"]), &[3], p)?;
     let done = if broadcast {
@@ -80,6 +103,27 @@ pub fn rotate(ctx: &Context, args: RotateArgs) -> Result<()> {
                 // The one quaternion is at fault: say so in its own file.
                 Some(fe) if fe.msg.starts_with("quat ") => anyhow::Error::new(quat_file.error_at(0, None, fe.msg.clone())),
                 _ => err,
+            })?
+        })
+    } else if let Some(v) = one_vector {
+        // One vector for every quaternion.
+        let quat_file = match quat_file.rows() {
+            Some(_) => quat_file,
+            None => ctx.open_input(&args.quats, &quats_expect(), "quats", &args.columns)?,
+        };
+        let mut inputs = [Input {
+            source: quat_file,
+            kind: RowKind::Quat,
+            field: "quats",
+        }];
+        by_precision!(ctx, p, m, engine => {
+            let vector = vec3_of!(m, &v);
+            let (mut qs, mut os) = (Vec::new(), Vec::new());
+            stream_rows::<m::Real>(ctx, &mut inputs, &mut sink, VECTORS, |bufs, n, out| {
+                let quats: &[m::Quat] = rows_of(&bufs[0], &mut qs);
+                fill_rows(out, n, &mut os, |res| {
+                    if args.inverse { engine.rotate_vector_inverse(quats, vector, res) } else { engine.rotate_vector(quats, vector, res) }
+                })
             })?
         })
     } else {

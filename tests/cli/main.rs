@@ -15,6 +15,7 @@ mod help;
 mod imu;
 mod integrate;
 mod numpy;
+mod ops13;
 mod pipes;
 mod rotate;
 mod spool;
