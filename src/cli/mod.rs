@@ -244,7 +244,8 @@ pub enum Command {
         after_help = "Example:\n  quatflux bench --sizes 16384,1048576 --json bench.json\n\n\
         Operations: every one-kernel operation of the library's table (rotate_each, rotate_each_inverse,\n\
         compose_each, gyro_to_delta, quat_to_matrix, quat_to_rotvec, rotvec_to_quat, quat_to_axis_angle,\n\
-        axis_angle_to_quat, euler_to_quat), then rotate_all, chain, integrate, imu.\n\
+        axis_angle_to_quat, euler_to_quat, inverse, canonical, magnitude), then rotate_all, chain, integrate,\n\
+        imu, relative, angle_between, rotate_vector, transform.\n\
         Every timed result is checked against an f64 reference."
     )]
     Bench(BenchArgs),

@@ -123,10 +123,17 @@ fn bench_writes_checked_records_as_json() {
         "quat_to_axis_angle",
         "axis_angle_to_quat",
         "euler_to_quat",
+        "inverse",
+        "canonical",
+        "magnitude",
         "rotate_all",
         "chain",
         "integrate",
         "imu",
+        "relative",
+        "angle_between",
+        "rotate_vector",
+        "transform",
     ] {
         for backend in backends {
             for n in SIZES {
@@ -147,7 +154,7 @@ fn bench_writes_checked_records_as_json() {
     want.sort();
     got.sort();
     assert_eq!(got, want, "the records' (op, backend, n)");
-    assert_eq!(records.len(), SIZES.len() * 14 * backends.len());
+    assert_eq!(records.len(), SIZES.len() * 21 * backends.len());
     for r in records {
         for key in [
             "op",

@@ -5,6 +5,7 @@
 
 mod generated;
 mod ops;
+mod ops13;
 mod plot;
 mod report;
 
