@@ -149,8 +149,8 @@ both_precisions!(
         m::angle_between(&qs[5..6], &qs, AngleUnit::Radians, &mut ga).unwrap();
         assert_eq!(ga, wa, "angle_between, one left");
         assert_eq!(ga[5], 0.0, "an orientation is 0 from itself");
-        m::rotate_all(qs[3], &vec![one[0]; 7], &mut each[..7]).unwrap();
-        m::rotate(&qs[3..4], &vec![one[0]; 7], &mut out[..7]).unwrap();
+        m::rotate_all(qs[3], &[one[0]; 7], &mut each[..7]).unwrap();
+        m::rotate(&qs[3..4], &[one[0]; 7], &mut out[..7]).unwrap();
         assert_eq!(
             out[..7],
             each[..7],

@@ -55,7 +55,7 @@ pub fn open_maybe_one(
     let row = if kind == RowKind::Quat {
         let q = ctx.quat_xyzw(&source, &first);
         let n2: f64 = q.iter().map(|x| x * x).sum();
-        if !q.iter().all(|x| x.is_finite()) || !(n2 > 0.0 && n2.is_finite()) {
+        if !(q.iter().all(|x| x.is_finite()) && n2 > 0.0 && n2.is_finite()) {
             return Err(source
                 .error_at(0, None, "quaternion is not finite or has zero norm")
                 .into());

@@ -335,13 +335,9 @@ fn normalize_continuous_carries_the_sign_across_chunks() {
     ]));
     let got = out_quats(&out);
     assert_eq!(got.len(), 50);
-    for i in 0..50 {
+    for (i, g) in got.iter().enumerate() {
         let want = glam::DQuat::from_rotation_z(i as f64 * 0.2);
-        assert!(
-            (got[i] - want).length() < 1e-12,
-            "row {i}: {} vs {want}",
-            got[i]
-        );
+        assert!((*g - want).length() < 1e-12, "row {i}: {g} vs {want}");
     }
     let o = run_cpu(&[
         "normalize",

@@ -13,6 +13,9 @@ use glam::{DQuat, DVec3, Quat, Vec3};
 use quatflux::cpu::f64 as c64;
 use quatflux::{AngleUnit, Error, Frame};
 
+/// Rotations, translations, points and the case's name.
+type PoseCase<'a> = (&'a [DQuat], &'a [DVec3], &'a [DVec3], &'a str);
+
 fn wide_q(q: &[Quat]) -> Vec<DQuat> {
     q.iter().map(|q| q.as_dquat()).collect()
 }
@@ -234,7 +237,7 @@ fn issue13_kernels_broadcast_at_every_edge_size() {
         let tr = gaussian_dvec3s(n as u64 + 5, n);
         let p1 = [DVec3::new(1.5, -2.0, 0.25)];
         let tone = [DVec3::new(-3.0, 0.5, 2.0)];
-        let poses: [(&[DQuat], &[DVec3], &[DVec3], &str); 3] = [
+        let poses: [PoseCase; 3] = [
             (&a, &tr, &v, "each"),
             (&one, &tone, &v, "one pose"),
             (&a, &tr, &p1, "one point"),
