@@ -180,16 +180,16 @@ fn compose(ctx: &Context, args: PoseComposeArgs) -> Result<()> {
     )?;
     let [lq, lt] = open_side(
         ctx,
-        (&args.left_quats, "left"),
-        (&args.left_translations, "left translations"),
+        (&args.left_quats, "left_quats"),
+        (&args.left_translations, "left_translations"),
         true,
         &args.columns,
     )?;
     let left_one = lq.one.is_some();
     let [rq, rt] = open_side(
         ctx,
-        (&args.right_quats, "right"),
-        (&args.right_translations, "right translations"),
+        (&args.right_quats, "right_quats"),
+        (&args.right_translations, "right_translations"),
         !left_one,
         &args.columns,
     )?;

@@ -155,15 +155,15 @@ pub fn pose_compose(
     out_translations: &mut [Vec3],
 ) -> Result<()> {
     check_len(
-        "left quats",
+        "left_quats",
         left_quats.len(),
-        "left translations",
+        "left_translations",
         left_translations.len(),
     )?;
     check_len(
-        "right quats",
+        "right_quats",
         right_quats.len(),
-        "right translations",
+        "right_translations",
         right_translations.len(),
     )?;
     check_len(
@@ -173,7 +173,7 @@ pub fn pose_compose(
         out_translations.len(),
     )?;
     let (l, r) = (left_quats.len(), right_quats.len());
-    broadcast_len("left", l, "right", r, out_quats.len())?;
+    broadcast_len("left_quats", l, "right_quats", r, out_quats.len())?;
     let row = |i: usize| {
         let (a, b) = (at(l, i), at(r, i));
         compose_pose(
@@ -187,13 +187,13 @@ pub fn pose_compose(
         for i in range {
             let (a, b) = (at(l, i), at(r, i));
             check_poses(
-                ("left", "left translations"),
+                ("left_quats", "left_translations"),
                 left_quats,
                 left_translations,
                 a..a + 1,
             )?;
             check_poses(
-                ("right", "right translations"),
+                ("right_quats", "right_translations"),
                 right_quats,
                 right_translations,
                 b..b + 1,
