@@ -70,6 +70,9 @@ fn transform_impl(
     check_len("quats", quats.len(), "translations", translations.len())?;
     let n = broadcast_len("quats", quats.len(), "points", points.len(), out.len())?;
     let (m, p) = (quats.len(), points.len());
+    if m == n && p == n {
+        return transform_each(quats, translations, points, out, inverse);
+    }
     let row = |i: usize| {
         let (q, t, v) = (quats[at(m, i)], translations[at(m, i)], points[at(p, i)]);
         let (r, n2) = if inverse {
@@ -94,6 +97,45 @@ fn transform_impl(
     };
     let mut units = vec![(); n];
     par_rows(out, &mut units, row, diagnose)
+}
+
+/// [`transform_impl`] with one pose per point: zipped chunks, so the row loop is straight-line
+/// code without the broadcast's index arithmetic.
+fn transform_each(
+    quats: &[Quat],
+    translations: &[Vec3],
+    points: &[Vec3],
+    out: &mut [Vec3],
+    inverse: bool,
+) -> Result<()> {
+    let errors = out
+        .par_chunks_mut(CHUNK)
+        .zip(quats.par_chunks(CHUNK))
+        .zip(translations.par_chunks(CHUNK).zip(points.par_chunks(CHUNK)))
+        .enumerate()
+        .filter_map(|(c, ((o, q), (t, v)))| {
+            let mut ok = true;
+            for (((o, q), t), v) in o.iter_mut().zip(q).zip(t).zip(v) {
+                let (r, n2) = if inverse {
+                    rotate_by(conjugate(*q), *v - *t)
+                } else {
+                    let (r, n2) = rotate_by(*q, *v);
+                    (r + *t, n2)
+                };
+                *o = r;
+                ok &= norm_ok(n2) & finite3(r);
+            }
+            if ok {
+                return None;
+            }
+            (0..o.len()).find_map(|i| {
+                let r = c * CHUNK + i;
+                check_poses(("quats", "translations"), quats, translations, r..r + 1)
+                    .and_then(|()| check_vec3("points", r, points[r]))
+                    .err()
+            })
+        });
+    first_error(errors)
 }
 
 /// Applies each pose to its point, `out[i] = R(q[i])·p[i] + t[i]` (scipy `RigidTransform.apply`);
