@@ -602,3 +602,100 @@ fn every_new_command_has_help_with_an_example() {
         assert!(text.contains("Example"), "{cmd:?}: {text}");
     }
 }
+
+/// Runs a command in f32 on `backend`; `None` when there is no GPU adapter (SKIPPED loudly, a
+/// failure under QUATFLUX_REQUIRE_GPU=1).
+fn run_f32_on(backend: &str, args: &[&str]) -> Option<()> {
+    let o = crate::bin()
+        .args(args)
+        .args(["--precision", "f32", "--backend", backend])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    if backend == "gpu" && !o.status.success() && err.contains("no GPU adapter") {
+        assert!(
+            std::env::var("QUATFLUX_REQUIRE_GPU").as_deref() != Ok("1"),
+            "QUATFLUX_REQUIRE_GPU=1: {err}"
+        );
+        eprintln!("*** SKIPPED: --backend gpu, no GPU adapter ***");
+        return None;
+    }
+    assert!(o.status.success(), "--backend {backend} {args:?}: {err}");
+    Some(())
+}
+
+#[test]
+fn the_gpu_gives_what_the_cpu_gives_broadcasting_included() {
+    let d = dir("ops13-gpu");
+    let t = Table::read("scipy_ops_pairs.csv");
+    let (a, b) = (quats(&t, "a"), quats(&t, "b"));
+    let flat = |q: &[glam::DQuat]| q.iter().flat_map(|q| q.to_array()).collect::<Vec<_>>();
+    let fa = write_array(&d.join("a.f32"), &[], 4, &flat(&a));
+    let fb = write_array(&d.join("b.f32"), &[], 4, &flat(&b));
+    let one = write_array(&d.join("one.f32"), &[], 4, &flat(&a[3..4]));
+    let pts = write_array(
+        &d.join("p.f32"),
+        &[],
+        3,
+        &vecs(&t, "v")
+            .iter()
+            .flat_map(|v| v.to_array())
+            .collect::<Vec<_>>(),
+    );
+    let tr = write_array(&d.join("t.f32"), &[], 3, &[1.0, -2.0, 0.5]);
+    let runs: [Vec<&str>; 6] = [
+        vec!["relative", "--from", p(&one), "--to", p(&fb)],
+        vec![
+            "relative",
+            "--from",
+            p(&fa),
+            "--to",
+            p(&fb),
+            "--frame",
+            "world",
+        ],
+        vec!["compose", "--left", p(&fa), "--right", p(&one)],
+        vec!["angle", "--left", p(&one), "--right", p(&fb)],
+        vec!["inverse", "--quats", p(&fa)],
+        vec![
+            "transform",
+            "--quats",
+            p(&one),
+            "--translations",
+            p(&tr),
+            "--points",
+            p(&pts),
+        ],
+    ];
+    for args in runs {
+        let (cpu, gpu) = (d.join("cpu.csv"), d.join("gpu.csv"));
+        let on_cpu = [args.clone(), vec!["--out", p(&cpu)]].concat();
+        let on_gpu = [args.clone(), vec!["--out", p(&gpu)]].concat();
+        run_f32_on("cpu", &on_cpu).unwrap();
+        if run_f32_on("gpu", &on_gpu).is_none() {
+            break;
+        }
+        let (c, g) = (csv(&cpu), csv(&gpu));
+        assert_eq!(c.len(), g.len(), "{args:?}");
+        for (x, y) in c.iter().zip(&g) {
+            let scale = x.iter().map(|v| v * v).sum::<f64>().sqrt().max(1.0);
+            let d = x
+                .iter()
+                .zip(y)
+                .map(|(u, v)| (u - v).abs())
+                .fold(0.0, f64::max);
+            let flipped = x
+                .iter()
+                .zip(y)
+                .map(|(u, v)| (u + v).abs())
+                .fold(0.0, f64::max);
+            let quats = x.len() == 4;
+            assert!(
+                d.min(if quats { flipped } else { f64::MAX }) <= 2e-6 * scale * 4.0,
+                "{args:?}: {x:?} vs {y:?}"
+            );
+        }
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
