@@ -60,7 +60,7 @@ pub fn angle(ctx: &Context, args: AngleArgs) -> Result<()> {
             check_columns(&args.columns, &[("quats", &expect)])?;
             let source = ctx.open_input(quats, &expect, "quats", &args.columns)?;
             let p = ctx.precision(&[&source])?;
-            let mut sink = ctx.create(&args.out, &header(&["angle"]), &[], p)?;
+            let mut sink = ctx.create(&args.out, &header(&["angle"]), &[1], p)?;
             let mut inputs = [Input {
                 source,
                 kind: RowKind::Quat,
@@ -86,7 +86,7 @@ pub fn angle(ctx: &Context, args: AngleArgs) -> Result<()> {
                 &args.columns,
             )?;
             let p = ctx.precision(&[&opened[0].source, &opened[1].source])?;
-            let mut sink = ctx.create(&args.out, &header(&["angle"]), &[], p)?;
+            let mut sink = ctx.create(&args.out, &header(&["angle"]), &[1], p)?;
             let (mut inputs, ones) = streamed(opened.into());
             let done = by_precision!(ctx, p, m, engine => {
                 let one: Vec<Option<[m::Quat; 1]>> = ones.iter().map(|o| o.as_ref().map(|r| [quat_of!(m, r)])).collect();

@@ -106,6 +106,14 @@ fn inverse_normalize_and_angle_match_scipy() {
     let got: Vec<f64> = csv(&out).iter().map(|r| r[0]).collect();
     let want: Vec<f64> = t.scalars("angle").iter().map(|a| a.to_degrees()).collect();
     check_angles(&got, &want, F64_TOL * 180.0, "angle --degrees");
+    // An NPY output of angles is (N, 1), as a timestamps file.
+    let npy = d.join("angle.npy");
+    ok(&run_cpu(&["angle", "--quats", p(&input), "--out", p(&npy)]));
+    let head = String::from_utf8_lossy(&std::fs::read(&npy).unwrap()[..128]).into_owned();
+    assert!(
+        head.contains(&format!("'shape': ({}, 1)", t.rows.len())),
+        "{head}"
+    );
     // The same quaternions in float32 raw and NPY: read by position, f32 precision.
     let flat: Vec<f64> = quats(&t, "q").iter().flat_map(|q| q.to_array()).collect();
     for name in ["q.f32", "q.npy"] {
