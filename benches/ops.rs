@@ -1,4 +1,4 @@
-//! Issue 13's elementwise operations on the CPU engine (f32) beside a plain glam + rayon loop of
+//! The inverse, relative, angle, sign, broadcasting and transform operations on the CPU engine (f32) beside a plain glam + rayon loop of
 //! the same operation (`cpu_peer`: what a user would write, `par_iter().zip().map()` over glam's
 //! operators into a preallocated output, no validation), and a parallel copy of the same bytes
 //! (`copy`: the memory ceiling). N = 10,000,000 under `cargo bench` (QUATFLUX_BENCH_N overrides;
@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
     let mut ov = vec![Vec3::ZERO; n];
     let mut of = vec![0.0f32; n];
     // (name, bytes read + written per row)
-    let mut group = c.benchmark_group("ops13");
+    let mut group = c.benchmark_group("operations");
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(3));

@@ -521,7 +521,7 @@ impl F64 {
     }
 }
 
-// Interpolation and the per-group reductions (issue 13: slerp, mean, align). slerp runs on the
+// Interpolation and the per-group reductions (slerp, mean, align). slerp runs on the
 // GPU when the f32 facade has one; the reductions run on the CPU engine in both facades (their
 // groups are small f64 eigen problems: see docs/library.md).
 impl F32<'_> {

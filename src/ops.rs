@@ -50,7 +50,7 @@ kernels! {
         &[read(1, "angles", Row::Vec3), write(3, "out", Row::Quat)];
     QuatToEuler => "quat_to_euler.wgsl", Elementwise, Reduce,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Vec4)];
-    // Issue 13: inverse, relative rotations, angles, signs, broadcasting, rigid transforms.
+    // Inverse, relative rotations, angles, signs, broadcasting, rigid transforms.
     Inverse => "inverse.wgsl", Elementwise, Common,
         &[read(1, "quats", Row::Quat), write(3, "out", Row::Quat)];
     Canonical => "canonical.wgsl", Elementwise, Common,
@@ -80,7 +80,7 @@ kernels! {
         write(3, "out", Row::Opaque("f32")),
         write(5, "states", Row::Opaque("vec4<f32>")),
     ];
-    // Interpolation (issue 13): driven by src/gpu/interp.rs; a key table, not rows, in binding 6.
+    // Interpolation: driven by src/gpu/interp.rs; a key table, not rows, in binding 6.
     Slerp => "slerp.wgsl", Scan, Common, &[
         read(1, "at", Row::Opaque("vec2<f32>")),
         write(3, "out", Row::Opaque("vec4<f32>")),
@@ -191,7 +191,7 @@ macro_rules! elementwise_ops {
             fn prefix_product(dq: &[Quat], initial: Quat, frame: Frame; out: &mut [Quat]) -> ()
         }
 
-        // Issue 13: inverse, relative rotations, angles, signs, broadcasting, rigid transforms,
+        // Inverse, relative rotations, angles, signs, broadcasting, rigid transforms,
         // random rotations.
         {
             /// The inverse rotation of each quaternion: `out[i] = q[i]* / |q[i]|` (unit).

@@ -1,4 +1,4 @@
-//! Issue 13's operations on the CPU engine, f64 and f32, against scipy 1.17.1 (fixtures made by
+//! The inverse, relative, angle, sign, broadcasting, transform and random operations on the CPU engine, f64 and f32, against scipy 1.17.1 (fixtures made by
 //! `tests/data/make_scipy_ops_fixtures.py`): inverse, canonical sign, magnitude, relative
 //! rotations, angles between orientations, broadcasting, rigid transforms; then the edges
 //! (empty and one-row inputs, antipodal pairs, 180° turns) and the properties without a scipy

@@ -13,7 +13,7 @@ mod imu;
 mod info;
 mod integrate;
 mod pair;
-// Issue 13 (inverse, relative, angle, normalize, transform, pose, random).
+// Inverse, relative, angle, normalize, transform, pose, random.
 mod angle;
 mod inverse;
 mod normalize;
@@ -24,7 +24,7 @@ mod rotate;
 mod stream;
 mod transform;
 mod values;
-// Interpolation and the per-group reductions (issue 13, items 6–9).
+// Interpolation and the per-group reductions.
 mod align;
 mod mean;
 mod resample;
@@ -44,7 +44,7 @@ use context::{Context, catch_interrupts};
 use convert::ConvertArgs;
 use imu::ImuArgs;
 use integrate::IntegrateArgs;
-// Issue 13.
+// Inverse, relative, angle, normalize, transform, pose, random.
 use angle::AngleArgs;
 use inverse::InverseArgs;
 use normalize::NormalizeArgs;
@@ -262,7 +262,7 @@ pub enum Command {
     Bench(BenchArgs),
     /// Show the engines this build has and the machine they run on.
     Info,
-    // Interpolation and the per-group reductions (issue 13, items 6–9).
+    // Interpolation and the per-group reductions.
     /// Interpolate key rotations at other times (scipy's Slerp: the shorter arc between neighbouring keys).
     #[command(
         after_help = "Example:\n  quatflux slerp --times keys.csv --quats keys.csv --at frames.csv --out interpolated.csv\n\n\
@@ -289,7 +289,7 @@ pub enum Command {
         pairs.csv: header group,ax,ay,az,bx,by,bz[,weight]. Output: group,qx,qy,qz,qw,rssd, one row per group."
     )]
     Align(AlignArgs),
-    // Issue 13: inverse, relative rotations, angles, signs, rigid transforms, random rotations.
+    // Inverse, relative rotations, angles, signs, rigid transforms, random rotations.
     /// Invert rotations: out[i] = q[i]* / |q[i]| (scipy `inv()`).
     #[command(
         after_help = "Example:\n  quatflux inverse --quats q.csv --out q_inv.csv\n\n\

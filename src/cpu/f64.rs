@@ -32,7 +32,7 @@ fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3
 
 // The shared sources, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one
 // file twice by mistake; here it is the point).
-// The operations of issue 13 (inverse, relative, angles, signs, broadcasting, poses, random).
+// Inverse, relative, angles, signs, broadcasting, poses, random.
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/angle.rs"]
 mod angle;
@@ -98,5 +98,5 @@ mod mean;
 mod slerp;
 pub use align::{align, align_groups};
 pub use mean::{mean, mean_groups};
-pub use slerp::slerp;
 pub use sign::*;
+pub use slerp::slerp;

@@ -1,4 +1,4 @@
-//! The GPU methods of issue 13's operations that the table cannot generate: the two-input ones
+//! The GPU methods of the operations that the table cannot generate: the two-input ones
 //! with broadcasting (one row of either input for every row of the other, passed to the kernel
 //! in its parameters), the rigid transforms, and the ones that run on the CPU engine (signs made
 //! continuous, poses composed, inverted and chained, random rotations: sequential or

@@ -16,7 +16,7 @@ mod imu;
 mod integrate;
 mod npy_times;
 mod numpy;
-mod ops13;
+mod operations;
 mod pipes;
 mod rotate;
 mod spool;

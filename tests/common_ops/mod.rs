@@ -1,4 +1,4 @@
-//! The scipy fixtures of issue 13's operations (`tests/data/make_scipy_ops_fixtures.py`), read
+//! The scipy fixtures of the inverse, relative, angle, sign and transform operations (`tests/data/make_scipy_ops_fixtures.py`), read
 //! by column name, and the tolerance they are checked at.
 #![allow(dead_code)]
 

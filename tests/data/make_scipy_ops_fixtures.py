@@ -1,5 +1,5 @@
-"""Writes the scipy fixtures of issue 13's operations, checked by tests/scipy_ops.rs (CPU) and
-tests/gpu/ops13.rs (GPU): inverse, canonical sign, magnitude, relative rotations (body and world),
+"""Writes the scipy fixtures of the inverse, relative, angle, sign and transform operations, checked by tests/scipy_ops.rs (CPU) and
+tests/gpu/hand.rs (GPU): inverse, canonical sign, magnitude, relative rotations (body and world),
 angles between orientations, rotation of one vector by many quaternions, and rigid transforms
 (apply, inverse apply, composition, inversion).
 

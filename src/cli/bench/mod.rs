@@ -4,8 +4,8 @@
 //! timing, the median of several runs, and every timed result checked against an f64 reference.
 
 mod generated;
+mod hand;
 mod ops;
-mod ops13;
 mod plot;
 mod report;
 

@@ -24,7 +24,7 @@ pub enum Operation {
     Chain,
     Integrate,
     Imu,
-    /// The entry at this index of `ops13::EXTRA` (issue 13's hand-written entries).
+    /// The entry at this index of `hand::EXTRA` (the hand-written entries).
     Extra(usize),
 }
 
@@ -43,7 +43,7 @@ impl Operation {
                 Operation::Integrate,
                 Operation::Imu,
             ])
-            .chain((0..super::ops13::EXTRA.len()).map(Operation::Extra))
+            .chain((0..super::hand::EXTRA.len()).map(Operation::Extra))
             .collect()
     }
 
@@ -55,7 +55,7 @@ impl Operation {
             Operation::Chain => "chain",
             Operation::Integrate => "integrate",
             Operation::Imu => "imu",
-            Operation::Extra(i) => super::ops13::EXTRA[i].0,
+            Operation::Extra(i) => super::hand::EXTRA[i].0,
         }
     }
 
@@ -207,7 +207,7 @@ pub fn prepare(op: Operation, input: &Inputs) -> Result<Op<'_>> {
     };
     Ok(match op {
         Operation::Table(i) => (TABLE[i].as_ref().expect("a generated entry").prepare)(input)?,
-        Operation::Extra(i) => (super::ops13::EXTRA[i].1)(input)?,
+        Operation::Extra(i) => (super::hand::EXTRA[i].1)(input)?,
         Operation::RotateAll => {
             let mut r = vec![DVec3::ZERO; n];
             c64::rotate_all(DQuat::from_rotation_y(0.7), &input.v64, &mut r)?;

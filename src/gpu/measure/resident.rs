@@ -43,7 +43,7 @@ impl Gpu {
             Kernel::QuatToMatrix => (16, 0, 36),
             Kernel::MatrixToQuat => (36, 0, 16),
             Kernel::QuatToRotvec => (16, 0, 12),
-            // Issue 13's kernels (their flags 0: compose, magnitude, the forward transform).
+            // The broadcasting and transform kernels (their flags 0: compose, magnitude, the forward transform).
             Kernel::Inverse | Kernel::Canonical => (16, 0, 16),
             Kernel::Relative => (16, 16, 16),
             Kernel::Angle => (16, 16, 4),

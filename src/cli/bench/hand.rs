@@ -1,4 +1,4 @@
-//! The bench entries of issue 13's operations whose GPU method is written by hand (two inputs
+//! The bench entries of the operations whose GPU method is written by hand (two inputs
 //! with broadcasting, rigid transforms), so not generated from the table: each times the f32
 //! engine against the f64 CPU engine's result, as the generated entries do.
 

@@ -1,4 +1,4 @@
-//! Issue 13's kernels (inverse, canonical, angle, relative and compose with broadcasting,
+//! The inverse, sign, angle, broadcasting and transform kernels (inverse, canonical, angle, relative and compose with broadcasting,
 //! rotate_vector, transform, transform_all) against scipy 1.17.1's fixtures and the f64 CPU
 //! engine, at every edge size, with broadcasting on either side and their errors.
 //! Bound: f32 2e-6 relative to the size of the value (at least 1), as on the CPU.

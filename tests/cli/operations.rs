@@ -1,4 +1,4 @@
-//! Issue 13's commands end to end (inverse, relative, angle, normalize, transform, pose, random,
+//! The inverse, relative, angle, normalize, transform, pose and random commands end to end (inverse, relative, angle, normalize, transform, pose, random,
 //! and broadcasting in rotate and compose), against scipy 1.17.1's fixtures and the library, in
 //! CSV, NPY and raw float32.
 
@@ -63,7 +63,7 @@ const Q: &str = "qx,qy,qz,qw";
 
 #[test]
 fn inverse_normalize_and_angle_match_scipy() {
-    let d = dir("ops13-single");
+    let d = dir("hand-single");
     let t = Table::read("scipy_ops_quats.csv");
     let input = write_csv(&d.join("q.csv"), Q, &q_rows(&quats(&t, "q")));
     let out = d.join("out.csv");
@@ -132,7 +132,7 @@ fn inverse_normalize_and_angle_match_scipy() {
 
 #[test]
 fn relative_angle_compose_and_rotate_broadcast_either_way() {
-    let d = dir("ops13-pairs");
+    let d = dir("hand-pairs");
     let t = Table::read("scipy_ops_pairs.csv");
     let (a, b) = (quats(&t, "a"), quats(&t, "b"));
     let fa = write_csv(&d.join("a.csv"), Q, &q_rows(&a));
@@ -321,7 +321,7 @@ fn relative_angle_compose_and_rotate_broadcast_either_way() {
 
 #[test]
 fn normalize_continuous_carries_the_sign_across_chunks() {
-    let d = dir("ops13-continuous");
+    let d = dir("hand-continuous");
     let rows: Vec<Vec<f64>> = (0..50)
         .map(|i| {
             let q =
@@ -362,7 +362,7 @@ fn normalize_continuous_carries_the_sign_across_chunks() {
 
 #[test]
 fn transform_and_poses_match_scipy() {
-    let d = dir("ops13-poses");
+    let d = dir("hand-poses");
     let t = Table::read("scipy_ops_poses.csv");
     let fq = write_csv(&d.join("q.csv"), Q, &q_rows(&quats(&t, "q1")));
     let ft = write_csv(&d.join("t.csv"), "tx,ty,tz", &v_rows(&vecs(&t, "t1")));
@@ -550,7 +550,7 @@ fn transform_and_poses_match_scipy() {
 
 #[test]
 fn random_is_the_library_stream_whatever_the_chunking() {
-    let d = dir("ops13-random");
+    let d = dir("hand-random");
     let (a, b) = (d.join("a.csv"), d.join("b.csv"));
     ok(&run_cpu(&[
         "random",
@@ -635,7 +635,7 @@ fn run_f32_on(backend: &str, args: &[&str]) -> Option<()> {
 
 #[test]
 fn the_gpu_gives_what_the_cpu_gives_broadcasting_included() {
-    let d = dir("ops13-gpu");
+    let d = dir("hand-gpu");
     let t = Table::read("scipy_ops_pairs.csv");
     let (a, b) = (quats(&t, "a"), quats(&t, "b"));
     let flat = |q: &[glam::DQuat]| q.iter().flat_map(|q| q.to_array()).collect::<Vec<_>>();
