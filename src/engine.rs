@@ -283,8 +283,9 @@ impl F32<'_> {
     }
 
     /// Integrates body- or world-frame angular rates (rad/s) into orientations from `initial`:
-    /// [`F32::gyro_to_delta`] then [`F32::prefix_product`], in one pass on the GPU and in place
-    /// in `out` on the CPU (no increments buffer).
+    /// [`F32::gyro_to_delta`] then [`F32::prefix_product`], in one pass over the rates on
+    /// either engine (no increments buffer; on the CPU the increments and the running
+    /// orientation are f64, on the GPU double-f32).
     ///
     /// # Errors
     /// A bad `dt`, mismatched lengths, a non-finite rate, a zero-norm `initial`; [`Error::Gpu`].
@@ -298,10 +299,7 @@ impl F32<'_> {
     ) -> Result<()> {
         match self.gpu {
             Some(gpu) => gpu.integrate_gyro(omega, dt, initial, frame, out),
-            None => {
-                crate::cpu::f32::gyro_to_delta(omega, dt, out)?;
-                crate::cpu::f32::prefix_product_in_place(out, initial, frame)
-            }
+            None => crate::cpu::f32::integrate_gyro(omega, dt, initial, frame, out),
         }
     }
 
@@ -421,7 +419,7 @@ impl F64 {
     }
 
     /// Integrates body- or world-frame angular rates (rad/s) into orientations from `initial`,
-    /// in place in `out` (no increments buffer).
+    /// in one pass over the rates (no increments buffer).
     ///
     /// # Errors
     /// A bad `dt`, mismatched lengths, a non-finite rate, a zero-norm `initial`.
@@ -433,8 +431,7 @@ impl F64 {
         frame: Frame,
         out: &mut [glam::DQuat],
     ) -> Result<()> {
-        crate::cpu::f64::gyro_to_delta(omega, dt, out)?;
-        crate::cpu::f64::prefix_product_in_place(out, initial, frame)
+        crate::cpu::f64::integrate_gyro(omega, dt, initial, frame, out)
     }
 
     /// The IMU pipeline of one recording into `track`: see [`crate::imu`] for the equations.

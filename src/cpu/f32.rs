@@ -20,6 +20,14 @@ fn widen_mat3(m: Mat3) -> glam::DMat3 {
     m.as_dmat3()
 }
 
+fn widen_quat(q: Quat) -> glam::DQuat {
+    q.as_dquat()
+}
+
+fn widen_vec3(v: Vec3) -> glam::DVec3 {
+    v.as_dvec3()
+}
+
 fn narrow_quat(q: glam::DQuat) -> Quat {
     q.as_quat()
 }

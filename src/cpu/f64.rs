@@ -22,6 +22,14 @@ fn widen_mat3(m: Mat3) -> glam::DMat3 {
     m
 }
 
+fn widen_quat(q: Quat) -> glam::DQuat {
+    q
+}
+
+fn widen_vec3(v: Vec3) -> glam::DVec3 {
+    v
+}
+
 fn narrow_quat(q: glam::DQuat) -> Quat {
     q
 }

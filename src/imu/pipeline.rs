@@ -1,11 +1,16 @@
 //! The IMU pipeline, written once for both precisions: loaded as `imu::f32::pipeline` and
 //! `imu::f64::pipeline`, each with its precision's `Quat`, `Vec3`, `Real`, engine `cpu` and the
-//! conversions to and from f64 (the sums are accumulated in f64 in both).
+//! conversions to and from f64.
+//!
+//! Everything that accumulates is f64 in both: the gyro scan's lanes, carries and increments,
+//! the earth-frame rotation of the accelerometer and the removal of gravity (from the f64
+//! orientation, before anything is rounded), and both trapezoid sums. So the f32 pipeline's
+//! error is that of its f32 inputs (docs/accuracy.md): f32 in, f32 out.
 
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
-use super::{Quat, Real, Vec3, cpu, narrow, narrow_quat, widen};
+use super::{Quat, Vec3, cpu, narrow, narrow_quat, widen, widen_quat};
 use crate::convention::Frame;
 use crate::error::{Error, Result, check_len};
 use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording, check_config, check_steps};
@@ -13,9 +18,88 @@ use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording, check_config, chec
 /// Rows per block of the fused trapezoid integration (fixed: results do not depend on threads).
 const SUM_BLOCK: usize = 1 << 14;
 
-/// Subtracts gravity from the earth-frame acceleration and integrates it twice by the trapezoid
-/// rule, in two parallel passes with f64 accumulation: pass 1 subtracts g and reduces each block
-/// to the sums the carries need; the carries are chained in order; pass 2 sweeps v and p.
+/// Where the pipeline's f64 orientations come from, block by block of the gyro scan.
+trait Orientations: Sync {
+    /// Every orientation of block `b`, handed to `emit` with its row in the block.
+    fn block(&self, b: usize, emit: impl FnMut(usize, DQuat));
+}
+
+/// Integrated from the gyro: the lane scan's pass 2, from the carries of pass 1.
+struct GyroScan<'a> {
+    gyro: &'a [Vec3],
+    steps: cpu::RateSteps<'a>,
+    carries: Vec<DQuat>,
+}
+
+impl Orientations for GyroScan<'_> {
+    fn block(&self, b: usize, emit: impl FnMut(usize, DQuat)) {
+        let carry = &self.carries[b * cpu::scan_lanes()..];
+        let carry = &carry[..cpu::scan_lanes().min(carry.len())];
+        cpu::sweep_rates_block::<false>(self.gyro, self.steps, b, carry, emit);
+    }
+}
+
+/// Given per sample (already checked), normalized in f64.
+struct Given<'a>(&'a [Quat]);
+
+impl Orientations for Given<'_> {
+    fn block(&self, b: usize, mut emit: impl FnMut(usize, DQuat)) {
+        let start = b * cpu::scan_block();
+        let end = (start + cpu::scan_block()).min(self.0.len());
+        for (i, q) in self.0[start..end].iter().enumerate() {
+            emit(i, widen_quat(*q).normalize());
+        }
+    }
+}
+
+/// Block by block, the orientation (rounded into `q`, unless `q` already holds it) and the
+/// earth-frame linear acceleration `a_k = q_k ⊗ f_k ⊗ q_k* − g`, rotated and reduced by g in f64
+/// from the f64 orientation, rounded once.
+///
+/// # Errors
+/// A non-finite accelerometer sample (or one whose rotation overflows), named by row.
+fn earth_frame(
+    source: &impl Orientations,
+    accel: &[Vec3],
+    g: DVec3,
+    write_q: bool,
+    q: &mut [Quat],
+    a: &mut [Vec3],
+) -> Result<()> {
+    let block = cpu::scan_block();
+    let fine = q
+        .par_chunks_mut(block)
+        .zip(a.par_chunks_mut(block))
+        .enumerate()
+        .map(|(b, (q, a))| {
+            let f = &accel[b * block..b * block + a.len()];
+            let mut ok = true;
+            source.block(b, |i, r| {
+                if write_q {
+                    q[i] = narrow_quat(r);
+                }
+                let x = r * widen(f[i]) - g;
+                ok &= x.is_finite();
+                a[i] = narrow(x);
+            });
+            ok
+        })
+        .reduce(|| true, |x, y| x & y);
+    if fine {
+        return Ok(());
+    }
+    let row = (0..a.len())
+        .find(|&k| !accel[k].is_finite() || !a[k].is_finite())
+        .unwrap_or(0);
+    Err(Error::NonFinite {
+        field: "accel",
+        row,
+    })
+}
+
+/// Integrates the earth-frame linear acceleration (gravity removed) twice by the trapezoid rule,
+/// in two parallel passes with f64 accumulation: pass 1 reduces each block to the sums the
+/// carries need; the carries are chained in order; pass 2 sweeps v and p.
 ///
 /// With `v_k = V + L_k` inside a block (V the velocity before it, L the block's own running sum
 /// of terms), the block adds `m·V·dt + Σ (L_{k−1} + L_k)·dt/2` to the position (m terms): so
@@ -23,18 +107,14 @@ const SUM_BLOCK: usize = 1 << 14;
 ///
 /// `step(k)` is the step from sample k−1 to k: `cfg.dt` on the uniform path (`uniform` set, so
 /// that a block spans `m·dt` exactly as before), or the sample's own step.
-fn remove_gravity_and_integrate<F: Fn(usize) -> f64 + Sync>(
-    a: &mut [Vec3],
-    g: Vec3,
+fn integrate_twice<F: Fn(usize) -> f64 + Sync>(
+    a: &[Vec3],
     cfg: &ImuConfig,
     (step, uniform): (F, Option<f64>),
     velocity: &mut [Vec3],
     position: &mut [Vec3],
 ) {
     let n = a.len();
-    a.par_chunks_mut(SUM_BLOCK)
-        .for_each(|block| block.iter_mut().for_each(|x| *x -= g));
-    let a = &*a;
     // Pass 1: per block, Σ term (velocity increase), Σ (L_{k−1} + L_k)·dt_k/2, the term count
     // and the time the terms span.
     let sums: Vec<(DVec3, DVec3, f64)> = (0..n.div_ceil(SUM_BLOCK))
@@ -176,37 +256,35 @@ fn run(
     if let Some(s) = steps {
         check_steps(s, n)?;
     }
-    let q = &mut track.orientation;
-    q.resize(n, Quat::IDENTITY);
+    track.orientation.resize(n, Quat::IDENTITY);
     track.accel.resize(n, Vec3::ZERO);
-    match (orientation, steps) {
-        (Orientation::Gyro, None) => {
-            cpu::gyro_to_delta(gyro, cfg.dt as Real, q)?;
-            cpu::prefix_product_in_place(q, narrow_quat(cfg.initial), Frame::Body)?;
+    let g = cfg.frame.gravity_reading(cfg.gravity);
+    let (q, a) = (&mut track.orientation, &mut track.accel);
+    match orientation {
+        Orientation::Gyro => {
+            let steps = steps.map_or(cpu::RateSteps::Uniform(cfg.dt), cpu::RateSteps::PerSample);
+            let carries = cpu::rate_carries::<false>(gyro, steps, cfg.initial)?;
+            let scan = GyroScan {
+                gyro,
+                steps,
+                carries,
+            };
+            earth_frame(&scan, accel, g, true, q, a)?;
         }
-        (Orientation::Gyro, Some(s)) => {
-            // ω_k·dt_k in the accel buffer (filled below), then the exponential map with a unit
-            // step: the same rounding as `gyro_to_delta(ω, dt)` when every dt_k is dt.
-            scale_rates(gyro, s, &mut track.accel);
-            cpu::gyro_to_delta(&track.accel, 1.0, q)?;
-            cpu::prefix_product_in_place(q, narrow_quat(cfg.initial), Frame::Body)?;
-        }
-        (Orientation::Given(given), _) => {
+        Orientation::Given(given) => {
             cpu::normalize(given, q)?;
+            earth_frame(&Given(given), accel, g, false, q, a)?;
         }
     }
-    cpu::to_fixed_basis(&track.orientation, accel, &mut track.accel)
-        .map_err(|e| e.rename_field("vectors", "accel"))?;
-    let g = narrow(cfg.frame.gravity_reading(cfg.gravity));
     track.velocity.resize(n, Vec3::ZERO);
     track.position.resize(n, Vec3::ZERO);
-    let (a, v, p) = (&mut track.accel, &mut track.velocity, &mut track.position);
+    let (a, v, p) = (&track.accel, &mut track.velocity, &mut track.position);
     match steps {
         None => {
             let dt = cfg.dt;
-            remove_gravity_and_integrate(a, g, cfg, (|_| dt, Some(dt)), v, p);
+            integrate_twice(a, cfg, (|_| dt, Some(dt)), v, p);
         }
-        Some(s) => remove_gravity_and_integrate(a, g, cfg, (|k| s[k], None), v, p),
+        Some(s) => integrate_twice(a, cfg, (|k| s[k], None), v, p),
     }
     match mag {
         Some(m) => {
@@ -218,13 +296,6 @@ fn run(
         None => track.mag = None,
     }
     Ok(())
-}
-
-/// `out[k] = ω_k·dt_k` (rotation vectors), in parallel.
-pub(crate) fn scale_rates(gyro: &[Vec3], steps: &[f64], out: &mut [Vec3]) {
-    out.par_iter_mut()
-        .zip(gyro.par_iter().zip(steps.par_iter()))
-        .for_each(|(o, (w, &dt))| *o = *w * (dt as Real));
 }
 
 /// Runs [`process`] on many independent recordings (of any lengths), in parallel across them.
@@ -257,8 +328,6 @@ pub fn integrate_steps(
     out: &mut [Quat],
 ) -> Result<()> {
     crate::imu::check_steps_at(steps, "omega", omega.len(), 0)?;
-    let mut scaled = vec![Vec3::ZERO; omega.len()];
-    scale_rates(omega, steps, &mut scaled);
-    cpu::gyro_to_delta(&scaled, 1.0, out)?;
-    cpu::prefix_product_in_place(out, initial, frame)
+    check_len("gyro", omega.len(), "out", out.len())?;
+    cpu::integrate_rates(omega, cpu::RateSteps::PerSample(steps), initial, frame, out)
 }

@@ -22,13 +22,6 @@ pub(super) fn norm2(q: Quat) -> Real {
     q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
 }
 
-/// `q / |q|` on components (no branch; a zero q gives NaN, which the caller's check catches).
-#[inline(always)]
-pub(super) fn renormalize(q: Quat) -> Quat {
-    let inv = 1.0 / norm2(q).sqrt();
-    Quat::from_xyzw(q.x * inv, q.y * inv, q.z * inv, q.w * inv)
-}
-
 /// The raw Hamilton product of each pair: `out[i] = left[i] ⊗ right[i]` (`right[i]` applied
 /// first).
 ///

@@ -1,11 +1,13 @@
 //! Orientation integration: the exponential map, gyro rates to increments, and the prefix
-//! product (the sequential reference and the parallel lane scan).
+//! product (the sequential reference and the parallel lane scan). The running orientation is
+//! f64 in both precisions (lanes, carries, and increments made from rates), the engine's
+//! precision only at the edges: f32 in, f32 out, the error of f32 inputs and not of an f32 chain.
 
+use glam::{DQuat, DVec3};
 use rayon::prelude::*;
 
 use super::check::{check_quat, check_vec3, par_map1, rows};
-use super::product::{hamilton, renormalize};
-use super::{Quat, Real, Vec3};
+use super::{Quat, Real, Vec3, narrow_quat, widen_quat, widen_vec3};
 use crate::convention::Frame;
 use crate::error::{Result, check_len, check_positive};
 
@@ -50,20 +52,55 @@ pub fn gyro_to_delta(gyro: &[Vec3], dt: Real, out: &mut [Quat]) -> Result<()> {
     )
 }
 
+/// Eight lanes' orientations (or increments), component by component (x, y, z, w), in f64 in
+/// both precisions: the running product of millions of increments is what limits an f32 chain
+/// (each f32 step rounds the orientation by ~6e-8 rad, and gyro dead reckoning turns that tilt
+/// into g·t²/2 of position), so the state is carried in f64 and only the outputs are rounded.
+type Lanes = [[f64; SCAN_LANES]; 4];
+
+/// The exponential map in f64 (the formula of [`rotvec_to_quat_row`]), for increments made from
+/// rates inside the scan: ω·dt is taken in f64 and never rounded to f32.
 #[inline(always)]
-fn step(frame: Frame, q: Quat, dq: Quat) -> Quat {
-    match frame {
-        Frame::Body => renormalize(hamilton(q, dq)),
-        Frame::World => renormalize(hamilton(dq, q)),
+pub(crate) fn rotvec_to_dquat(r: DVec3) -> DQuat {
+    let angle = r.length();
+    let scale = if angle <= 1e-3 {
+        let a2 = angle * angle;
+        0.5 - a2 / 48.0 + a2 * a2 / 3840.0
+    } else {
+        (angle * 0.5).sin() / angle
+    };
+    DQuat::from_xyzw(r.x * scale, r.y * scale, r.z * scale, (angle * 0.5).cos())
+}
+
+#[inline(always)]
+fn hamilton_wide(a: DQuat, b: DQuat) -> DQuat {
+    DQuat::from_xyzw(
+        a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+        a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
+        a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
+        a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
+    )
+}
+
+#[inline(always)]
+fn renormalize_wide(q: DQuat) -> DQuat {
+    let inv = 1.0 / (q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w).sqrt();
+    DQuat::from_xyzw(q.x * inv, q.y * inv, q.z * inv, q.w * inv)
+}
+
+/// One renormalized step in the frame's order (the operations of [`lanes_step`], so the two
+/// agree bit for bit).
+#[inline(always)]
+fn step_wide<const WORLD: bool>(q: DQuat, dq: DQuat) -> DQuat {
+    if WORLD {
+        renormalize_wide(hamilton_wide(dq, q))
+    } else {
+        renormalize_wide(hamilton_wide(q, dq))
     }
 }
 
-/// Eight lanes' orientations (or increments), component by component: x, y, z, w.
-type Lanes = [[Real; SCAN_LANES]; 4];
-
-/// One step of every lane, the operations of [`step`] in the same order (so the results are
-/// bit-identical to it), written over component arrays so that the compiler vectorizes across
-/// the lanes.
+/// One step of every lane, the operations of [`step_wide`] in the same order, written over
+/// component arrays so that the compiler vectorizes across the lanes.
 #[inline(always)]
 fn lanes_step<const WORLD: bool>(acc: &mut Lanes, dq: &Lanes) {
     for l in 0..SCAN_LANES {
@@ -80,49 +117,6 @@ fn lanes_step<const WORLD: bool>(acc: &mut Lanes, dq: &Lanes) {
         acc[2][l] = z * inv;
         acc[3][l] = w * inv;
     }
-}
-
-/// Row `t` of every lane of a full block, gathered into component arrays; every fourth row (one
-/// 64-byte line of each lane) it prefetches the lines 64 rows ahead: eight lanes are more streams
-/// than the hardware prefetcher follows well.
-#[inline(always)]
-fn gather(block: &[Quat], lane_len: usize, t: usize) -> Lanes {
-    #[cfg(target_arch = "x86_64")]
-    if t.is_multiple_of(4) {
-        for l in 0..SCAN_LANES {
-            let ahead = block.as_ptr().wrapping_add(l * lane_len + t + 64);
-            // SAFETY: a prefetch is a hint: it never faults, even past the end of the block.
-            unsafe {
-                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                    ahead as *const i8,
-                )
-            };
-        }
-    }
-    let mut g = [[0.0; SCAN_LANES]; 4];
-    for l in 0..SCAN_LANES {
-        let q = block[l * lane_len + t];
-        g[0][l] = q.x;
-        g[1][l] = q.y;
-        g[2][l] = q.z;
-        g[3][l] = q.w;
-    }
-    g
-}
-
-fn lanes_from(quats: &[Quat]) -> Lanes {
-    let mut g = [[0.0; SCAN_LANES]; 4];
-    for (l, q) in quats.iter().enumerate() {
-        g[0][l] = q.x;
-        g[1][l] = q.y;
-        g[2][l] = q.z;
-        g[3][l] = q.w;
-    }
-    g
-}
-
-fn lane(g: &Lanes, l: usize) -> Quat {
-    Quat::from_xyzw(g[0][l], g[1][l], g[2][l], g[3][l])
 }
 
 /// One product step of every lane without the renormalization (pass 1 only needs the lanes'
@@ -156,12 +150,41 @@ fn lanes_renormalize(acc: &mut Lanes) {
     }
 }
 
-/// The lane totals of one full scan block (pass 1 of [`prefix_product`]).
+/// Row `t` of every lane of a full block (`inc` takes the row within the block).
 #[inline(always)]
-fn reduce_block_body<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
-    let mut acc = lanes_from(&[Quat::IDENTITY; SCAN_LANES]);
+fn gather(inc: &impl Fn(usize) -> DQuat, lane_len: usize, t: usize) -> Lanes {
+    let mut g = [[0.0; SCAN_LANES]; 4];
+    for l in 0..SCAN_LANES {
+        let q = inc(l * lane_len + t);
+        g[0][l] = q.x;
+        g[1][l] = q.y;
+        g[2][l] = q.z;
+        g[3][l] = q.w;
+    }
+    g
+}
+
+fn lanes_from(quats: &[DQuat]) -> Lanes {
+    let mut g = [[0.0; SCAN_LANES]; 4];
+    for (l, q) in quats.iter().enumerate() {
+        g[0][l] = q.x;
+        g[1][l] = q.y;
+        g[2][l] = q.z;
+        g[3][l] = q.w;
+    }
+    g
+}
+
+fn lane(g: &Lanes, l: usize) -> DQuat {
+    DQuat::from_xyzw(g[0][l], g[1][l], g[2][l], g[3][l])
+}
+
+/// The lane totals of one full scan block (pass 1).
+#[inline(always)]
+fn reduce_block_body<const WORLD: bool>(inc: &impl Fn(usize) -> DQuat, lane_len: usize) -> Lanes {
+    let mut acc = lanes_from(&[DQuat::IDENTITY; SCAN_LANES]);
     for t in 0..lane_len {
-        lanes_product::<WORLD>(&mut acc, &gather(block, lane_len, t));
+        lanes_product::<WORLD>(&mut acc, &gather(inc, lane_len, t));
         if t % 64 == 63 {
             lanes_renormalize(&mut acc);
         }
@@ -170,74 +193,152 @@ fn reduce_block_body<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lane
     acc
 }
 
-/// Every orientation of one full scan block from its lanes' carries (pass 2).
+/// Every orientation of one full scan block from its lanes' carries (pass 2), handed to `emit`
+/// with its row in the block.
 #[inline(always)]
 fn sweep_block_body<const WORLD: bool>(
-    block: Option<&[Quat]>,
+    inc: &impl Fn(usize) -> DQuat,
     lane_len: usize,
-    carry: &[Quat],
-    o: &mut [Quat],
+    carry: &[DQuat],
+    emit: &mut impl FnMut(usize, DQuat),
 ) {
     let mut acc = lanes_from(carry);
     for t in 0..lane_len {
-        // In place (`block` None) the increments are read from `o`, each before it is replaced.
-        let d = match block {
-            Some(b) => gather(b, lane_len, t),
-            None => gather(o, lane_len, t),
-        };
-        lanes_step::<WORLD>(&mut acc, &d);
+        lanes_step::<WORLD>(&mut acc, &gather(inc, lane_len, t));
         for l in 0..SCAN_LANES {
-            o[l * lane_len + t] = lane(&acc, l);
+            emit(l * lane_len + t, lane(&acc, l));
         }
     }
 }
 
 // The lane loops compiled twice on x86-64: for the baseline (SSE2) and for AVX, chosen at run
-// time. AVX only widens the vectors (8 f32 lanes in one register); no FMA, so the results are the
-// same bit for bit on every machine.
+// time. AVX only widens the vectors (four f64 lanes in one register); no FMA, so the results are
+// the same bit for bit on every machine.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-fn reduce_block_avx<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
-    reduce_block_body::<WORLD>(block, lane_len)
+fn reduce_block_avx<const WORLD: bool>(inc: &impl Fn(usize) -> DQuat, lane_len: usize) -> Lanes {
+    reduce_block_body::<WORLD>(inc, lane_len)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 fn sweep_block_avx<const WORLD: bool>(
-    block: Option<&[Quat]>,
+    inc: &impl Fn(usize) -> DQuat,
     lane_len: usize,
-    carry: &[Quat],
-    o: &mut [Quat],
+    carry: &[DQuat],
+    emit: &mut impl FnMut(usize, DQuat),
 ) {
-    sweep_block_body::<WORLD>(block, lane_len, carry, o)
+    sweep_block_body::<WORLD>(inc, lane_len, carry, emit)
 }
 
-fn reduce_block<const WORLD: bool>(block: &[Quat], lane_len: usize) -> Lanes {
+fn reduce_block<const WORLD: bool>(inc: &impl Fn(usize) -> DQuat, lane_len: usize) -> Lanes {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {
         // SAFETY: AVX is present (checked just above).
-        return unsafe { reduce_block_avx::<WORLD>(block, lane_len) };
+        return unsafe { reduce_block_avx::<WORLD>(inc, lane_len) };
     }
-    reduce_block_body::<WORLD>(block, lane_len)
+    reduce_block_body::<WORLD>(inc, lane_len)
 }
 
-fn sweep_block<const WORLD: bool>(
-    block: Option<&[Quat]>,
-    lane_len: usize,
-    carry: &[Quat],
-    o: &mut [Quat],
+/// Every orientation of block `b` (`len` rows) from its lanes' carries: `inc` and `emit` take the
+/// row within the block. The lanes of a full block run in lockstep, a short last block lane by
+/// lane (the same operations, so the results do not depend on which).
+pub(crate) fn sweep_block<const WORLD: bool>(
+    len: usize,
+    carry: &[DQuat],
+    inc: impl Fn(usize) -> DQuat,
+    mut emit: impl FnMut(usize, DQuat),
 ) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: AVX is present (checked just above).
-        return unsafe { sweep_block_avx::<WORLD>(block, lane_len, carry, o) };
+    let lane_len = SCAN_BLOCK / SCAN_LANES;
+    if len == SCAN_BLOCK {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: AVX is present (checked just above).
+            return unsafe { sweep_block_avx::<WORLD>(&inc, lane_len, carry, &mut emit) };
+        }
+        return sweep_block_body::<WORLD>(&inc, lane_len, carry, &mut emit);
     }
-    sweep_block_body::<WORLD>(block, lane_len, carry, o)
+    for (l, start) in carry.iter().enumerate().take(len.div_ceil(lane_len)) {
+        let mut q = *start;
+        for i in l * lane_len..((l + 1) * lane_len).min(len) {
+            q = step_wide::<WORLD>(q, inc(i));
+            emit(i, q);
+        }
+    }
+}
+
+/// Pass 1 and the carries of the lane scan over `n` increments (`inc` takes the row): the
+/// orientation before every lane, in f64, `SCAN_LANES` per block of [`SCAN_BLOCK`] rows. A lane
+/// whose total is not finite is re-read with `check`, whose first error is returned; then
+/// `initial` is checked (in the engine's precision).
+pub(crate) fn lane_carries<const WORLD: bool>(
+    n: usize,
+    inc: &(impl Fn(usize) -> DQuat + Sync),
+    check: impl Fn(usize) -> Result<()>,
+    initial: DQuat,
+) -> Result<Vec<DQuat>> {
+    let lane_len = SCAN_BLOCK / SCAN_LANES;
+    let blocks = n.div_ceil(SCAN_BLOCK);
+    let lane_totals: Vec<DQuat> = (0..blocks)
+        .into_par_iter()
+        .flat_map_iter(|b| {
+            let start = b * SCAN_BLOCK;
+            let len = SCAN_BLOCK.min(n - start);
+            let local = |i: usize| inc(start + i);
+            let mut totals = [DQuat::IDENTITY; SCAN_LANES];
+            if len == SCAN_BLOCK {
+                let acc = reduce_block::<WORLD>(&local, lane_len);
+                for (l, total) in totals.iter_mut().enumerate() {
+                    *total = lane(&acc, l);
+                }
+            } else {
+                for (l, total) in totals.iter_mut().enumerate().take(len.div_ceil(lane_len)) {
+                    *total = (l * lane_len..((l + 1) * lane_len).min(len))
+                        .fold(DQuat::IDENTITY, |acc, i| step_wide::<WORLD>(acc, local(i)));
+                }
+            }
+            totals.into_iter().take(len.div_ceil(lane_len))
+        })
+        .collect();
+    if let Some(bad) = lane_totals.iter().position(|t| !t.is_finite()) {
+        let start = bad * lane_len;
+        for k in start..(start + lane_len).min(n) {
+            check(k)?;
+        }
+    }
+    check_quat("initial", 0, narrow_quat(initial))?;
+    let mut carries = Vec::with_capacity(blocks * SCAN_LANES);
+    let mut q = renormalize_wide(initial);
+    for total in &lane_totals {
+        carries.push(q);
+        q = step_wide::<WORLD>(q, *total);
+    }
+    Ok(carries)
+}
+
+/// The f64 increment of a rate: the rotation of |ω|·dt about ω.
+#[inline(always)]
+fn rate_increment(w: Vec3, dt: f64) -> DQuat {
+    rotvec_to_dquat(widen_vec3(w) * dt)
+}
+
+/// Row k's verdict on rates: not finite, or an increment that overflows.
+fn check_rate(omega: &[Vec3], k: usize, dt: f64) -> Result<()> {
+    check_vec3("gyro", k, omega[k])?;
+    if rate_increment(omega[k], dt).is_finite() {
+        Ok(())
+    } else {
+        Err(crate::error::Error::NonFinite {
+            field: "gyro",
+            row: k,
+        })
+    }
 }
 
 /// Integrates orientation increments one after another, in order: row k of `out` is the
 /// orientation after sample k, `q_k = q_{k−1} ⊗ dq_k` ([`Frame::Body`]) or
-/// `q_k = dq_k ⊗ q_{k−1}` ([`Frame::World`]), `q_{−1} = initial`, renormalized at every step.
+/// `q_k = dq_k ⊗ q_{k−1}` ([`Frame::World`]), `q_{−1} = initial`, renormalized at every step;
+/// the running orientation is carried in f64 (in the f32 engine too) and rounded once per row.
 ///
 /// This is the sequential reference of [`prefix_product`], which gives the same result faster.
 ///
@@ -251,11 +352,14 @@ pub fn prefix_product_sequential(
 ) -> Result<()> {
     check_quat("initial", 0, initial)?;
     check_len("increments", dq.len(), "out", out.len())?;
-    let mut q = renormalize(initial);
+    let mut q = renormalize_wide(widen_quat(initial));
     for (row, (d, o)) in dq.iter().zip(out.iter_mut()).enumerate() {
         check_quat("increments", row, *d)?;
-        q = step(frame, q, *d);
-        *o = q;
+        q = match frame {
+            Frame::Body => step_wide::<false>(q, widen_quat(*d)),
+            Frame::World => step_wide::<true>(q, widen_quat(*d)),
+        };
+        *o = narrow_quat(q);
     }
     Ok(())
 }
@@ -268,7 +372,8 @@ pub fn prefix_product_sequential(
 /// A scan as the GPU does it: the input is cut into fixed blocks of independent lanes; each
 /// lane's product is reduced (in parallel, lanes in lockstep), the lane totals are chained into
 /// carries in order, then every lane is swept again from its carry. Block sizes do not depend on
-/// the thread count, so the result is the same on every machine.
+/// the thread count, so the result is the same on every machine. Lanes and carries are f64 in
+/// both engines; only the outputs are rounded to the engine's precision.
 ///
 /// # Errors
 /// Mismatched lengths; an increment or `initial` that is not finite or has zero norm.
@@ -298,62 +403,168 @@ fn prefix_product_lanes<const WORLD: bool>(
     initial: Quat,
     out: &mut [Quat],
 ) -> Result<()> {
-    let frame = if WORLD { Frame::World } else { Frame::Body };
     check_quat("initial", 0, initial)?;
-    let lane_len = SCAN_BLOCK / SCAN_LANES;
-    let input: &[Quat] = dq.unwrap_or(&*out);
-    // Pass 1: the product of every lane (the last, short lanes too), in parallel by block.
-    let lane_totals: Vec<Quat> = input
-        .par_chunks(SCAN_BLOCK)
-        .flat_map_iter(|block| {
-            let mut totals = [Quat::IDENTITY; SCAN_LANES];
-            if block.len() == SCAN_BLOCK {
-                let acc = reduce_block::<WORLD>(block, lane_len);
-                for (l, total) in totals.iter_mut().enumerate() {
-                    *total = lane(&acc, l);
-                }
-            } else {
-                for (total, lane) in totals.iter_mut().zip(block.chunks(lane_len)) {
-                    *total = lane
-                        .iter()
-                        .fold(Quat::IDENTITY, |acc, d| step(frame, acc, *d));
-                }
-            }
-            totals.into_iter().take(block.len().div_ceil(lane_len))
-        })
-        .collect();
-    if let Some(bad) = lane_totals.iter().position(|t| !t.is_finite()) {
-        let start = bad * lane_len;
-        let end = (start + lane_len).min(input.len());
-        for (i, d) in input[start..end].iter().enumerate() {
-            check_quat("increments", start + i, *d)?;
-        }
-    }
-    // The carries: the orientation before each lane, in order.
-    let mut carries = Vec::with_capacity(lane_totals.len());
-    let mut q = renormalize(initial);
-    for total in &lane_totals {
-        carries.push(q);
-        q = step(frame, q, *total);
-    }
-    // Pass 2: sweep every lane from its carry, lanes in lockstep.
+    let n = out.len();
+    let carries = {
+        let input: &[Quat] = dq.unwrap_or(&*out);
+        lane_carries::<WORLD>(
+            n,
+            &|k| widen_quat(input[k]),
+            |k| check_quat("increments", k, input[k]),
+            widen_quat(initial),
+        )?
+    };
     out.par_chunks_mut(SCAN_BLOCK)
         .enumerate()
         .zip(carries.par_chunks(SCAN_LANES))
         .for_each(|((b, o), carry)| {
-            let block = dq.map(|d| &d[b * SCAN_BLOCK..b * SCAN_BLOCK + o.len()]);
-            if o.len() == SCAN_BLOCK {
-                sweep_block::<WORLD>(block, lane_len, carry, o);
-            } else {
-                for (l, (o, start)) in o.chunks_mut(lane_len).zip(carry).enumerate() {
-                    let mut a = *start;
-                    for (i, o) in o.iter_mut().enumerate() {
-                        let d = block.map_or(*o, |b| b[l * lane_len + i]);
-                        a = step(frame, a, d);
-                        *o = a;
-                    }
+            let start = b * SCAN_BLOCK;
+            let len = o.len();
+            match dq {
+                Some(d) => sweep_block::<WORLD>(
+                    len,
+                    carry,
+                    |i| widen_quat(d[start + i]),
+                    |i, q| o[i] = narrow_quat(q),
+                ),
+                None => {
+                    // In place: the block's increments are read from a copy, so that each
+                    // orientation can be written over its increment.
+                    let copy = o.to_vec();
+                    sweep_block::<WORLD>(
+                        len,
+                        carry,
+                        |i| widen_quat(copy[i]),
+                        |i, q| o[i] = narrow_quat(q),
+                    )
                 }
             }
         });
     Ok(())
+}
+
+/// Integrates angular rates (rad/s) into orientations in one pass over them: row k of `out` is
+/// `q_k = q_{k−1} ⊗ exp(ω_k·dt)` ([`Frame::Body`]) or `exp(ω_k·dt) ⊗ q_{k−1}` ([`Frame::World`]),
+/// from `q_{−1} = initial` — [`gyro_to_delta`] then [`prefix_product`], with the increments
+/// made in f64 inside the scan (never rounded to the engine's precision).
+///
+/// # Errors
+/// Mismatched lengths; `dt` not finite and positive; a rate that is not finite; an `initial`
+/// that is not finite or has zero norm.
+pub fn integrate_gyro(
+    omega: &[Vec3],
+    dt: Real,
+    initial: Quat,
+    frame: Frame,
+    out: &mut [Quat],
+) -> Result<()> {
+    check_positive("dt", dt)?;
+    check_len("gyro", omega.len(), "out", out.len())?;
+    integrate_rates(
+        omega,
+        RateSteps::Uniform(f64::from(dt)),
+        initial,
+        frame,
+        out,
+    )
+}
+
+/// The time step of each rate of [`integrate_rates`].
+#[derive(Clone, Copy)]
+pub(crate) enum RateSteps<'a> {
+    /// One step for every rate.
+    Uniform(f64),
+    /// Each rate's own step.
+    PerSample(&'a [f64]),
+}
+
+impl RateSteps<'_> {
+    #[inline(always)]
+    pub(crate) fn at(&self, k: usize) -> f64 {
+        match self {
+            RateSteps::Uniform(dt) => *dt,
+            RateSteps::PerSample(s) => s[k],
+        }
+    }
+}
+
+/// [`integrate_gyro`] with checked steps (uniform or per sample; lengths checked by the caller).
+pub(crate) fn integrate_rates(
+    omega: &[Vec3],
+    steps: RateSteps<'_>,
+    initial: Quat,
+    frame: Frame,
+    out: &mut [Quat],
+) -> Result<()> {
+    check_quat("initial", 0, initial)?;
+    match frame {
+        Frame::Body => integrate_rates_lanes::<false>(omega, steps, widen_quat(initial), out),
+        Frame::World => integrate_rates_lanes::<true>(omega, steps, widen_quat(initial), out),
+    }
+}
+
+fn integrate_rates_lanes<const WORLD: bool>(
+    omega: &[Vec3],
+    steps: RateSteps<'_>,
+    initial: DQuat,
+    out: &mut [Quat],
+) -> Result<()> {
+    let carries = rate_carries::<WORLD>(omega, steps, initial)?;
+    out.par_chunks_mut(SCAN_BLOCK)
+        .enumerate()
+        .zip(carries.par_chunks(SCAN_LANES))
+        .for_each(|((b, o), carry)| {
+            let start = b * SCAN_BLOCK;
+            sweep_block::<WORLD>(
+                o.len(),
+                carry,
+                |i| rate_increment(omega[start + i], steps.at(start + i)),
+                |i, q| o[i] = narrow_quat(q),
+            )
+        });
+    Ok(())
+}
+
+/// The lane carries of a scan over rates (pass 1 of [`integrate_rates`]), for callers that
+/// sweep the blocks themselves with [`sweep_rates_block`].
+pub(crate) fn rate_carries<const WORLD: bool>(
+    omega: &[Vec3],
+    steps: RateSteps<'_>,
+    initial: DQuat,
+) -> Result<Vec<DQuat>> {
+    lane_carries::<WORLD>(
+        omega.len(),
+        &|k| rate_increment(omega[k], steps.at(k)),
+        |k| check_rate(omega, k, steps.at(k)),
+        initial,
+    )
+}
+
+/// Pass 2 of a scan over rates for block `b`: every orientation of the block, in f64, handed to
+/// `emit` with its row in the block.
+pub(crate) fn sweep_rates_block<const WORLD: bool>(
+    omega: &[Vec3],
+    steps: RateSteps<'_>,
+    b: usize,
+    carry: &[DQuat],
+    emit: impl FnMut(usize, DQuat),
+) {
+    let start = b * SCAN_BLOCK;
+    let len = SCAN_BLOCK.min(omega.len() - start);
+    sweep_block::<WORLD>(
+        len,
+        carry,
+        |i| rate_increment(omega[start + i], steps.at(start + i)),
+        emit,
+    )
+}
+
+/// Rows per block of the lane scan (for callers that sweep blocks with [`sweep_rates_block`]).
+pub(crate) const fn scan_block() -> usize {
+    SCAN_BLOCK
+}
+
+/// Lanes per block of the lane scan.
+pub(crate) const fn scan_lanes() -> usize {
+    SCAN_LANES
 }
