@@ -53,7 +53,7 @@ kernels! {
     ScanReduce => "scan_reduce.wgsl", Scan, Scan, SCAN_BINDINGS;
     ScanPartials => "scan_partials.wgsl", Scan, Scan, SCAN_BINDINGS;
     ScanDownsweep => "scan_downsweep.wgsl", Scan, Scan, SCAN_BINDINGS;
-    ImuEarth => "imu_earth.wgsl", Elementwise, Common,
+    ImuEarth => "imu_earth.wgsl", Elementwise, Df32,
         &[read(1, "vectors", Row::Vec3), read(2, "orientations", Row::Quat), write(3, "out", Row::Vec3)];
     SumReduce => "sum_reduce.wgsl", Scan, Sum, SUM_BINDINGS;
     SumPartials => "sum_partials.wgsl", Scan, Sum, SUM_BINDINGS;

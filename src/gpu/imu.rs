@@ -4,12 +4,16 @@
 //! trapezoid sums (velocity, position). Nothing returns to the host between stages; the running
 //! orientation, velocity and position cross chunks in device buffers.
 //!
-//! Accuracy of the sums: f32, summed as a tree within each chunk (rounding grows like log n), the
-//! carries in f32 across chunks. The CPU path (`imu::process`) sums in f64.
+//! Accuracy: everything that accumulates is double-f32 on the device (shaders/df32.wgsl): the
+//! orientation scan, the earth-frame rotation and the removal of gravity (from the df32
+//! orientation, written by the scan as pairs), both trapezoid sums and every carry across chunks;
+//! the time step and gravity travel as df32 pairs. Results are rounded to f32 once, so the error
+//! is that of the f32 inputs, as on the CPU path (docs/accuracy.md).
 //!
 //! Per-sample time steps ([`Gpu::imu_steps`]) travel with the samples: each chunk's steps are
-//! uploaded beside its rates as f32 (binding 6 of the scan and sum passes), read by the gyro
-//! scan (ω_k·dt_k) and by both trapezoid sums (dt_k/2); the uniform path reads `params.s0`.
+//! uploaded beside its rates as df32 pairs (binding 6 of the scan and sum passes), read by the
+//! gyro scan (ω_k·dt_k) and by both trapezoid sums (dt_k/2); the uniform path reads
+//! `params.s0`, `s1`.
 
 use glam::{Quat, Vec3};
 
@@ -23,8 +27,8 @@ use crate::imu::{ImuConfig, ImuTrack, Orientation};
 const BLOCK: usize = 2048;
 pub(super) const MAX_CHUNK: usize = 2048 * BLOCK;
 impl Gpu {
-    /// The IMU pipeline of [`crate::imu::process`] on the GPU, with the same contract; the sums
-    /// run in f32 on the device (a tree per chunk).
+    /// The IMU pipeline of [`crate::imu::process`] on the GPU, with the same contract; scan,
+    /// rotation and sums run in double-f32 on the device.
     ///
     /// # Errors
     /// As [`crate::imu::process`], plus [`Error::Gpu`](crate::Error::Gpu).
@@ -137,11 +141,17 @@ impl Gpu {
         if n == 0 {
             return Ok(None);
         }
+        // A given orientation: checked as the CPU checks it, then uploaded as the df32 pairs of
+        // its f64 normalization (what the scan writes for imu_earth).
         let given = match orientation {
             Orientation::Given(q) => {
                 let mut unit = vec![Quat::IDENTITY; n];
                 cpu::normalize(q, &mut unit)?;
-                Some(unit)
+                Some(
+                    q.iter()
+                        .flat_map(|q| super::scan::quat_pair(q.as_dquat()))
+                        .collect::<Vec<Quat>>(),
+                )
             }
             Orientation::Gyro => None,
         };
@@ -186,8 +196,8 @@ impl Gpu {
             ..
         } = bufs;
 
-        let g = cfg.frame.gravity_reading(cfg.gravity).as_vec3();
-        let dt = cfg.dt as f32;
+        let g = cfg.frame.gravity_reading(cfg.gravity);
+        let dt = cfg.dt;
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
         let belt = &mut pool.belt;
         let mut start = 0;
@@ -204,7 +214,8 @@ impl Gpu {
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("imu") });
             let range = start..start + rows;
             if let Some(s) = steps {
-                let size = wgpu::BufferSize::new(4 * rows as u64).expect("non-empty");
+                let size = wgpu::BufferSize::new(super::scan::STEP_BYTES * rows as u64)
+                    .expect("non-empty");
                 super::scan::write_steps(
                     &mut belt.write_buffer(&mut encoder, steps_buf, 0, size),
                     &s[range.clone()],
@@ -220,17 +231,20 @@ impl Gpu {
                 upload(mag_buf, bytemuck::cast_slice(&m[range.clone()]));
             }
             match &given {
-                Some(q) => upload(q_buf, bytemuck::cast_slice(&q[range.clone()])),
+                Some(q) => upload(
+                    q_buf,
+                    bytemuck::cast_slice(&q[2 * start..2 * (start + rows)]),
+                ),
                 None => upload(gyro_buf, bytemuck::cast_slice(&gyro[range.clone()])),
             }
             let (first, bank) = (start == 0, turn % 2);
             let b = blocks as usize;
             let (scan, half_dt) = match steps {
-                Some(_) => (Params::scan_steps(rows, b, false), None),
-                None => (Params::scan(rows, b, Some(dt), false), Some(0.5 * dt)),
+                Some(_) => (Params::imu_scan(rows, b, None), None),
+                None => (Params::imu_scan(rows, b, Some(dt)), Some(0.5 * dt)),
             };
             let earth_a = Params::imu_earth(rows, g);
-            let earth_m = Params::imu_earth(rows, Vec3::ZERO);
+            let earth_m = Params::imu_earth(rows, glam::DVec3::ZERO);
             let sum = |stage: u32| Params::sum(rows, b, half_dt, first, stage, bank);
             let col = |v: Vec3| [v.x, v.y, v.z, 0.0];
             for (buffer, p) in params.iter().zip([scan, earth_a, earth_m, sum(0), sum(1)]) {
@@ -240,11 +254,15 @@ impl Gpu {
             if start == 0 {
                 upload(
                     carry_q,
-                    bytemuck::bytes_of(&cfg.initial.as_quat().normalize()),
+                    bytemuck::cast_slice(&super::scan::quat_pair(cfg.initial)),
                 );
-                let mut carries = [[0.0f32; 4]; 8];
-                carries[0] = col(cfg.v0.as_vec3());
-                carries[2] = col(cfg.p0.as_vec3());
+                // Bank 0 of sum_common.wgsl's carries: v0 and p0 as df32 pairs.
+                let mut carries = [[0.0f32; 4]; 16];
+                for (slot, y) in [(0, cfg.v0), (4, cfg.p0)] {
+                    let hi = y.as_vec3();
+                    carries[slot] = col(hi);
+                    carries[slot + 1] = col((y - hi.as_dvec3()).as_vec3());
+                }
                 upload(carry_sum, bytemuck::cast_slice(&carries));
             }
             belt.finish();
@@ -270,26 +288,31 @@ impl Gpu {
             self.encode_passes(&mut encoder, &passes);
             let r = rows as u64;
             encoder.copy_buffer_to_buffer(status, 0, readback, 0, 16);
-            encoder.copy_buffer_to_buffer(q_buf, 0, readback, 16, 16 * r);
+            // The orientations as df32 pairs (32 bytes a row); the f32 result is each pair's hi.
+            encoder.copy_buffer_to_buffer(q_buf, 0, readback, 16, 32 * r);
             for (i, b) in [&a_buf, &v_buf, &p_buf, &m_buf].into_iter().enumerate() {
                 encoder.copy_buffer_to_buffer(
                     b,
                     0,
                     readback,
-                    16 + 16 * r + 12 * r * i as u64,
+                    16 + 32 * r + 12 * r * i as u64,
                     12 * r,
                 );
             }
             let index = self.queue.submit([encoder.finish()]);
             belt.recall();
-            let slice = readback.slice(..16 + 64 * r);
+            let slice = readback.slice(..16 + 80 * r);
             {
                 let view = self.map_read(slice, index)?;
                 let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
                 flagged |= st.first_bad != u32::MAX;
-                let (q_bytes, rest) = view[16..].split_at(16 * rows);
-                bytemuck::cast_slice_mut::<Quat, u8>(&mut track.orientation[range.clone()])
-                    .copy_from_slice(q_bytes);
+                let (q_bytes, rest) = view[16..].split_at(32 * rows);
+                for (o, pair) in track.orientation[range.clone()]
+                    .iter_mut()
+                    .zip(q_bytes.chunks_exact(32))
+                {
+                    *o = bytemuck::pod_read_unaligned(&pair[..16]);
+                }
                 let mut vectors = rest.chunks_exact(12 * rows);
                 for dst in [&mut track.accel, &mut track.velocity, &mut track.position] {
                     bytemuck::cast_slice_mut::<Vec3, u8>(&mut dst[range.clone()])
@@ -398,23 +421,31 @@ impl Gpu {
             storage("imu mag", 12 * c),
         );
         let (q_buf, a_buf, v_buf, p_buf, m_buf) = (
-            storage("imu q", 16 * c),
+            storage("imu q", 32 * c),
             storage("imu a", 12 * c),
             storage("imu v", 12 * c),
             storage("imu p", 12 * c),
             storage("imu m", 12 * c),
         );
-        let steps = storage("imu steps", if stepped { 4 * c } else { 16 });
-        let partials = storage("imu partials", 16 * 2048);
+        let steps = storage(
+            "imu steps",
+            if stepped {
+                super::scan::STEP_BYTES * c
+            } else {
+                16
+            },
+        );
+        // df32 pairs: two vec4 per block total, per carried orientation, per carried sum.
+        let partials = storage("imu partials", 32 * 2048);
         let (carry_q, carry_sum, status) = (
-            storage("imu carry q", 16),
-            storage("imu carry sums", 16 * 8),
+            storage("imu carry q", 32),
+            storage("imu carry sums", 16 * 16),
             storage("imu status", 16),
         );
         let params: Vec<wgpu::Buffer> = (0..5).map(|_| uniform("imu params")).collect();
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("imu readback"),
-            size: 16 + 64 * c,
+            size: 16 + 80 * c,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });

@@ -10,12 +10,19 @@ pub(crate) struct Params {
     pub n: u32,
     pub flags: u32,
     pub k: u32,
+    /// Always 0: df32.wgsl's `opaque` XORs with it, a zero no shader compiler can see through.
     pub pad0: u32,
     pub s0: f32,
     pub s1: f32,
     pub pad1: [u32; 2],
     /// rotate_all: the matrix, three columns padded to four floats.
     pub m: [[f32; 4]; 3],
+}
+
+/// `x` as a df32 pair: its f32 rounding and the f32 rounding of the remainder.
+pub(crate) fn split_f64(x: f64) -> (f32, f32) {
+    let hi = x as f32;
+    (hi, (x - hi as f64) as f32)
 }
 
 impl Params {
@@ -89,33 +96,58 @@ impl Params {
         p
     }
 
-    /// `imu_earth`: `n` rows rotated into the earth frame, `offset` (`m0`) subtracted (the gravity
-    /// reading for the accelerometer, zero for the magnetometer).
-    pub fn imu_earth(rows: usize, offset: glam::Vec3) -> Params {
+    /// The prefix-product passes inside the IMU pipeline: rates with the step `dt` as a df32
+    /// pair (`s0`, `s1`; `None`: each row's own, binding 6), and the orientations written as
+    /// df32 pairs (`flags` bit 3) for `imu_earth`.
+    pub fn imu_scan(rows: usize, blocks: usize, dt: Option<f64>) -> Params {
+        let mut p = match dt {
+            Some(dt) => {
+                let (hi, lo) = split_f64(dt);
+                let mut p = Params::scan(rows, blocks, Some(hi), false);
+                p.s1 = lo;
+                p
+            }
+            None => Params::scan_steps(rows, blocks, false),
+        };
+        p.flags |= 8;
+        p
+    }
+
+    /// `imu_earth`: `n` rows rotated into the earth frame, `offset` subtracted (the gravity
+    /// reading for the accelerometer, zero for the magnetometer) as a df32 vector: `m0` the
+    /// f32 roundings, `m1` the remainders.
+    pub fn imu_earth(rows: usize, offset: glam::DVec3) -> Params {
+        let (x, y, z) = (
+            split_f64(offset.x),
+            split_f64(offset.y),
+            split_f64(offset.z),
+        );
         Params {
             n: rows as u32,
-            m: [[offset.x, offset.y, offset.z, 0.0], [0.0; 4], [0.0; 4]],
+            m: [[x.0, y.0, z.0, 0.0], [x.1, y.1, z.1, 0.0], [0.0; 4]],
             ..Default::default()
         }
     }
 
-    /// The trapezoid-sum passes (`sum_*`): `n` rows in `blocks` blocks, `s0` = dt/2 (`None`:
-    /// each row's own step, from binding 6); `flags` bit 0 = the chunk starts the recording,
+    /// The trapezoid-sum passes (`sum_*`): `n` rows in `blocks` blocks, `s0`, `s1` = dt/2 as a
+    /// df32 pair (`None`: each row's own step, from binding 6); `flags` bit 0 = the chunk starts the recording,
     /// bit 1 = `stage` (0 velocity from acceleration, 1 position from velocity), bit 2 = the
     /// bank of carries read, bit 3 = per-row steps.
     pub fn sum(
         rows: usize,
         blocks: usize,
-        half_dt: Option<f32>,
+        half_dt: Option<f64>,
         first: bool,
         stage: u32,
         bank: u32,
     ) -> Params {
+        let (s0, s1) = half_dt.map_or((0.0, 0.0), split_f64);
         Params {
             n: rows as u32,
             flags: first as u32 | (stage << 1) | (bank << 2) | (half_dt.is_none() as u32) << 3,
             k: blocks as u32,
-            s0: half_dt.unwrap_or(0.0),
+            s0,
+            s1,
             ..Default::default()
         }
     }
@@ -185,6 +217,8 @@ impl Status {
 pub(crate) const COMMON: &str = include_str!("../../shaders/common.wgsl");
 
 /// The monoid, bindings and workgroup scan the three prefix-product passes share.
+pub(crate) const DF32: &str = include_str!("../../shaders/df32.wgsl");
+
 pub(crate) const SCAN_COMMON: &str = include_str!("../../shaders/scan_common.wgsl");
 
 /// The bindings and workgroup sum the three trapezoid-sum passes share.
@@ -258,9 +292,11 @@ pub enum Layout {
 pub enum Prelude {
     /// `common.wgsl` only.
     Common,
-    /// `common.wgsl` then `scan_common.wgsl` (the prefix-product passes).
+    /// `common.wgsl` then `df32.wgsl` (double-f32 arithmetic: the earth-frame rotation).
+    Df32,
+    /// `common.wgsl`, `df32.wgsl`, then `scan_common.wgsl` (the prefix-product passes).
     Scan,
-    /// `common.wgsl` then `sum_common.wgsl` (the trapezoid-sum passes).
+    /// `common.wgsl`, `df32.wgsl`, then `sum_common.wgsl` (the trapezoid-sum passes).
     Sum,
 }
 
@@ -374,8 +410,9 @@ impl Kernel {
     pub fn module_source(self) -> String {
         match self.prelude() {
             Prelude::Common => format!("{COMMON}\n{}", self.source()),
-            Prelude::Scan => format!("{COMMON}\n{SCAN_COMMON}\n{}", self.source()),
-            Prelude::Sum => format!("{COMMON}\n{SUM_COMMON}\n{}", self.source()),
+            Prelude::Df32 => format!("{COMMON}\n{DF32}\n{}", self.source()),
+            Prelude::Scan => format!("{COMMON}\n{DF32}\n{SCAN_COMMON}\n{}", self.source()),
+            Prelude::Sum => format!("{COMMON}\n{DF32}\n{SUM_COMMON}\n{}", self.source()),
         }
     }
 }

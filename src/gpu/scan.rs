@@ -2,8 +2,10 @@
 //! `q_k = dq_k ⊗ q_{k−1}` (world frame) as a three-pass scan — block totals, a scan of the totals
 //! seeded with the orientation before the chunk, then a down-sweep — each its own dispatch, so no
 //! workgroup ever waits on another. Rates can be turned into increments inside the passes, with
-//! one time step or each rate's own (uploaded beside the rates, as f32). A stream longer than one
-//! chunk continues with the carried orientation, which stays on the device.
+//! one time step or each rate's own (uploaded beside the rates as df32 pairs). A stream longer than
+//! one chunk continues with the carried orientation, which stays on the device. Every running
+//! orientation is double-f32 (shaders/df32.wgsl), so the result is limited by the f32 inputs and
+//! not by an f32 chain; the outputs are rounded to f32 once.
 
 use glam::{Quat, Vec3};
 
@@ -83,19 +85,32 @@ impl ScanInput<'_> {
     }
 }
 
-/// Writes `steps` as f32 into a staging view of `4 · steps.len()` bytes (converted in pieces
-/// on the stack: the view is write-only, and no chunk-sized copy is made).
+/// Bytes per uploaded time step: a df32 pair.
+pub(super) const STEP_BYTES: u64 = 8;
+
+/// Writes `steps` as df32 pairs (f32 rounding, then the remainder) into a staging view of
+/// `STEP_BYTES · steps.len()` bytes (converted in pieces on the stack: the view is write-only,
+/// and no chunk-sized copy is made).
 pub(super) fn write_steps(view: &mut wgpu::BufferViewMut, steps: &[f64]) {
     const PIECE: usize = 1024;
-    let mut piece = [0.0f32; PIECE];
+    let mut piece = [0.0f32; 2 * PIECE];
     for (i, part) in steps.chunks(PIECE).enumerate() {
-        for (p, &s) in piece.iter_mut().zip(part) {
-            *p = s as f32;
+        for (p, &s) in piece.chunks_exact_mut(2).zip(part) {
+            let (hi, lo) = super::kernels::split_f64(s);
+            p[0] = hi;
+            p[1] = lo;
         }
-        let at = 4 * PIECE * i;
-        view.slice(at..at + 4 * part.len())
-            .copy_from_slice(bytemuck::cast_slice(&piece[..part.len()]));
+        let at = 8 * PIECE * i;
+        view.slice(at..at + 8 * part.len())
+            .copy_from_slice(bytemuck::cast_slice(&piece[..2 * part.len()]));
     }
+}
+
+/// A unit orientation as the scan's df32 pair (normalized in f64, then split), 32 bytes.
+pub(super) fn quat_pair(q: glam::DQuat) -> [Quat; 2] {
+    let q = q.normalize();
+    let hi = q.as_quat();
+    [hi, (q - hi.as_dquat()).as_quat()]
 }
 
 /// The three passes of one chunk's scan over `blocks` blocks.
@@ -124,11 +139,19 @@ impl Gpu {
             })
         };
         let input = storage("scan input", 16 * rows as u64);
-        let steps = storage("scan steps", if stepped { 4 * rows as u64 } else { 16 });
-        let partials = storage("scan partials", 16 * MAX_BLOCKS as u64);
+        let steps = storage(
+            "scan steps",
+            if stepped {
+                STEP_BYTES * rows as u64
+            } else {
+                16
+            },
+        );
+        // Block totals and the carry are df32 pairs: two vec4 each.
+        let partials = storage("scan partials", 32 * MAX_BLOCKS as u64);
         let out = storage("scan out", 16 * rows as u64);
         let status = storage("scan status", 16);
-        let carry = storage("scan carry", 16);
+        let carry = storage("scan carry", 32);
         let params = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("scan params"),
             size: std::mem::size_of::<Params>() as u64,
@@ -271,7 +294,7 @@ impl Gpu {
                     label: Some("prefix product"),
                 });
             if let ScanInput::Stepped(_, steps) = source {
-                let size = wgpu::BufferSize::new(4 * rows as u64).expect("non-empty");
+                let size = wgpu::BufferSize::new(STEP_BYTES * rows as u64).expect("non-empty");
                 write_steps(
                     &mut belt.write_buffer(&mut encoder, &bufs.steps, 0, size),
                     &steps[start..start + rows],
@@ -291,7 +314,8 @@ impl Gpu {
             upload(&bufs.params, bytemuck::bytes_of(&params));
             upload(&bufs.status, bytemuck::bytes_of(&Status::INITIAL));
             if start == 0 {
-                upload(&bufs.carry, bytemuck::bytes_of(&initial.normalize()));
+                let pair = quat_pair(initial.as_dquat());
+                upload(&bufs.carry, bytemuck::cast_slice(&pair));
             }
             belt.finish();
             self.encode_passes(&mut encoder, &scan_passes(&bufs.bind_group, blocks));
@@ -323,9 +347,13 @@ impl Gpu {
                 verdict.map_err(|e| e.offset_row(r))?;
                 // The CPU finds the row fine (a GPU artefact): the whole call on the CPU.
                 drop(pool);
-                let mut dq = vec![Quat::IDENTITY; n];
-                source.increments_on_cpu(0..n, &mut dq)?;
-                return cpu::prefix_product(&dq, initial, frame, out);
+                return match source {
+                    ScanInput::Increments(dq) => cpu::prefix_product(dq, initial, frame, out),
+                    ScanInput::Rates(w, dt) => cpu::integrate_gyro(w, dt, initial, frame, out),
+                    ScanInput::Stepped(w, s) => {
+                        crate::imu::f32::integrate_steps(w, s, initial, frame, out)
+                    }
+                };
             }
             start += rows;
         }

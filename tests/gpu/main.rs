@@ -10,6 +10,7 @@ mod common;
 mod conversions;
 mod elementwise;
 mod engine;
+mod f32_accuracy;
 mod filter;
 mod imu;
 mod scan;

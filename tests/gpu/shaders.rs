@@ -8,7 +8,12 @@ use naga::{AddressSpace, ScalarKind, StorageAccess, TypeInner, VectorSize};
 use quatflux::gpu::{Kernel, Layout, Row};
 
 /// The WGSL files that are not kernels: the helpers the kernels are built with.
-const SHARED_HELPERS: &[&str] = &["common.wgsl", "scan_common.wgsl", "sum_common.wgsl"];
+const SHARED_HELPERS: &[&str] = &[
+    "common.wgsl",
+    "df32.wgsl",
+    "scan_common.wgsl",
+    "sum_common.wgsl",
+];
 
 #[test]
 fn the_shader_folder_holds_the_kernel_table_and_the_shared_helpers() {
