@@ -1,7 +1,8 @@
 //! Accuracy of the IMU pipeline's double integration over a long recording: an analytic motion
 //! (constant body rate; p(t) = (sin t, 2·cos(t/2) − 2, 0.1·t²)) sampled at 1 kHz, orientation given
 //! per sample (so the figures measure the earth-frame rotation and the sums, not gyro drift), then
-//! from the gyro. Largest position error against the analytic trajectory.
+//! from the gyro. Largest position error against the analytic trajectory, beside what f32 data
+//! allows: the f64 pipeline on the same inputs rounded to f32, its results rounded to f32.
 //! Usage: cargo run --release --example imu_accuracy [N]   (default 1,000,000 = 1000 s)
 
 use glam::{DQuat, DVec3, Quat, Vec3};
@@ -66,16 +67,29 @@ fn main() {
         };
         let r = process_f64(o64, &gyro, &accel, None, &cfg).unwrap();
         println!("  CPU f64 reference           {:.3e} m", worst(&r.position));
+        // What the f32 data allows: f64 on the f32-rounded inputs, results rounded to f32.
+        let given_up: Vec<DQuat> = given32.iter().map(|q| q.as_dquat()).collect();
+        let o_up = if mode {
+            Orientation::Given(&given_up[..])
+        } else {
+            Orientation::Gyro
+        };
+        let d = process_f64(o_up, &up(&gyro32), &up(&accel32), None, &cfg).unwrap();
+        let through: Vec<DVec3> = d.position.iter().map(|p| p.as_vec3().as_dvec3()).collect();
+        let allowed = worst(&through);
+        println!("  f64 on f32 inputs (limit)   {allowed:.3e} m");
         let f = process(o32, &gyro32, &accel32, None, &cfg).unwrap();
+        let e = worst(&up(&f.position));
         println!(
-            "  CPU f32 (f64 blocked sums)  {:.3e} m",
-            worst(&up(&f.position))
+            "  CPU f32                     {e:.3e} m ({:.2}x)",
+            e / allowed
         );
         if let Some(gpu) = &gpu {
             let o = gpu.imu(o32, &gyro32, &accel32, None, &cfg).unwrap();
+            let e = worst(&up(&o.position));
             println!(
-                "  GPU f32 (f32 tree sums)     {:.3e} m   [{}]",
-                worst(&up(&o.position)),
+                "  GPU f32 (df32)              {e:.3e} m ({:.2}x)   [{}]",
+                e / allowed,
                 gpu.adapter().name
             );
         }

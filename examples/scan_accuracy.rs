@@ -1,6 +1,7 @@
 //! Accuracy of orientation integration against an f64 sequential reference: the largest angle
 //! error over a smooth gyro signal (up to 5 rad/s, dt = 5 ms) for the GPU f32 scan, the CPU f32
-//! sequential loop, the CPU f32 parallel scan and the CPU f64 parallel scan.
+//! sequential loop, the CPU f32 parallel scan and the CPU f64 parallel scan, beside what f32
+//! data allows (the f64 chain of the f32-rounded rates and dt, rounded to f32).
 //! Usage: cargo run --release --example scan_accuracy [N ...]   (default 1,000,000 and 10,000,000)
 
 use glam::{DQuat, DVec3, Quat, Vec3};
@@ -55,6 +56,16 @@ fn main() {
         let mut f64_scan = vec![DQuat::IDENTITY; n];
         c64::prefix_product(&dq, DQuat::IDENTITY, Frame::Body, &mut f64_scan).unwrap();
         let w32: Vec<Vec3> = w.iter().map(|v| v.as_vec3()).collect();
+        let w_up: Vec<DVec3> = w32.iter().map(|v| v.as_dvec3()).collect();
+        let mut limit = vec![DQuat::IDENTITY; n];
+        c64::integrate_gyro(
+            &w_up,
+            dt as f32 as f64,
+            DQuat::IDENTITY,
+            Frame::Body,
+            &mut limit,
+        )
+        .unwrap();
         let mut dq32 = vec![Quat::IDENTITY; n];
         c32::gyro_to_delta(&w32, dt as f32, &mut dq32).unwrap();
         let mut seq32 = vec![Quat::IDENTITY; n];
@@ -69,6 +80,10 @@ fn main() {
             worst(f64_scan.iter().copied(), &reference)
         );
         println!(
+            "  f64 on f32 inputs (limit) {:.3e} rad",
+            worst(limit.iter().map(|q| q.as_quat().as_dquat()), &reference)
+        );
+        println!(
             "  CPU f32 sequential loop   {:.3e} rad",
             worst(seq32.iter().map(|q| q.as_dquat()), &reference)
         );
@@ -80,6 +95,12 @@ fn main() {
             let mut out = vec![Quat::IDENTITY; n];
             g.integrate_gyro(&w32, dt as f32, Quat::IDENTITY, Frame::Body, &mut out)
                 .unwrap();
+            let mut fused = vec![Quat::IDENTITY; n];
+            c32::integrate_gyro(&w32, dt as f32, Quat::IDENTITY, Frame::Body, &mut fused).unwrap();
+            println!(
+                "  CPU f32 integrate_gyro    {:.3e} rad",
+                worst(fused.iter().map(|q| q.as_dquat()), &reference)
+            );
             println!(
                 "  GPU f32 scan (rates in)   {:.3e} rad",
                 worst(out.iter().map(|q| q.as_dquat()), &reference)

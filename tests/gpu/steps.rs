@@ -323,9 +323,12 @@ fn steps_all_equal_to_dt_give_the_uniform_gpu_result() {
             );
             let (mut a, mut b) = (poison_quat(n), poison_quat(n));
             let (q0, frame) = (Quat::from_rotation_z(0.2), quatflux::Frame::World);
+            // integrate_gyro takes dt as f32, and the steps (f64) reach the scan as df32 pairs:
+            // equal steps are the f32 dt here.
+            let steps32 = vec![cfg.dt as f32 as f64; n];
             gpu.integrate_gyro(&gyro, cfg.dt as f32, q0, frame, &mut a)
                 .unwrap();
-            gpu.integrate_gyro_steps(&gyro, &steps, q0, frame, &mut b)
+            gpu.integrate_gyro_steps(&gyro, &steps32, q0, frame, &mut b)
                 .unwrap();
             for (k, (x, y)) in a.iter().zip(&b).enumerate() {
                 let e = quat_diff_up_to_sign(x.as_dquat(), y.as_dquat());
