@@ -1,4 +1,5 @@
-//! The IMU pipeline in f32: the fast CPU path, its sums accumulated in f64 blocks.
+//! The IMU pipeline in f32: the fast CPU path, f32 in and out, its scan, rotation and sums carried
+//! in f64.
 //!
 //! This file is the precision contract of the shared source (`pipeline.rs`): the types, the
 //! engine, and the conversions to and from f64.

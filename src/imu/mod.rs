@@ -15,9 +15,10 @@
 //! `p_k = p_{k−1} + dt_k/2·(v_{k−1} + v_k)`. The GPU engine takes an even step only.
 //!
 //! One pipeline in two precisions, [`mod@f32`] and [`mod@f64`] (the same source, `pipeline.rs`,
-//! loaded as both): the parallel gyro scan, the parallel rotation, then gravity removal and both
-//! trapezoid sums fused into two parallel passes accumulated in f64 blocks, so that position stays
-//! accurate over millions of samples in f32 too. The two differ only by rounding.
+//! loaded as both): the parallel gyro scan (lanes and carries in f64), the rotation into the earth
+//! frame and gravity removal in f64 from the f64 orientation, then both trapezoid sums fused into
+//! two parallel passes accumulated in f64 blocks, so that the f32 pipeline's error is that of its
+//! f32 inputs over millions of samples (docs/accuracy.md). The two differ only by rounding.
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 

@@ -153,15 +153,13 @@ fn lanes_renormalize(acc: &mut Lanes) {
 /// Row `t` of every lane of a full block (`inc` takes the row within the block).
 #[inline(always)]
 fn gather(inc: &impl Fn(usize) -> DQuat, lane_len: usize, t: usize) -> Lanes {
-    let mut g = [[0.0; SCAN_LANES]; 4];
-    for l in 0..SCAN_LANES {
-        let q = inc(l * lane_len + t);
-        g[0][l] = q.x;
-        g[1][l] = q.y;
-        g[2][l] = q.z;
-        g[3][l] = q.w;
-    }
-    g
+    let q: [DQuat; SCAN_LANES] = std::array::from_fn(|l| inc(l * lane_len + t));
+    [
+        q.map(|q| q.x),
+        q.map(|q| q.y),
+        q.map(|q| q.z),
+        q.map(|q| q.w),
+    ]
 }
 
 fn lanes_from(quats: &[DQuat]) -> Lanes {
@@ -460,13 +458,10 @@ pub fn integrate_gyro(
 ) -> Result<()> {
     check_positive("dt", dt)?;
     check_len("gyro", omega.len(), "out", out.len())?;
-    integrate_rates(
-        omega,
-        RateSteps::Uniform(f64::from(dt)),
-        initial,
-        frame,
-        out,
-    )
+    // The identity in the f64 engine, a widening in the f32 one.
+    #[allow(clippy::useless_conversion)]
+    let dt = f64::from(dt);
+    integrate_rates(omega, RateSteps::Uniform(dt), initial, frame, out)
 }
 
 /// The time step of each rate of [`integrate_rates`].
