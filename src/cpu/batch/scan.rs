@@ -58,17 +58,32 @@ pub fn gyro_to_delta(gyro: &[Vec3], dt: Real, out: &mut [Quat]) -> Result<()> {
 /// into g·t²/2 of position), so the state is carried in f64 and only the outputs are rounded.
 type Lanes = [[f64; SCAN_LANES]; 4];
 
-/// The exponential map in f64 (the formula of [`rotvec_to_quat_row`]), for increments made from
-/// rates inside the scan: ω·dt is taken in f64 and never rounded to f32.
+/// The exponential map in f64, for increments made from rates inside the scan: ω·dt is taken in
+/// f64 and never rounded to f32. Below 0.25 rad (every gyro step short of 50 rad/s at 200 Hz)
+/// sin(x)/x and cos(x), x = |r|/2, by their Taylor series through x¹⁰ and x¹² (truncation under
+/// 1e-20, so f64 rounding is the error), which costs a few multiplies instead of sin and cos.
 #[inline(always)]
 pub(crate) fn rotvec_to_dquat(r: DVec3) -> DQuat {
-    let angle = r.length();
-    let scale = if angle <= 1e-3 {
-        let a2 = angle * angle;
-        0.5 - a2 / 48.0 + a2 * a2 / 3840.0
-    } else {
-        (angle * 0.5).sin() / angle
-    };
+    let a2 = r.length_squared();
+    if a2 <= 0.0625 {
+        // Horner in x² with the coefficients as constants (a division per term would cost more
+        // than sin and cos).
+        let x2 = 0.25 * a2;
+        let sinc = 1.0
+            + x2 * (-1.0 / 6.0
+                + x2 * (1.0 / 120.0
+                    + x2 * (-1.0 / 5040.0 + x2 * (1.0 / 362880.0 + x2 * (-1.0 / 39916800.0)))));
+        let cos = 1.0
+            + x2 * (-0.5
+                + x2 * (1.0 / 24.0
+                    + x2 * (-1.0 / 720.0
+                        + x2 * (1.0 / 40320.0
+                            + x2 * (-1.0 / 3628800.0 + x2 * (1.0 / 479001600.0))))));
+        let s = 0.5 * sinc;
+        return DQuat::from_xyzw(r.x * s, r.y * s, r.z * s, cos);
+    }
+    let angle = a2.sqrt();
+    let scale = (angle * 0.5).sin() / angle;
     DQuat::from_xyzw(r.x * scale, r.y * scale, r.z * scale, (angle * 0.5).cos())
 }
 
