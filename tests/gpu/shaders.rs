@@ -12,6 +12,7 @@ const SHARED_HELPERS: &[&str] = &[
     "common.wgsl",
     "trig.wgsl",
     "reduce.wgsl",
+    "df32.wgsl",
     "scan_common.wgsl",
     "sum_common.wgsl",
 ];
