@@ -16,6 +16,53 @@ pub const GIMBAL_EPS: Real = 1e-4;
 /// Largest entry of `mᵀm − I` accepted as orthogonal without projection.
 pub const ORTHOGONAL_TOL: Real = 1e-5;
 
+/// The unsigned integer of the same width as [`Real`] (its bit pattern).
+type Bits = u32;
+
+/// The constants of `batch/trig.rs` in f32 (minimax fits by mpmath's `chebyfit`, highest degree
+/// first; tests/trig.rs measures the accuracy they give).
+mod trig_poly {
+    /// Largest |x| the reduction by π/2 keeps exact (n·PIO2[0], n·PIO2[1] exact for n < 2^13).
+    pub(super) const TRIG_LIMIT: f32 = 8192.0;
+    /// 1.5·2^23: adding and subtracting it rounds an f32 to an integer.
+    pub(super) const ROUND_MAGIC: f32 = 12_582_912.0;
+    /// π/2 as 11 + 11 + 24 bits.
+    pub(super) const PIO2: [f32; 3] = [
+        1.570_312_5,
+        4.837_512_969_970_703e-4,
+        7.549_790_126_404_332e-8,
+    ];
+    /// sin r = r + r·z·SIN(z), z = r², |r| ≤ π/4.
+    pub(super) const SIN: [f32; 4] = [
+        2.724_992_555_158_678_4e-6,
+        -1.984_008_704_312_145_7e-4,
+        8.333_331_905_305_386e-3,
+        -1.666_666_716_337_204e-1,
+    ];
+    /// cos r = 1 − z/2 + z²·COS(z).
+    pub(super) const COS: [f32; 3] = [
+        2.454_794_230_288_826e-5,
+        -1.388_830_249_197_781e-3,
+        4.166_666_418_313_98e-2,
+    ];
+    /// atan t = t + t·z·ATAN(z), z = t², 0 ≤ t ≤ 1 (one range: a second reduction would cost
+    /// f32 more rounding than a longer polynomial).
+    pub(super) const ATAN: [f32; 10] = [
+        1.488_691_894_337_535e-3,
+        -9.144_629_351_794_72e-3,
+        2.630_500_122_904_777_5e-2,
+        -4.896_051_436_662_674e-2,
+        7.031_914_591_789_246e-2,
+        -8.931_826_800_107_956e-2,
+        1.108_826_175_332_069_4e-1,
+        -1.428_400_427_103_042_6e-1,
+        1.999_994_963_407_516_5e-1,
+        -3.333_333_432_674_408e-1,
+    ];
+    /// Above t = ATAN_SPLIT, atan t = π/4 + atan((t − 1)/(t + 1)): never in f32.
+    pub(super) const ATAN_SPLIT: f32 = 1.0;
+}
+
 fn widen_mat3(m: Mat3) -> glam::DMat3 {
     m.as_dmat3()
 }
@@ -60,6 +107,9 @@ mod rotvec;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/scan.rs"]
 mod scan;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/trig.rs"]
+mod trig;
 
 /// The row check of a quaternion (finite, a norm the precision can normalize), shared with the GPU.
 pub(crate) use check::check_quat;
@@ -71,3 +121,5 @@ use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
 pub use scan::*;
+#[doc(hidden)]
+pub use trig::{trig_atan2, trig_sin_cos};

@@ -18,6 +18,61 @@ pub const GIMBAL_EPS: Real = 1e-7;
 /// Largest entry of `mᵀm − I` accepted as orthogonal without projection (scipy: 1e-12).
 pub const ORTHOGONAL_TOL: Real = 1e-12;
 
+/// The unsigned integer of the same width as [`Real`] (its bit pattern).
+type Bits = u64;
+
+/// The constants of `batch/trig.rs` in f64 (minimax fits by mpmath's `chebyfit`, highest degree
+/// first; tests/trig.rs measures the accuracy they give).
+mod trig_poly {
+    /// Largest |x| the reduction by π/2 keeps exact (n·PIO2[0], n·PIO2[1] exact for n < 2^20).
+    pub(super) const TRIG_LIMIT: f64 = 1e6;
+    /// 1.5·2^52: adding and subtracting it rounds an f64 to an integer.
+    pub(super) const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+    /// π/2 as 33 + 33 + 53 bits.
+    pub(super) const PIO2: [f64; 3] = [
+        1.570_796_326_734_125_6,
+        6.077_100_506_303_966e-11,
+        2.022_266_248_795_950_6e-21,
+    ];
+    /// sin r = r + r·z·SIN(z), z = r², |r| ≤ π/4.
+    pub(super) const SIN: [f64; 7] = [
+        -7.586_697_117_706_918e-13,
+        1.605_853_161_898_614_7e-10,
+        -2.505_210_623_244_757_8e-8,
+        2.755_731_921_933_916_7e-6,
+        -1.984_126_984_126_506_5e-4,
+        8.333_333_333_333_331e-3,
+        -1.666_666_666_666_666_6e-1,
+    ];
+    /// cos r = 1 − z/2 + z²·COS(z).
+    pub(super) const COS: [f64; 7] = [
+        4.745_871_902_043_291_5e-14,
+        -1.147_046_088_760_995_9e-11,
+        2.087_675_579_108_042e-9,
+        -2.755_731_922_140_282_4e-7,
+        2.480_158_730_158_464_5e-5,
+        -1.388_888_888_888_888_7e-3,
+        4.166_666_666_666_666_4e-2,
+    ];
+    /// atan t = t + t·z·ATAN(z), z = t², |t| ≤ tan(π/8).
+    pub(super) const ATAN: [f64; 12] = [
+        1.628_575_685_522_102_8e-2,
+        -3.457_056_198_142_774_4e-2,
+        4.551_593_220_626_549e-2,
+        -5.230_454_270_650_244e-2,
+        5.878_928_997_834_775e-2,
+        -6.666_424_885_738_255e-2,
+        7.692_296_375_032_143e-2,
+        -9.090_908_753_500_877e-2,
+        1.111_111_110_515_544_7e-1,
+        -1.428_571_428_565_982_8e-1,
+        1.999_999_999_999_980_4e-1,
+        -3.333_333_333_333_333e-1,
+    ];
+    /// Above t = ATAN_SPLIT (tan π/8), atan t = π/4 + atan((t − 1)/(t + 1)).
+    pub(super) const ATAN_SPLIT: f64 = 0.414_213_562_373_095_03;
+}
+
 fn widen_mat3(m: Mat3) -> glam::DMat3 {
     m
 }
@@ -56,6 +111,9 @@ mod rotvec;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/scan.rs"]
 mod scan;
+#[allow(clippy::duplicate_mod)]
+#[path = "batch/trig.rs"]
+mod trig;
 
 pub use euler::*;
 pub use matrix::*;
@@ -65,3 +123,5 @@ use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
 pub use scan::*;
+#[doc(hidden)]
+pub use trig::{trig_atan2, trig_sin_cos};

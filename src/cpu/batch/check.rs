@@ -11,6 +11,10 @@ use crate::error::{Error, Result};
 /// Rows per parallel task: big enough to amortize scheduling, small enough to balance cores.
 pub(super) const CHUNK: usize = 1 << 14;
 
+/// Rows per block of the vectorized kernels (the conversions): the lanes their trigonometry runs
+/// across, two AVX registers of f32.
+pub(super) const BLOCK: usize = 16;
+
 /// Branch-free (`&`, not `&&`), so the row loops that use it stay straight-line code.
 #[inline(always)]
 #[allow(clippy::manual_range_contains)]
@@ -65,6 +69,30 @@ pub(super) fn rows<A: Copy, O>(
             let (value, fine) = row(*a);
             *o = value;
             ok &= fine;
+        }
+        ok
+    }
+}
+
+/// A chunk kernel from a block function over [`BLOCK`] rows; the last, partial block is padded with
+/// the chunk's first row (a row of the chunk, so it passes or fails with it).
+pub(super) fn blocks<A: Copy, O: Copy + Default>(
+    block: impl Fn(&[A; BLOCK], &mut [O; BLOCK]) -> bool + Sync + Send,
+) -> impl Fn(&[A], &mut [O]) -> bool + Sync + Send {
+    move |a, out| {
+        let mut ok = true;
+        let mut a_blocks = a.chunks_exact(BLOCK);
+        let mut o_blocks = out.chunks_exact_mut(BLOCK);
+        for (a, o) in (&mut a_blocks).zip(&mut o_blocks) {
+            ok &= block(a.try_into().unwrap(), o.try_into().unwrap());
+        }
+        let (rest, o_rest) = (a_blocks.remainder(), o_blocks.into_remainder());
+        if let Some(first) = rest.first() {
+            let mut padded = [*first; BLOCK];
+            padded[..rest.len()].copy_from_slice(rest);
+            let mut o = [O::default(); BLOCK];
+            ok &= block(&padded, &mut o);
+            o_rest.copy_from_slice(&o[..rest.len()]);
         }
         ok
     }

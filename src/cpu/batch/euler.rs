@@ -3,48 +3,98 @@
 use rayon::prelude::*;
 
 use super::check::{
-    CHUNK, check_quat, check_vec3, finite3, first_error, from_radians, norm_ok, par_map1, rows,
+    BLOCK, CHUNK, blocks, check_quat, check_vec3, first_error, from_radians, norm_ok, par_map1,
     to_radians,
 };
-use super::product::{hamilton, norm2};
+use super::product::{QuatLanes, hamilton_lanes};
+use super::trig::{atan2, norm_scale, sin_cos_lanes};
 use super::{GIMBAL_EPS, Quat, Real, Vec3};
 use crate::convention::{AngleUnit, EulerSeq};
 use crate::error::{Result, check_len};
 
-fn elementary(axis: usize, angle: Real) -> Quat {
-    let (s, c) = (angle * 0.5).sin_cos();
-    let mut q = [0.0; 4];
-    q[axis] = s;
-    q[3] = c;
-    Quat::from_array(q)
-}
-
-/// The quaternion of Euler angles in sequence order: intrinsic `ABC`(a, b, c) is
-/// `q_A(a) ⊗ q_B(b) ⊗ q_C(c)`, extrinsic `abc`(a, b, c) is `q_c(c) ⊗ q_b(b) ⊗ q_a(a)`.
-fn euler_to_quat_row(seq: EulerSeq, angles: [Real; 3]) -> Quat {
-    let [a0, a1, a2] = seq.axes();
-    let (q0, q1, q2) = (
-        elementary(a0, angles[0]),
-        elementary(a1, angles[1]),
-        elementary(a2, angles[2]),
-    );
-    if seq.is_intrinsic() {
-        hamilton(hamilton(q0, q1), q2)
-    } else {
-        hamilton(hamilton(q2, q1), q0)
+/// The quaternions of a block of Euler angles in sequence order: intrinsic `ABC`(a, b, c) is
+/// `q_A(a) ⊗ q_B(b) ⊗ q_C(c)`, extrinsic `abc`(a, b, c) is `q_c(c) ⊗ q_b(b) ⊗ q_a(a)`; false when
+/// a result is not finite. Every step runs across the block's rows (the half-angle sines and
+/// cosines too), so that it vectorizes.
+#[inline(always)]
+fn euler_to_quat_block(
+    seq: EulerSeq,
+    unit: AngleUnit,
+    angles: &[Vec3; BLOCK],
+    out: &mut [Quat; BLOCK],
+) -> bool {
+    // `x · to_radians(1)` is `to_radians(x)` bit for bit (the same product).
+    let k = to_radians(1.0, unit);
+    let mut half = [[0.0; BLOCK]; 3];
+    for (l, a) in angles.iter().enumerate() {
+        let a = a.to_array();
+        for i in 0..3 {
+            half[i][l] = a[i] * k * 0.5;
+        }
     }
+    let (mut s, mut c) = ([[0.0; BLOCK]; 3], [[0.0; BLOCK]; 3]);
+    for i in 0..3 {
+        sin_cos_lanes(&half[i], &mut s[i], &mut c[i]);
+    }
+    // The elementary rotation about `axis`: sin in that component, cos in w, zeros elsewhere.
+    let elementary = |i: usize, axis: usize| -> QuatLanes {
+        let mut q = [[0.0; BLOCK]; 4];
+        q[axis] = s[i];
+        q[3] = c[i];
+        q
+    };
+    let [a0, a1, a2] = seq.axes();
+    let (q0, q1, q2) = (elementary(0, a0), elementary(1, a1), elementary(2, a2));
+    let q = if seq.is_intrinsic() {
+        hamilton_lanes(&hamilton_lanes(&q0, &q1), &q2)
+    } else {
+        hamilton_lanes(&hamilton_lanes(&q2, &q1), &q0)
+    };
+    let mut ok = true;
+    for (l, o) in out.iter_mut().enumerate() {
+        let (x, y, z, w) = (q[0][l], q[1][l], q[2][l], q[3][l]);
+        *o = Quat::from_xyzw(x, y, z, w);
+        ok &= finite4(x, y, z, w);
+    }
+    ok
 }
 
-/// Maps an angle into [−π, π) as scipy does (`(x + π) mod 2π − π`).
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn finite4(x: Real, y: Real, z: Real, w: Real) -> bool {
+    // `x - x` is 0 for finite x and NaN otherwise; one comparison checks all four.
+    (x - x) + (y - y) + (z - z) + (w - w) == 0.0
+}
+
+/// Maps an angle of [−3π, 3π] into [−π, π) as scipy does (`(x + π) mod 2π − π`), the steps of
+/// `rem_euclid` without its division (the same result: the modulus is one subtraction here).
+#[inline(always)]
 fn wrap_pi(x: Real) -> Real {
     let pi = core::f64::consts::PI as Real;
-    (x + pi).rem_euclid(2.0 * pi) - pi
+    let tau = 2.0 * pi;
+    let t = x + pi;
+    let t = if t >= tau {
+        t - tau
+    } else if t < 0.0 {
+        t + tau
+    } else {
+        t
+    };
+    t - pi
 }
 
-/// Euler angles of a quaternion by Bernardes & Viollet's direct method (2022), the one scipy
-/// uses, with scipy's ranges and gimbal-lock rule; returns the angles and whether the middle
-/// angle is within `GIMBAL_EPS` of a singularity.
-fn quat_to_euler_row(seq: EulerSeq, q: Quat) -> ([Real; 3], bool) {
+/// Euler angles of a block of quaternions by Bernardes & Viollet's direct method (2022), the one
+/// scipy uses, with scipy's ranges and gimbal-lock rule: the angles, a flag per row whose middle
+/// angle is within `GIMBAL_EPS` of a singularity, and false when some row has a norm out of range
+/// or a non-finite result.
+#[inline(always)]
+fn quat_to_euler_block(
+    seq: EulerSeq,
+    unit: AngleUnit,
+    quats: &[Quat; BLOCK],
+    out: &mut [Vec3; BLOCK],
+    locked: &mut [bool; BLOCK],
+) -> bool {
     let pi = core::f64::consts::PI as Real;
     let extrinsic = !seq.is_intrinsic();
     let axes = seq.axes();
@@ -57,45 +107,70 @@ fn quat_to_euler_row(seq: EulerSeq, q: Quat) -> ([Real; 3], bool) {
     let k = if symmetric { 3 - i - j } else { k };
     let (si, sj, sk) = (i as i32, j as i32, k as i32);
     let sign = ((si - sj) * (sj - sk) * (sk - si) / 2) as Real;
-    let qa = q.to_array();
-    let (a, b, c, d) = if symmetric {
-        (qa[3], qa[i], qa[j], qa[k] * sign)
-    } else {
-        (
-            qa[3] - qa[j],
-            qa[i] + qa[k] * sign,
-            qa[j] + qa[3],
-            qa[k] * sign - qa[i],
-        )
-    };
-    let middle = 2.0 * c.hypot(d).atan2(a.hypot(b));
-    let half_sum = b.atan2(a);
-    let half_diff = d.atan2(c);
-    let near_zero = middle.abs() <= GIMBAL_EPS;
-    let near_pi = (middle - pi).abs() <= GIMBAL_EPS;
-    let locked = near_zero || near_pi;
-    let s = if symmetric { 1.0 } else { sign };
-    let (first, third) = if !locked {
-        if extrinsic {
-            (half_sum - half_diff, (half_sum + half_diff) * s)
-        } else {
-            ((half_sum + half_diff) * s, half_sum - half_diff)
+    let mut ok = true;
+    // The components, scaled by a power of two to a norm near 1 (exact, and the angles do not
+    // depend on the norm) so that the sums of squares below neither overflow nor underflow.
+    let mut q = [[0.0; BLOCK]; 4];
+    for (l, row) in quats.iter().enumerate() {
+        let a = row.to_array();
+        let n2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2] + a[3] * a[3];
+        ok &= norm_ok(n2);
+        let scale = norm_scale(n2);
+        for c in 0..4 {
+            q[c][l] = a[c] * scale;
         }
-    } else {
-        // At gimbal lock only first ± third is defined: scipy sets the third angle to 0.
-        let carried = if near_zero {
-            2.0 * half_sum
-        } else if extrinsic {
-            -2.0 * half_diff
+    }
+    let (mut a, mut b, mut c, mut d) = ([0.0; BLOCK], [0.0; BLOCK], [0.0; BLOCK], [0.0; BLOCK]);
+    for l in 0..BLOCK {
+        if symmetric {
+            (a[l], b[l], c[l], d[l]) = (q[3][l], q[i][l], q[j][l], q[k][l] * sign);
         } else {
-            2.0 * half_diff
+            a[l] = q[3][l] - q[j][l];
+            b[l] = q[i][l] + q[k][l] * sign;
+            c[l] = q[j][l] + q[3][l];
+            d[l] = q[k][l] * sign - q[i][l];
+        }
+    }
+    let s = if symmetric { 1.0 } else { sign };
+    let to_unit = from_radians(1.0, unit);
+    for l in 0..BLOCK {
+        let (a, b, c, d) = (a[l], b[l], c[l], d[l]);
+        let middle = 2.0 * atan2((c * c + d * d).sqrt(), (a * a + b * b).sqrt());
+        let half_sum = atan2(b, a);
+        let half_diff = atan2(d, c);
+        let near_zero = middle.abs() <= GIMBAL_EPS;
+        let near_pi = (middle - pi).abs() <= GIMBAL_EPS;
+        let lock = near_zero | near_pi;
+        let (first, third) = if !lock {
+            if extrinsic {
+                (half_sum - half_diff, (half_sum + half_diff) * s)
+            } else {
+                ((half_sum + half_diff) * s, half_sum - half_diff)
+            }
+        } else {
+            // At gimbal lock only first ± third is defined: scipy sets the third angle to 0.
+            let carried = if near_zero {
+                2.0 * half_sum
+            } else if extrinsic {
+                -2.0 * half_diff
+            } else {
+                2.0 * half_diff
+            };
+            (if extrinsic { carried } else { carried * s }, 0.0)
         };
-        (if extrinsic { carried } else { carried * s }, 0.0)
-    };
-    // The middle angle is 2·atan2(≥0, ≥0) ∈ [0, π] already; scipy's wrap would send exactly π
-    // to −π (the same rotation), so it is left as is, keeping the documented range.
-    let middle = if symmetric { middle } else { middle - pi / 2.0 };
-    ([wrap_pi(first), middle, wrap_pi(third)], locked)
+        // The middle angle is 2·atan2(≥0, ≥0) ∈ [0, π] already; scipy's wrap would send exactly
+        // π to −π (the same rotation), so it is left as is, keeping the documented range.
+        let middle = if symmetric { middle } else { middle - pi / 2.0 };
+        let v = Vec3::new(
+            wrap_pi(first) * to_unit,
+            middle * to_unit,
+            wrap_pi(third) * to_unit,
+        );
+        ok &= finite4(v.x, v.y, v.z, 0.0);
+        out[l] = v;
+        locked[l] = lock;
+    }
+    ok
 }
 
 /// Converts Euler angles (one row of three, in sequence order) to unit quaternions.
@@ -112,11 +187,7 @@ pub fn euler_to_quat(
     par_map1(
         angles,
         out,
-        rows(|a: Vec3| {
-            let r = a.to_array().map(|x| to_radians(x, unit));
-            let value = euler_to_quat_row(seq, r);
-            (value, value.is_finite())
-        }),
+        blocks(|a: &[Vec3; BLOCK], o: &mut [Quat; BLOCK]| euler_to_quat_block(seq, unit, a, o)),
         |row, a| check_vec3("angles", row, *a),
     )
 }
@@ -154,11 +225,24 @@ pub fn quat_to_euler(
         .enumerate()
         .filter_map(|(c, ((o, l), q))| {
             let mut ok = true;
-            for ((q, o), l) in q.iter().zip(o.iter_mut()).zip(l.iter_mut()) {
-                let (a, lock) = quat_to_euler_row(seq, *q);
-                *o = Vec3::from_array(a.map(|x| from_radians(x, unit)));
-                *l = lock;
-                ok &= norm_ok(norm2(*q)) & finite3(*o);
+            let whole = q.len() / BLOCK * BLOCK;
+            for ((q, o), l) in q[..whole]
+                .chunks_exact(BLOCK)
+                .zip(o.chunks_exact_mut(BLOCK))
+                .zip(l.chunks_exact_mut(BLOCK))
+            {
+                let (o, l) = (o.try_into().unwrap(), l.try_into().unwrap());
+                ok &= quat_to_euler_block(seq, unit, q.try_into().unwrap(), o, l);
+            }
+            if whole < q.len() {
+                // The last, partial block, padded with the chunk's first row.
+                let rest = q.len() - whole;
+                let mut padded = [q[0]; BLOCK];
+                padded[..rest].copy_from_slice(&q[whole..]);
+                let (mut po, mut pl) = ([Vec3::ZERO; BLOCK], [false; BLOCK]);
+                ok &= quat_to_euler_block(seq, unit, &padded, &mut po, &mut pl);
+                o[whole..].copy_from_slice(&po[..rest]);
+                l[whole..].copy_from_slice(&pl[..rest]);
             }
             if ok {
                 return None;

@@ -9,12 +9,39 @@ use crate::error::{Error, Result, check_len};
 /// Hamilton product on components, the formula the GPU kernels use too.
 #[inline(always)]
 pub(super) fn hamilton(a: Quat, b: Quat) -> Quat {
-    Quat::from_xyzw(
-        a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-        a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-        a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
-        a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-    )
+    Quat::from_array(hamilton_parts(a.to_array(), b.to_array()))
+}
+
+/// [`hamilton`] on x, y, z, w arrays, for the lane loops (a glam `Quat` in a lane loop is a
+/// SIMD register per row, which keeps the compiler from vectorizing across rows).
+#[inline(always)]
+pub(super) fn hamilton_parts(a: [Real; 4], b: [Real; 4]) -> [Real; 4] {
+    let ([ax, ay, az, aw], [bx, by, bz, bw]) = (a, b);
+    [
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ]
+}
+
+/// Lanes of quaternions, component by component: x, y, z, w.
+pub(super) type QuatLanes = [[Real; super::check::BLOCK]; 4];
+
+/// [`hamilton`] of every lane.
+#[inline(always)]
+pub(super) fn hamilton_lanes(a: &QuatLanes, b: &QuatLanes) -> QuatLanes {
+    let mut r = [[0.0; super::check::BLOCK]; 4];
+    for l in 0..super::check::BLOCK {
+        let p = hamilton_parts(
+            [a[0][l], a[1][l], a[2][l], a[3][l]],
+            [b[0][l], b[1][l], b[2][l], b[3][l]],
+        );
+        for c in 0..4 {
+            r[c][l] = p[c];
+        }
+    }
+    r
 }
 
 #[inline(always)]
