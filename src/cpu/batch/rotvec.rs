@@ -1,33 +1,63 @@
 //! Conversions between quaternions and rotation vectors or axis–angle rows.
 
 use super::check::{
-    check_quat, check_vec3, finite3, from_radians, norm_ok, par_map1, rows, to_radians,
+    BLOCK, blocks, check_quat, check_vec3, from_radians, norm_ok, par_map1, to_radians,
 };
-use super::product::norm2;
-use super::scan::rotvec_to_quat_row;
-use super::{Quat, Vec3, Vec4};
+use super::scan::exp_map_block;
+use super::trig::{atan2, sin_cos_lanes, sin_cos_reduced};
+use super::{Quat, Real, Vec3, Vec4};
 use crate::convention::AngleUnit;
 use crate::error::{Error, Result, check_len};
 
-/// scipy's canonical sign: w ≥ 0, and at w = 0 the first non-zero of x, y, z positive.
+/// A block of quaternions normalized to scipy's canonical sign (w ≥ 0, and at w = 0 the first
+/// non-zero of x, y, z positive), lanes x, y, z, w, with |(x, y, z)| and the rotation angle
+/// `2·atan2(|(x, y, z)|, w)` ∈ [0, π] of every row; false when a norm is out of range.
 #[inline(always)]
-fn canonical(q: Quat) -> Quat {
-    let flip = q.w < 0.0
-        || (q.w == 0.0 && (q.x < 0.0 || (q.x == 0.0 && (q.y < 0.0 || (q.y == 0.0 && q.z < 0.0)))));
-    if flip { -q } else { q }
+fn canonical_block(quats: &[Quat; BLOCK]) -> ([[Real; BLOCK]; 4], [Real; BLOCK], [Real; BLOCK], bool) {
+    let mut q = [[0.0; BLOCK]; 4];
+    let (mut len, mut angle) = ([0.0; BLOCK], [0.0; BLOCK]);
+    let mut ok = true;
+    for (l, row) in quats.iter().enumerate() {
+        let [x, y, z, w] = row.to_array();
+        let n2 = x * x + y * y + z * z + w * w;
+        ok &= norm_ok(n2);
+        let inv = 1.0 / n2.sqrt();
+        let (x, y, z, w) = (x * inv, y * inv, z * inv, w * inv);
+        let flip = (w < 0.0)
+            | ((w == 0.0) & ((x < 0.0) | ((x == 0.0) & ((y < 0.0) | ((y == 0.0) & (z < 0.0))))));
+        let sign: Real = if flip { -1.0 } else { 1.0 };
+        (q[0][l], q[1][l], q[2][l], q[3][l]) = (x * sign, y * sign, z * sign, w * sign);
+        len[l] = (q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l]).sqrt();
+        angle[l] = 2.0 * atan2(len[l], q[3][l]);
+    }
+    (q, len, angle, ok)
 }
 
-fn quat_to_rotvec_row(q: Quat) -> Vec3 {
-    let q = canonical(q.normalize());
-    let v = Vec3::new(q.x, q.y, q.z);
-    let angle = 2.0 * v.length().atan2(q.w);
-    let scale = if angle <= 1e-3 {
-        let a2 = angle * angle;
-        2.0 + a2 / 12.0 + 7.0 * a2 * a2 / 2880.0
-    } else {
-        angle / (angle * 0.5).sin()
-    };
-    v * scale
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn finite4(v: [Real; 4]) -> bool {
+    (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) + (v[3] - v[3]) == 0.0
+}
+
+/// Rotation vectors of a block of quaternions (angle in [0, π], a series below 1e-3 rad, as scipy).
+#[inline(always)]
+fn quat_to_rotvec_block(unit: AngleUnit, quats: &[Quat; BLOCK], out: &mut [Vec3; BLOCK]) -> bool {
+    let (q, _, angle, mut ok) = canonical_block(quats);
+    let k = from_radians(1.0, unit);
+    for (l, o) in out.iter_mut().enumerate() {
+        let a = angle[l];
+        let a2 = a * a;
+        // The angle is in [0, π]: no argument for the far path of the sine.
+        let scale = if a <= 1e-3 {
+            2.0 + a2 / 12.0 + 7.0 * a2 * a2 / 2880.0
+        } else {
+            a / sin_cos_reduced(a * 0.5).0
+        };
+        let v = Vec3::new(q[0][l] * scale, q[1][l] * scale, q[2][l] * scale) * k;
+        ok &= finite4([v.x, v.y, v.z, 0.0]);
+        *o = v;
+    }
+    ok
 }
 
 /// Converts quaternions to rotation vectors (axis × angle, angle in [0, π]), as scipy does.
@@ -39,10 +69,7 @@ pub fn quat_to_rotvec(quats: &[Quat], unit: AngleUnit, out: &mut [Vec3]) -> Resu
     par_map1(
         quats,
         out,
-        rows(|q: Quat| {
-            let value = quat_to_rotvec_row(q) * from_radians(1.0, unit);
-            (value, norm_ok(norm2(q)) & finite3(value))
-        }),
+        blocks(|q: &[Quat; BLOCK], o: &mut [Vec3; BLOCK]| quat_to_rotvec_block(unit, q, o)),
         |row, q| check_quat("quats", row, *q),
     )
 }
@@ -56,9 +83,8 @@ pub fn rotvec_to_quat(rotvecs: &[Vec3], unit: AngleUnit, out: &mut [Quat]) -> Re
     par_map1(
         rotvecs,
         out,
-        rows(|r: Vec3| {
-            let value = rotvec_to_quat_row(r * to_radians(1.0, unit));
-            (value, value.is_finite())
+        blocks(|r: &[Vec3; BLOCK], o: &mut [Quat; BLOCK]| {
+            exp_map_block(r, to_radians(1.0, unit), o)
         }),
         |row, r| check_vec3("rotvecs", row, *r),
     )
@@ -74,15 +100,18 @@ pub fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> 
     par_map1(
         quats,
         out,
-        rows(|q: Quat| {
-            let n2 = norm2(q);
-            let c = canonical(q.normalize());
-            let v = Vec3::new(c.x, c.y, c.z);
-            let s = v.length();
-            let angle = 2.0 * s.atan2(c.w);
-            let axis = if s > 0.0 { v / s } else { Vec3::X };
-            let value = axis.extend(from_radians(angle, unit));
-            (value, norm_ok(n2) & value.is_finite())
+        blocks(|quats: &[Quat; BLOCK], out: &mut [Vec4; BLOCK]| {
+            let (q, len, angle, mut ok) = canonical_block(quats);
+            let k = from_radians(1.0, unit);
+            for (l, o) in out.iter_mut().enumerate() {
+                let s = len[l];
+                let v = Vec3::new(q[0][l], q[1][l], q[2][l]);
+                let axis = if s > 0.0 { v / s } else { Vec3::X };
+                let value = axis.extend(angle[l] * k);
+                ok &= finite4(value.to_array());
+                *o = value;
+            }
+            ok
         }),
         |row, q| check_quat("quats", row, *q),
     )
@@ -98,18 +127,24 @@ pub fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]
     par_map1(
         axis_angle,
         out,
-        rows(|aa: Vec4| {
-            let axis = aa.truncate();
-            let angle = to_radians(aa.w, unit);
-            let len = axis.length();
-            let (s, c) = (angle * 0.5).sin_cos();
-            let u = if len > 0.0 {
-                axis * (s / len)
-            } else {
-                Vec3::ZERO
-            };
-            let value = Quat::from_xyzw(u.x, u.y, u.z, c);
-            (value, value.is_finite() & (len > 0.0 || angle == 0.0))
+        blocks(|rows: &[Vec4; BLOCK], out: &mut [Quat; BLOCK]| {
+            let k = to_radians(1.0, unit);
+            let (mut len, mut half) = ([0.0; BLOCK], [0.0; BLOCK]);
+            for (l, r) in rows.iter().enumerate() {
+                len[l] = (r.x * r.x + r.y * r.y + r.z * r.z).sqrt();
+                half[l] = r.w * k * 0.5;
+            }
+            let (mut s, mut c) = ([0.0; BLOCK], [0.0; BLOCK]);
+            sin_cos_lanes(&half, &mut s, &mut c);
+            let mut ok = true;
+            for (l, o) in out.iter_mut().enumerate() {
+                let r = rows[l];
+                let f = if len[l] > 0.0 { s[l] / len[l] } else { 0.0 };
+                let value = [r.x * f, r.y * f, r.z * f, c[l]];
+                ok &= finite4(value) & ((len[l] > 0.0) | (half[l] == 0.0));
+                *o = Quat::from_array(value);
+            }
+            ok
         }),
         |row, aa| {
             if !aa.is_finite() {

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{check_quat, check_vec3, par_map1, rows};
+use super::check::{BLOCK, blocks, check_quat, check_vec3, par_map1};
 use super::product::{hamilton, renormalize};
 use super::{Quat, Real, Vec3};
 use crate::convention::Frame;
@@ -31,6 +31,36 @@ pub(crate) fn rotvec_to_quat_row(r: Vec3) -> Quat {
     Quat::from_xyzw(r.x * scale, r.y * scale, r.z * scale, (angle * 0.5).cos())
 }
 
+/// [`rotvec_to_quat_row`] of `factor · r` for a block of rows, across which it vectorizes (the
+/// polynomial sine and cosine); false when a result is not finite.
+#[inline(always)]
+pub(super) fn exp_map_block(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BLOCK]) -> bool {
+    let (mut v, mut half) = ([[0.0; BLOCK]; 3], [0.0; BLOCK]);
+    let mut angle = [0.0; BLOCK];
+    for (l, r) in r.iter().enumerate() {
+        let (x, y, z) = (r.x * factor, r.y * factor, r.z * factor);
+        (v[0][l], v[1][l], v[2][l]) = (x, y, z);
+        angle[l] = (x * x + y * y + z * z).sqrt();
+        half[l] = angle[l] * 0.5;
+    }
+    let (mut s, mut c) = ([0.0; BLOCK], [0.0; BLOCK]);
+    super::trig::sin_cos_lanes(&half, &mut s, &mut c);
+    let mut ok = true;
+    for (l, o) in out.iter_mut().enumerate() {
+        let a = angle[l];
+        let a2 = a * a;
+        let scale = if a <= 1e-3 {
+            0.5 - a2 / 48.0 + a2 * a2 / 3840.0
+        } else {
+            s[l] / a
+        };
+        let q = [v[0][l] * scale, v[1][l] * scale, v[2][l] * scale, c[l]];
+        ok &= (q[0] - q[0]) + (q[1] - q[1]) + (q[2] - q[2]) + (q[3] - q[3]) == 0.0;
+        *o = Quat::from_array(q);
+    }
+    ok
+}
+
 /// Turns angular rates ω_k (rad/s, body frame) into increments: `dq_k` is the rotation of angle
 /// |ω_k|·dt about ω_k (exact exponential map, correct for zero and tiny rates).
 ///
@@ -42,10 +72,7 @@ pub fn gyro_to_delta(gyro: &[Vec3], dt: Real, out: &mut [Quat]) -> Result<()> {
     par_map1(
         gyro,
         out,
-        rows(|w: Vec3| {
-            let value = rotvec_to_quat_row(w * dt);
-            (value, value.is_finite())
-        }),
+        blocks(|w: &[Vec3; BLOCK], o: &mut [Quat; BLOCK]| exp_map_block(w, dt, o)),
         |row, w| check_vec3("gyro", row, *w),
     )
 }
