@@ -15,6 +15,52 @@ pub(super) const CHUNK: usize = 1 << 14;
 /// across, two AVX registers of f32.
 pub(super) const BLOCK: usize = 16;
 
+/// Rows between two software prefetches of the streaming kernels, and how far ahead they ask.
+const STREAM_ROWS: usize = 64;
+const PREFETCH_AHEAD: usize = 256;
+
+/// Runs `row(i)` for every `i < n` in runs of `STREAM_ROWS`, asking the cache for the lines of each
+/// input `PREFETCH_AHEAD` rows ahead first: the hardware prefetcher alone leaves a core well short
+/// of the machine's copy bandwidth on two or three streams (the measurement is in `simd.rs`).
+/// `row` is inlined into a plain counted loop, which the compiler vectorizes across rows.
+#[inline(always)]
+pub(super) fn stream<T, U>(n: usize, a: &[T], b: &[U], mut row: impl FnMut(usize)) {
+    let mut start = 0;
+    while start < n {
+        let end = (start + STREAM_ROWS).min(n);
+        prefetch_rows(a, start + PREFETCH_AHEAD, STREAM_ROWS);
+        prefetch_rows(b, start + PREFETCH_AHEAD, STREAM_ROWS);
+        for i in start..end {
+            row(i);
+        }
+        start = end;
+    }
+}
+
+/// Asks for the cache lines of `rows` rows of `s` from row `at` (a hint: past the end it does
+/// nothing and never faults).
+#[inline(always)]
+fn prefetch_rows<T>(s: &[T], at: usize, rows: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let size = std::mem::size_of::<T>();
+        if size == 0 {
+            return;
+        }
+        let base = s.as_ptr().wrapping_add(at) as *const i8;
+        for line in (0..rows * size).step_by(64) {
+            // SAFETY: a prefetch is a hint: it never faults, whatever the address.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    base.wrapping_add(line),
+                )
+            };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (s, at, rows);
+}
+
 /// Branch-free (`&`, not `&&`), so the row loops that use it stay straight-line code.
 #[inline(always)]
 #[allow(clippy::manual_range_contains)]
@@ -93,21 +139,6 @@ pub(super) fn blocks<A: Copy, O: Copy + Default>(
             let mut o = [O::default(); BLOCK];
             ok &= block(&padded, &mut o);
             o_rest.copy_from_slice(&o[..rest.len()]);
-        }
-        ok
-    }
-}
-
-/// [`rows`] with two inputs.
-pub(super) fn rows2<A: Copy, B: Copy, O>(
-    row: impl Fn(A, B) -> (O, bool) + Sync + Send,
-) -> impl Fn(&[A], &[B], &mut [O]) -> bool + Sync + Send {
-    move |a, b, out| {
-        let mut ok = true;
-        for ((a, b), o) in a.iter().zip(b).zip(out.iter_mut()) {
-            let (value, fine) = row(*a, *b);
-            *o = value;
-            ok &= fine;
         }
         ok
     }

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, check_quat, norm_ok, par_map1, rows};
+use super::check::{CHUNK, check_quat, norm_ok, par_map1, stream};
 use super::product::norm2;
 use super::{Mat3, ORTHOGONAL_TOL, Quat, Real, Vec3, narrow_quat, widen_mat3};
 use crate::error::{Error, Result, check_len};
@@ -32,12 +32,40 @@ pub fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
     par_map1(
         quats,
         out,
-        rows(|q: Quat| {
-            let value = quat_to_matrix_row(q);
-            (value, norm_ok(norm2(q)) & value.is_finite())
-        }),
+        quat_to_matrix_kernel,
         |row, q| check_quat("quats", row, *q),
     )
+}
+
+/// The row loop of [`quat_to_matrix`]: [`quat_to_matrix_row`] on arrays (so that it vectorizes
+/// across rows, with the validation in the same pass); false when a norm is out of range.
+fn quat_to_matrix_kernel(quats: &[Quat], out: &mut [Mat3]) -> bool {
+    let pq: &[[Real; 4]] = bytemuck::cast_slice(quats);
+    let po: &mut [[Real; 9]] = bytemuck::cast_slice_mut(out);
+    let mut ok = true;
+    stream(pq.len().min(po.len()), pq, pq, |i| {
+        let [x, y, z, w] = pq[i];
+        let n2 = x * x + y * y + z * z + w * w;
+        let s = 2.0 / n2;
+        let (xx, yy, zz) = (s * x * x, s * y * y, s * z * z);
+        let (xy, xz, yz) = (s * x * y, s * x * z, s * y * z);
+        let (wx, wy, wz) = (s * w * x, s * w * y, s * w * z);
+        let m = [
+            1.0 - (yy + zz),
+            xy + wz,
+            xz - wy,
+            xy - wz,
+            1.0 - (xx + zz),
+            yz + wx,
+            xz + wy,
+            yz - wx,
+            1.0 - (xx + yy),
+        ];
+        po[i] = m;
+        // A norm in range gives finite entries (each at most 2·|q|²·s = 4 in size).
+        ok &= norm_ok(n2);
+    });
+    ok
 }
 
 /// The quaternion of an orthogonal matrix, as scipy computes it: from the largest of the

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, check_quat, first_error, norm_ok, par_map2, rows2};
+use super::check::{CHUNK, check_quat, first_error, norm_ok, par_map2, stream};
 use super::{Quat, Real};
 use crate::error::{Error, Result, check_len};
 
@@ -71,15 +71,27 @@ pub fn compose_each(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<(
         left,
         right,
         out,
-        rows2(|a: Quat, b: Quat| {
-            let value = hamilton(a, b);
-            (value, norm_ok(norm2(value)))
-        }),
+        compose_kernel,
         |row, a, b| {
             check_quat("left", row, *a)?;
             check_quat("right", row, *b)
         },
     )
+}
+
+/// The row loop of [`compose_each`] on x, y, z, w arrays (so that it vectorizes across rows, with
+/// the validation in the same pass): false when some product has a norm out of range.
+fn compose_kernel(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+    let (pa, pb): (&[[Real; 4]], &[[Real; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
+    let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(out);
+    let n = pa.len().min(pb.len()).min(po.len());
+    let mut ok = true;
+    stream(n, pa, pb, |i| {
+        let p = hamilton_parts(pa[i], pb[i]);
+        po[i] = p;
+        ok &= norm_ok(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
+    });
+    ok
 }
 
 /// Chains each row of `k` quaternions, the first applied first:
@@ -139,13 +151,22 @@ pub fn normalize(quats: &[Quat], out: &mut [Quat]) -> Result<Real> {
         .map(|(c, (o, q))| {
             let mut ok = true;
             let mut worst: Real = 0.0;
-            for (q, o) in q.iter().zip(o.iter_mut()) {
-                let n2 = norm2(*q);
+            let pq: &[[Real; 4]] = bytemuck::cast_slice(q);
+            let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(o);
+            stream(pq.len().min(po.len()), pq, pq, |i| {
+                let [x, y, z, w] = pq[i];
+                let n2 = x * x + y * y + z * z + w * w;
                 let n = n2.sqrt();
-                *o = *q * (1.0 / n);
-                worst = worst.max((n - 1.0).abs());
-                ok &= norm_ok(n2) & o.is_finite();
-            }
+                let inv = 1.0 / n;
+                let r = [x * inv, y * inv, z * inv, w * inv];
+                po[i] = r;
+                // Not `max`: its NaN rule is a branch per row; a NaN row fails `ok` anyway.
+                let d = (n - 1.0).abs();
+                worst = if d > worst { d } else { worst };
+                #[allow(clippy::eq_op)]
+                let finite = (r[0] - r[0]) + (r[1] - r[1]) + (r[2] - r[2]) + (r[3] - r[3]) == 0.0;
+                ok &= norm_ok(n2) & finite;
+            });
             let bad = if ok {
                 None
             } else {
