@@ -4,10 +4,15 @@
 //!
 //! - `cpu_naive`: the plain single-threaded glam loop a user would write (`a * b`,
 //!   `Quat::from_euler`, `Mat3::from_quat`);
+//! - `cpu_peer`: the same glam loop on every core, `out.par_iter_mut().zip(..).for_each(..)`
+//!   into a preallocated output (the fair multi-threaded baseline: the engine must beat it);
 //! - `cpu`: the engine's CPU path (multi-threaded, validated);
 //! - `gpu_kernel`: the GPU kernel alone, data resident on the device (many dispatches between two
 //!   synchronizations; the time reported is the GPU's per dispatch);
 //! - `gpu_end_to_end`: upload + compute + readback into the caller's slice.
+//!
+//! Groups ending in `_f64` run cpu_peer and cpu in f64 (glam's `DQuat`), and `quat_to_euler`
+//! (ZYX) has no GPU series here.
 //!
 //! GPU series are skipped, with a message, when there is no adapter. Throughput in elements.
 
@@ -24,6 +29,7 @@ use quatflux::{AngleUnit, EulerSeq};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
+use rayon::prelude::*;
 
 fn quats(n: usize, seed: u64) -> Vec<Quat> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
@@ -74,6 +80,14 @@ fn bench(c: &mut Criterion) {
                 black_box(&oq);
             })
         });
+        g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+            bn.iter(|| {
+                oq.par_iter_mut()
+                    .zip(a.par_iter().zip(&b))
+                    .for_each(|(o, (x, y))| *o = *x * *y);
+                black_box(&oq);
+            })
+        });
         g.bench_function(BenchmarkId::new("cpu", n), |bn| {
             bn.iter(|| c32::compose_each(&a, &b, &mut oq).unwrap())
         });
@@ -101,6 +115,15 @@ fn bench(c: &mut Criterion) {
                 black_box(&chains);
             })
         });
+        g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+            bn.iter(|| {
+                chains
+                    .par_iter_mut()
+                    .zip(a.par_chunks_exact(4))
+                    .for_each(|(o, row)| *o = row[3] * row[2] * row[1] * row[0]);
+                black_box(&chains);
+            })
+        });
         g.bench_function(BenchmarkId::new("cpu", n), |bn| {
             bn.iter(|| c32::chain(&a[..n / 4 * 4], 4, &mut chains).unwrap())
         });
@@ -125,6 +148,14 @@ fn bench(c: &mut Criterion) {
                 for (e, o) in angles.iter().zip(oq.iter_mut()) {
                     *o = Quat::from_euler(EulerRot::ZYX, e.x, e.y, e.z);
                 }
+                black_box(&oq);
+            })
+        });
+        g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+            bn.iter(|| {
+                oq.par_iter_mut()
+                    .zip(&angles)
+                    .for_each(|(o, e)| *o = Quat::from_euler(EulerRot::ZYX, e.x, e.y, e.z));
                 black_box(&oq);
             })
         });
@@ -158,6 +189,14 @@ fn bench(c: &mut Criterion) {
                 black_box(&om);
             })
         });
+        g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+            bn.iter(|| {
+                om.par_iter_mut()
+                    .zip(&a)
+                    .for_each(|(o, q)| *o = Mat3::from_quat(*q));
+                black_box(&om);
+            })
+        });
         g.bench_function(BenchmarkId::new("cpu", n), |bn| {
             bn.iter(|| c32::quat_to_matrix(&a, &mut om).unwrap())
         });
@@ -172,10 +211,36 @@ fn bench(c: &mut Criterion) {
         }
         g.finish();
 
+        let mut ov = vec![Vec3::ZERO; n];
+        let mut g = c.benchmark_group("quat_to_euler");
+        g.sample_size(10)
+            .warm_up_time(Duration::from_millis(500))
+            .measurement_time(Duration::from_secs(2));
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+            bn.iter(|| {
+                ov.par_iter_mut().zip(&a).for_each(|(o, q)| {
+                    let (z, y, x) = q.to_euler(EulerRot::ZYX);
+                    *o = Vec3::new(z, y, x);
+                });
+                black_box(&ov);
+            })
+        });
+        g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+            bn.iter(|| c32::quat_to_euler(&a, zyx, AngleUnit::Radians, &mut ov, None).unwrap())
+        });
+        g.finish();
+        bench_f64(c, n, zyx);
+
         // The results are checked once per size: a wrong fast answer is not a result.
         c32::quat_to_matrix(&a, &mut om).unwrap();
         for (q, m) in a.iter().zip(&om) {
             assert!(m.abs_diff_eq(Mat3::from_quat(*q), 1e-5));
+        }
+        c32::euler_to_quat(&angles, zyx, AngleUnit::Radians, &mut oq).unwrap();
+        for (e, q) in angles.iter().zip(&oq) {
+            let want = Quat::from_euler(EulerRot::ZYX, e.x, e.y, e.z);
+            assert!(want.dot(*q).abs() > 1.0 - 1e-5, "{e} -> {q}");
         }
         if let Some(gpu) = &gpu {
             gpu.compose_each(&a, &b, &mut oq).unwrap();
@@ -183,6 +248,94 @@ fn bench(c: &mut Criterion) {
                 assert!((*x * *y - *o).length() < 1e-5);
             }
         }
+    }
+}
+
+fn group_f64<'a>(
+    c: &'a mut Criterion,
+    name: &str,
+    n: usize,
+) -> criterion::BenchmarkGroup<'a, criterion::measurement::WallTime> {
+    let mut g = c.benchmark_group(format!("{name}_f64"));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2));
+    g.throughput(Throughput::Elements(n as u64));
+    g
+}
+
+/// The f64 groups: cpu_peer (glam's `DQuat` on every core) against cpu.
+fn bench_f64(c: &mut Criterion, n: usize, zyx: EulerSeq) {
+    use glam::{DMat3, DQuat, DVec3};
+    use quatflux::cpu::f64 as c64;
+    let (a, b): (Vec<DQuat>, Vec<DQuat>) = (
+        quats(n, 1).iter().map(|q| q.as_dquat()).collect(),
+        quats(n, 2).iter().map(|q| q.as_dquat()).collect(),
+    );
+    let angles: Vec<DVec3> = b.iter().map(|q| DVec3::new(q.x, q.y, q.z) * 3.0).collect();
+    let (mut oq, mut om, mut ov) = (
+        vec![DQuat::IDENTITY; n],
+        vec![DMat3::IDENTITY; n],
+        vec![DVec3::ZERO; n],
+    );
+    let mut g = group_f64(c, "compose_each", n);
+    g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+        bn.iter(|| {
+            oq.par_iter_mut()
+                .zip(a.par_iter().zip(&b))
+                .for_each(|(o, (x, y))| *o = *x * *y);
+            black_box(&oq);
+        })
+    });
+    g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+        bn.iter(|| c64::compose_each(&a, &b, &mut oq).unwrap())
+    });
+    g.finish();
+    let mut g = group_f64(c, "quat_to_matrix", n);
+    g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+        bn.iter(|| {
+            om.par_iter_mut()
+                .zip(&a)
+                .for_each(|(o, q)| *o = DMat3::from_quat(*q));
+            black_box(&om);
+        })
+    });
+    g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+        bn.iter(|| c64::quat_to_matrix(&a, &mut om).unwrap())
+    });
+    g.finish();
+    let mut g = group_f64(c, "euler_to_quat", n);
+    g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+        bn.iter(|| {
+            oq.par_iter_mut()
+                .zip(&angles)
+                .for_each(|(o, e)| *o = DQuat::from_euler(EulerRot::ZYX, e.x, e.y, e.z));
+            black_box(&oq);
+        })
+    });
+    g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+        bn.iter(|| c64::euler_to_quat(&angles, zyx, AngleUnit::Radians, &mut oq).unwrap())
+    });
+    g.finish();
+    let mut g = group_f64(c, "quat_to_euler", n);
+    g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
+        bn.iter(|| {
+            ov.par_iter_mut().zip(&a).for_each(|(o, q)| {
+                let (z, y, x) = q.to_euler(EulerRot::ZYX);
+                *o = DVec3::new(z, y, x);
+            });
+            black_box(&ov);
+        })
+    });
+    g.bench_function(BenchmarkId::new("cpu", n), |bn| {
+        bn.iter(|| c64::quat_to_euler(&a, zyx, AngleUnit::Radians, &mut ov, None).unwrap())
+    });
+    g.finish();
+    // A wrong fast answer is not a result: the engine against glam, once per size.
+    c64::quat_to_euler(&a, zyx, AngleUnit::Radians, &mut ov, None).unwrap();
+    for (q, v) in a.iter().zip(&ov) {
+        let back = DQuat::from_euler(EulerRot::ZYX, v.x, v.y, v.z);
+        assert!(back.dot(*q).abs() > 1.0 - 1e-12, "{q} -> {v}");
     }
 }
 

@@ -4,6 +4,7 @@
 //!   rotate_each's whole traffic; throughput counts bytes read + written.
 //! - `cpu_naive`: the fair baseline a user would write, one thread, `out[i] = q[i] * v[i]` with
 //!   glam over `Vec<Quat>` and `Vec<Vec3>` into a preallocated `Vec<Vec3>`.
+//! - `cpu_peer`: the same glam loop on every core, `out.par_iter_mut().zip(..).for_each(..)`;
 //! - `cpu`: `quatflux::cpu::f32::rotate_each` (multi-threaded, vectorized, validated);
 //! - `gpu_kernel`: the rotate_each kernel alone, its data resident on the device (at most one
 //!   binding of rows, the time scaled to N rows);
@@ -105,6 +106,14 @@ fn bench(c: &mut Criterion) -> Option<GpuCeilings> {
     g.bench_function("cpu_naive", |b| {
         b.iter(|| naive(black_box(&q), black_box(&v), black_box(&mut out)))
     });
+    g.bench_function("cpu_peer", |b| {
+        b.iter(|| {
+            out.par_iter_mut()
+                .zip(q.par_iter().zip(&v))
+                .for_each(|(o, (q, v))| *o = *q * *v);
+            black_box(&out);
+        })
+    });
     g.bench_function("cpu", |b| {
         b.iter(|| {
             quatflux::cpu::f32::rotate_each(black_box(&q), black_box(&v), black_box(&mut out))
@@ -197,6 +206,14 @@ fn summary(ceilings: Option<GpuCeilings>) {
         gb(naive)
     );
     println!("  cpu        {:8.2} ms  {:6.2} GB/s", cpu / 1e6, gb(cpu));
+    if let Some(peer) = median("cpu_peer") {
+        println!(
+            "  cpu_peer   {:8.2} ms  {:6.2} GB/s   cpu / cpu_peer speed: {:.2}x (target >= 1.5x or 85% of copy)",
+            peer / 1e6,
+            gb(peer),
+            peer / cpu
+        );
+    }
     println!(
         "  cpu / copy bandwidth: {:.0}%   (target >= 70%)",
         100.0 * copy / cpu
