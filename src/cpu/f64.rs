@@ -23,6 +23,8 @@ type Bits = u64;
 
 /// The constants of `batch/trig.rs` in f64 (minimax fits by mpmath's `chebyfit`, highest degree
 /// first; tests/trig.rs measures the accuracy they give).
+// The digits are the exact values of the rounded coefficients, kept as the fit printed them.
+#[allow(clippy::excessive_precision)]
 mod trig_poly {
     /// Largest |x| the reduction by π/2 keeps exact (n·PIO2[0], n·PIO2[1] exact for n < 2^20).
     pub(super) const TRIG_LIMIT: f64 = 1e6;

@@ -29,12 +29,9 @@ pub(super) fn quat_to_matrix_row(q: Quat) -> Mat3 {
 /// Mismatched lengths; a quaternion that is not finite or has zero norm.
 pub fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
     check_len("quats", quats.len(), "out", out.len())?;
-    par_map1(
-        quats,
-        out,
-        quat_to_matrix_kernel,
-        |row, q| check_quat("quats", row, *q),
-    )
+    par_map1(quats, out, quat_to_matrix_kernel, |row, q| {
+        check_quat("quats", row, *q)
+    })
 }
 
 /// The row loop of [`quat_to_matrix`]: [`quat_to_matrix_row`] on arrays (so that it vectorizes

@@ -67,16 +67,10 @@ pub(super) fn renormalize(q: Quat) -> Quat {
 pub fn compose_each(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<()> {
     check_len("left", left.len(), "right", right.len())?;
     check_len("right", right.len(), "out", out.len())?;
-    par_map2(
-        left,
-        right,
-        out,
-        compose_kernel,
-        |row, a, b| {
-            check_quat("left", row, *a)?;
-            check_quat("right", row, *b)
-        },
-    )
+    par_map2(left, right, out, compose_kernel, |row, a, b| {
+        check_quat("left", row, *a)?;
+        check_quat("right", row, *b)
+    })
 }
 
 /// The row loop of [`compose_each`] on x, y, z, w arrays (so that it vectorizes across rows, with

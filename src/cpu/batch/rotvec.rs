@@ -13,7 +13,9 @@ use crate::error::{Error, Result, check_len};
 /// non-zero of x, y, z positive), lanes x, y, z, w, with |(x, y, z)| and the rotation angle
 /// `2·atan2(|(x, y, z)|, w)` ∈ [0, π] of every row; false when a norm is out of range.
 #[inline(always)]
-fn canonical_block(quats: &[Quat; BLOCK]) -> ([[Real; BLOCK]; 4], [Real; BLOCK], [Real; BLOCK], bool) {
+fn canonical_block(
+    quats: &[Quat; BLOCK],
+) -> ([[Real; BLOCK]; 4], [Real; BLOCK], [Real; BLOCK], bool) {
     let mut q = [[0.0; BLOCK]; 4];
     let (mut len, mut angle) = ([0.0; BLOCK], [0.0; BLOCK]);
     let mut ok = true;

@@ -34,6 +34,7 @@ pub(crate) fn rotvec_to_quat_row(r: Vec3) -> Quat {
 /// [`rotvec_to_quat_row`] of `factor · r` for a block of rows, across which it vectorizes (the
 /// polynomial sine and cosine); false when a result is not finite.
 #[inline(always)]
+#[allow(clippy::eq_op)]
 pub(super) fn exp_map_block(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BLOCK]) -> bool {
     let (mut v, mut half) = ([[0.0; BLOCK]; 3], [0.0; BLOCK]);
     let mut angle = [0.0; BLOCK];

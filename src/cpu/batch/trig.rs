@@ -8,6 +8,9 @@
 //! in either precision. Arguments beyond `TRIG_LIMIT` (where the reduction by π/2 would lose
 //! digits) go to std, off the vectorized path.
 
+// The constants are written once for both precisions: in f64 their casts are to the same type.
+#![allow(clippy::unnecessary_cast)]
+
 use super::trig_poly::{ATAN, ATAN_SPLIT, COS, PIO2, ROUND_MAGIC, SIN, TRIG_LIMIT};
 use super::{Bits, Real};
 
@@ -61,6 +64,7 @@ pub(super) fn sin_cos_reduced(x: Real) -> (Real, Real) {
 /// `(sin x, cos x)` of every lane: the polynomial, then std for the rare lane beyond
 /// `TRIG_LIMIT` (or not finite).
 #[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(|x| ≤ limit)` is true for NaN too: std for it.
 pub(super) fn sin_cos_lanes<const N: usize>(x: &[Real; N], s: &mut [Real; N], c: &mut [Real; N]) {
     let mut far = false;
     for i in 0..N {
@@ -76,6 +80,7 @@ pub(super) fn sin_cos_lanes<const N: usize>(x: &[Real; N], s: &mut [Real; N], c:
 
 #[cold]
 #[inline(never)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn sin_cos_far<const N: usize>(x: &[Real; N], s: &mut [Real; N], c: &mut [Real; N]) {
     for i in 0..N {
         if !(x[i].abs() <= TRIG_LIMIT) {
