@@ -15,6 +15,30 @@ pub(super) const CHUNK: usize = 1 << 14;
 /// across, two AVX registers of f32.
 pub(super) const BLOCK: usize = 16;
 
+/// Defines `$name` as `$body` compiled twice on x86-64, for the baseline (SSE2) and for AVX2,
+/// chosen at run time: the lane loops then run on 8 f32 (4 f64) lanes instead of 4 (2). Rust never
+/// fuses a multiply and an add on its own, so both builds give the same bits on every machine.
+macro_rules! avx2_dispatch {
+    (fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:ident) => {
+        #[inline(always)]
+        fn $name($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                fn avx2($($arg: $ty),*) -> $ret {
+                    $body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: AVX2 is present (checked just above).
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $body($($arg),*)
+        }
+    };
+}
+pub(super) use avx2_dispatch;
+
 /// Rows between two software prefetches of the streaming kernels, and how far ahead they ask.
 const STREAM_ROWS: usize = 64;
 const PREFETCH_AHEAD: usize = 256;

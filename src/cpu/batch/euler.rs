@@ -3,8 +3,8 @@
 use rayon::prelude::*;
 
 use super::check::{
-    BLOCK, CHUNK, blocks, check_quat, check_vec3, first_error, from_radians, norm_ok, par_map1,
-    to_radians,
+    BLOCK, CHUNK, avx2_dispatch, blocks, check_quat, check_vec3, first_error, from_radians,
+    norm_ok, par_map1, to_radians,
 };
 use super::product::{QuatLanes, hamilton_lanes};
 use super::trig::{atan2, norm_scale, sin_cos_lanes};
@@ -12,12 +12,19 @@ use super::{GIMBAL_EPS, Quat, Real, Vec3};
 use crate::convention::{AngleUnit, EulerSeq};
 use crate::error::{Result, check_len};
 
+avx2_dispatch!(fn euler_to_quat_block(
+    seq: EulerSeq,
+    unit: AngleUnit,
+    angles: &[Vec3; BLOCK],
+    out: &mut [Quat; BLOCK],
+) -> bool => euler_to_quat_lanes);
+
 /// The quaternions of a block of Euler angles in sequence order: intrinsic `ABC`(a, b, c) is
 /// `q_A(a) ⊗ q_B(b) ⊗ q_C(c)`, extrinsic `abc`(a, b, c) is `q_c(c) ⊗ q_b(b) ⊗ q_a(a)`; false when
 /// a result is not finite. Every step runs across the block's rows (the half-angle sines and
 /// cosines too), so that it vectorizes.
 #[inline(always)]
-fn euler_to_quat_block(
+fn euler_to_quat_lanes(
     seq: EulerSeq,
     unit: AngleUnit,
     angles: &[Vec3; BLOCK],
@@ -83,12 +90,20 @@ fn wrap_pi(x: Real) -> Real {
     t - pi
 }
 
+avx2_dispatch!(fn quat_to_euler_block(
+    seq: EulerSeq,
+    unit: AngleUnit,
+    quats: &[Quat; BLOCK],
+    out: &mut [Vec3; BLOCK],
+    locked: &mut [bool; BLOCK],
+) -> bool => quat_to_euler_lanes);
+
 /// Euler angles of a block of quaternions by Bernardes & Viollet's direct method (2022), the one
 /// scipy uses, with scipy's ranges and gimbal-lock rule: the angles, a flag per row whose middle
 /// angle is within `GIMBAL_EPS` of a singularity, and false when some row has a norm out of range
 /// or a non-finite result.
 #[inline(always)]
-fn quat_to_euler_block(
+fn quat_to_euler_lanes(
     seq: EulerSeq,
     unit: AngleUnit,
     quats: &[Quat; BLOCK],

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, check_quat, norm_ok, par_map1, stream};
+use super::check::{CHUNK, avx2_dispatch, check_quat, norm_ok, par_map1, stream};
 use super::product::norm2;
 use super::{Mat3, ORTHOGONAL_TOL, Quat, Real, Vec3, narrow_quat, widen_mat3};
 use crate::error::{Error, Result, check_len};
@@ -34,9 +34,12 @@ pub fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
     })
 }
 
+avx2_dispatch!(fn quat_to_matrix_kernel(quats: &[Quat], out: &mut [Mat3]) -> bool => quat_to_matrix_kernel_lanes);
+
 /// The row loop of [`quat_to_matrix`]: [`quat_to_matrix_row`] on arrays (so that it vectorizes
 /// across rows, with the validation in the same pass); false when a norm is out of range.
-fn quat_to_matrix_kernel(quats: &[Quat], out: &mut [Mat3]) -> bool {
+#[inline(always)]
+fn quat_to_matrix_kernel_lanes(quats: &[Quat], out: &mut [Mat3]) -> bool {
     let pq: &[[Real; 4]] = bytemuck::cast_slice(quats);
     let po: &mut [[Real; 9]] = bytemuck::cast_slice_mut(out);
     let mut ok = true;

@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, check_quat, first_error, norm_ok, par_map2, stream};
+use super::check::{CHUNK, avx2_dispatch, check_quat, first_error, norm_ok, par_map2, stream};
 use super::{Quat, Real};
 use crate::error::{Error, Result, check_len};
 
@@ -73,9 +73,12 @@ pub fn compose_each(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<(
     })
 }
 
+avx2_dispatch!(fn compose_kernel(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool => compose_kernel_lanes);
+
 /// The row loop of [`compose_each`] on x, y, z, w arrays (so that it vectorizes across rows, with
 /// the validation in the same pass): false when some product has a norm out of range.
-fn compose_kernel(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+#[inline(always)]
+fn compose_kernel_lanes(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
     let (pa, pb): (&[[Real; 4]], &[[Real; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
     let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(out);
     let n = pa.len().min(pb.len()).min(po.len());

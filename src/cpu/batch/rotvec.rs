@@ -1,7 +1,8 @@
 //! Conversions between quaternions and rotation vectors or axis–angle rows.
 
 use super::check::{
-    BLOCK, blocks, check_quat, check_vec3, from_radians, norm_ok, par_map1, to_radians,
+    BLOCK, avx2_dispatch, blocks, check_quat, check_vec3, from_radians, norm_ok, par_map1,
+    to_radians,
 };
 use super::scan::exp_map_block;
 use super::trig::{atan2, sin_cos_lanes, sin_cos_reduced};
@@ -41,9 +42,11 @@ fn finite4(v: [Real; 4]) -> bool {
     (v[0] - v[0]) + (v[1] - v[1]) + (v[2] - v[2]) + (v[3] - v[3]) == 0.0
 }
 
+avx2_dispatch!(fn quat_to_rotvec_block(unit: AngleUnit, quats: &[Quat; BLOCK], out: &mut [Vec3; BLOCK]) -> bool => quat_to_rotvec_lanes);
+
 /// Rotation vectors of a block of quaternions (angle in [0, π], a series below 1e-3 rad, as scipy).
 #[inline(always)]
-fn quat_to_rotvec_block(unit: AngleUnit, quats: &[Quat; BLOCK], out: &mut [Vec3; BLOCK]) -> bool {
+fn quat_to_rotvec_lanes(unit: AngleUnit, quats: &[Quat; BLOCK], out: &mut [Vec3; BLOCK]) -> bool {
     let (q, _, angle, mut ok) = canonical_block(quats);
     let k = from_radians(1.0, unit);
     for (l, o) in out.iter_mut().enumerate() {
@@ -58,6 +61,57 @@ fn quat_to_rotvec_block(unit: AngleUnit, quats: &[Quat; BLOCK], out: &mut [Vec3;
         let v = Vec3::new(q[0][l] * scale, q[1][l] * scale, q[2][l] * scale) * k;
         ok &= finite4([v.x, v.y, v.z, 0.0]);
         *o = v;
+    }
+    ok
+}
+
+avx2_dispatch!(fn quat_to_axis_angle_block(unit: AngleUnit, quats: &[Quat; BLOCK], out: &mut [Vec4; BLOCK]) -> bool => quat_to_axis_angle_lanes);
+
+/// Axis–angle rows of a block of quaternions (the identity: axis x, angle 0).
+#[inline(always)]
+fn quat_to_axis_angle_lanes(
+    unit: AngleUnit,
+    quats: &[Quat; BLOCK],
+    out: &mut [Vec4; BLOCK],
+) -> bool {
+    let (q, len, angle, mut ok) = canonical_block(quats);
+    let k = from_radians(1.0, unit);
+    for (l, o) in out.iter_mut().enumerate() {
+        let s = len[l];
+        let v = Vec3::new(q[0][l], q[1][l], q[2][l]);
+        let axis = if s > 0.0 { v / s } else { Vec3::X };
+        let value = axis.extend(angle[l] * k);
+        ok &= finite4(value.to_array());
+        *o = value;
+    }
+    ok
+}
+
+avx2_dispatch!(fn axis_angle_to_quat_block(unit: AngleUnit, rows: &[Vec4; BLOCK], out: &mut [Quat; BLOCK]) -> bool => axis_angle_to_quat_lanes);
+
+/// Unit quaternions of a block of axis–angle rows; false where a row is not finite or has a zero
+/// axis with a non-zero angle.
+#[inline(always)]
+fn axis_angle_to_quat_lanes(
+    unit: AngleUnit,
+    rows: &[Vec4; BLOCK],
+    out: &mut [Quat; BLOCK],
+) -> bool {
+    let k = to_radians(1.0, unit);
+    let (mut len, mut half) = ([0.0; BLOCK], [0.0; BLOCK]);
+    for (l, r) in rows.iter().enumerate() {
+        len[l] = (r.x * r.x + r.y * r.y + r.z * r.z).sqrt();
+        half[l] = r.w * k * 0.5;
+    }
+    let (mut s, mut c) = ([0.0; BLOCK], [0.0; BLOCK]);
+    sin_cos_lanes(&half, &mut s, &mut c);
+    let mut ok = true;
+    for (l, o) in out.iter_mut().enumerate() {
+        let r = rows[l];
+        let f = if len[l] > 0.0 { s[l] / len[l] } else { 0.0 };
+        let value = [r.x * f, r.y * f, r.z * f, c[l]];
+        ok &= finite4(value) & ((len[l] > 0.0) | (half[l] == 0.0));
+        *o = Quat::from_array(value);
     }
     ok
 }
@@ -102,19 +156,7 @@ pub fn quat_to_axis_angle(quats: &[Quat], unit: AngleUnit, out: &mut [Vec4]) -> 
     par_map1(
         quats,
         out,
-        blocks(|quats: &[Quat; BLOCK], out: &mut [Vec4; BLOCK]| {
-            let (q, len, angle, mut ok) = canonical_block(quats);
-            let k = from_radians(1.0, unit);
-            for (l, o) in out.iter_mut().enumerate() {
-                let s = len[l];
-                let v = Vec3::new(q[0][l], q[1][l], q[2][l]);
-                let axis = if s > 0.0 { v / s } else { Vec3::X };
-                let value = axis.extend(angle[l] * k);
-                ok &= finite4(value.to_array());
-                *o = value;
-            }
-            ok
-        }),
+        blocks(|q: &[Quat; BLOCK], o: &mut [Vec4; BLOCK]| quat_to_axis_angle_block(unit, q, o)),
         |row, q| check_quat("quats", row, *q),
     )
 }
@@ -129,25 +171,7 @@ pub fn axis_angle_to_quat(axis_angle: &[Vec4], unit: AngleUnit, out: &mut [Quat]
     par_map1(
         axis_angle,
         out,
-        blocks(|rows: &[Vec4; BLOCK], out: &mut [Quat; BLOCK]| {
-            let k = to_radians(1.0, unit);
-            let (mut len, mut half) = ([0.0; BLOCK], [0.0; BLOCK]);
-            for (l, r) in rows.iter().enumerate() {
-                len[l] = (r.x * r.x + r.y * r.y + r.z * r.z).sqrt();
-                half[l] = r.w * k * 0.5;
-            }
-            let (mut s, mut c) = ([0.0; BLOCK], [0.0; BLOCK]);
-            sin_cos_lanes(&half, &mut s, &mut c);
-            let mut ok = true;
-            for (l, o) in out.iter_mut().enumerate() {
-                let r = rows[l];
-                let f = if len[l] > 0.0 { s[l] / len[l] } else { 0.0 };
-                let value = [r.x * f, r.y * f, r.z * f, c[l]];
-                ok &= finite4(value) & ((len[l] > 0.0) | (half[l] == 0.0));
-                *o = Quat::from_array(value);
-            }
-            ok
-        }),
+        blocks(|r: &[Vec4; BLOCK], o: &mut [Quat; BLOCK]| axis_angle_to_quat_block(unit, r, o)),
         |row, aa| {
             if !aa.is_finite() {
                 return Err(Error::NonFinite {

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{BLOCK, blocks, check_quat, check_vec3, par_map1};
+use super::check::{BLOCK, avx2_dispatch, blocks, check_quat, check_vec3, par_map1};
 use super::product::{hamilton, renormalize};
 use super::{Quat, Real, Vec3};
 use crate::convention::Frame;
@@ -35,7 +35,7 @@ pub(crate) fn rotvec_to_quat_row(r: Vec3) -> Quat {
 /// polynomial sine and cosine); false when a result is not finite.
 #[inline(always)]
 #[allow(clippy::eq_op)]
-pub(super) fn exp_map_block(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BLOCK]) -> bool {
+fn exp_map_lanes(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BLOCK]) -> bool {
     let (mut v, mut half) = ([[0.0; BLOCK]; 3], [0.0; BLOCK]);
     let mut angle = [0.0; BLOCK];
     for (l, r) in r.iter().enumerate() {
@@ -60,6 +60,13 @@ pub(super) fn exp_map_block(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BL
         *o = Quat::from_array(q);
     }
     ok
+}
+
+avx2_dispatch!(fn exp_map_avx2(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BLOCK]) -> bool => exp_map_lanes);
+
+/// [`exp_map_lanes`] on the widest vectors present.
+pub(super) fn exp_map_block(r: &[Vec3; BLOCK], factor: Real, out: &mut [Quat; BLOCK]) -> bool {
+    exp_map_avx2(r, factor, out)
 }
 
 /// Turns angular rates ω_k (rad/s, body frame) into increments: `dq_k` is the rotation of angle
