@@ -1,7 +1,8 @@
 //! The f32 engine: glam's `Quat`, `Vec3` (packed, 12 bytes), `Mat3`.
 //!
 //! This file is the precision contract of the shared sources in `batch/`: the types, the
-//! thresholds, the conversions to and from f64, and the row loop of `rotate_each` (SSE2 here).
+//! thresholds, the conversions to and from f64, the row loop of `rotate_each` (SSE2 here) and the
+//! constants of the lane trigonometry.
 
 pub use glam::{Mat2, Mat3, Quat, Vec2, Vec3, Vec4};
 

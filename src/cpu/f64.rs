@@ -1,8 +1,9 @@
 //! The f64 engine: glam's `DQuat`, `DVec3`, `DMat3`, under the same names as in [`mod@super::f32`].
 //!
 //! This file is the precision contract of the shared sources in `batch/`: the types, the
-//! thresholds, the conversions to and from f64 (the identity here), and the row loop of
-//! `rotate_each` (the portable one).
+//! thresholds, the conversions to and from f64 (the identity here), the row loop of
+//! `rotate_each` (the portable one, vectorized by the compiler, AVX2 where present) and the
+//! constants of the lane trigonometry.
 
 pub use glam::{
     DMat2 as Mat2, DMat3 as Mat3, DQuat as Quat, DVec2 as Vec2, DVec3 as Vec3, DVec4 as Vec4,
@@ -84,7 +85,13 @@ fn narrow_quat(q: glam::DQuat) -> Quat {
 }
 
 fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool {
-    rotate_each_kernel::<INVERSE>(q, v, out)
+    rotate::rotate_each_wide::<INVERSE>(q, v, out)
+}
+
+/// The portable row loop of `rotate_each` (the vectorized kernel's twin), for tests.
+#[doc(hidden)]
+pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> bool {
+    rotate::rotate_each_kernel::<false>(quats, vectors, out)
 }
 
 // The shared sources, loaded here and in `f32.rs` (clippy's `duplicate_mod` is about loading one
@@ -121,7 +128,6 @@ pub use euler::*;
 pub use matrix::*;
 pub use plane::*;
 pub use product::*;
-use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
 pub use scan::*;

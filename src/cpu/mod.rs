@@ -8,6 +8,14 @@
 //! `rotate_each`, whose row loop runs in SSE2 on x86-64 (`simd.rs`), bit for bit the same
 //! operations.
 //!
+//! The row loops are written so that the compiler vectorizes them across rows: the products
+//! and rotations as counted loops over component arrays with software prefetch, the
+//! conversions in blocks of 16 rows whose sines, cosines and arctangents are polynomials of our
+//! own (`batch/trig.rs`: a libm call per row would not vectorize). Each is compiled for the
+//! baseline and for AVX2, chosen at run time; Rust fuses no multiply-add on its own, so both
+//! give the same bits. The validation is folded into the same pass (a flag per chunk, the
+//! chunk re-read row by row only when it is raised).
+//!
 //! Every operation has the same shape: input slices, an output slice of the same length, a
 //! `Result`. Quaternions stand for rotations: a non-unit quaternion is the rotation of q/|q|, and
 //! NaN, infinity or a zero norm is an error naming the first bad row. On error the output's

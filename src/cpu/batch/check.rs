@@ -19,7 +19,7 @@ pub(super) const BLOCK: usize = 16;
 /// chosen at run time: the lane loops then run on 8 f32 (4 f64) lanes instead of 4 (2). Rust never
 /// fuses a multiply and an add on its own, so both builds give the same bits on every machine.
 macro_rules! avx2_dispatch {
-    (fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:ident) => {
+    (fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:path) => {
         #[inline(always)]
         fn $name($($arg: $ty),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
@@ -126,21 +126,6 @@ pub(super) fn first_error(errors: impl ParallelIterator<Item = Error>) -> Result
     match errors.min_by_key(|e| e.row().unwrap_or(0)) {
         Some(e) => Err(e),
         None => Ok(()),
-    }
-}
-
-/// A chunk kernel from a row function that returns the row's output and whether it looks fine.
-pub(super) fn rows<A: Copy, O>(
-    row: impl Fn(A) -> (O, bool) + Sync + Send,
-) -> impl Fn(&[A], &mut [O]) -> bool + Sync + Send {
-    move |a, out| {
-        let mut ok = true;
-        for (a, o) in a.iter().zip(out.iter_mut()) {
-            let (value, fine) = row(*a);
-            *o = value;
-            ok &= fine;
-        }
-        ok
     }
 }
 

@@ -2,7 +2,9 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, avx2_dispatch, check_quat, first_error, norm_ok, par_map2, stream};
+use super::check::{
+    BLOCK, CHUNK, avx2_dispatch, check_quat, first_error, norm_ok, par_map2, stream,
+};
 use super::{Quat, Real};
 use crate::error::{Error, Result, check_len};
 
@@ -91,6 +93,49 @@ fn compose_kernel_lanes(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
     ok
 }
 
+avx2_dispatch!(fn chain_kernel(q: &[Quat], k: usize, out: &mut [Quat]) -> bool => chain_lanes);
+
+/// The row loop of [`chain`]: blocks of `BLOCK` chains stepped in lockstep, the products of
+/// [`hamilton`] across the chains (so that they vectorize), the rest one chain at a time; false
+/// when a product has a norm out of range.
+#[inline(always)]
+fn chain_lanes(q: &[Quat], k: usize, out: &mut [Quat]) -> bool {
+    let parts: &[[Real; 4]] = bytemuck::cast_slice(q);
+    let gather = |base: usize, t: usize| -> QuatLanes {
+        let mut g = [[0.0; BLOCK]; 4];
+        for l in 0..BLOCK {
+            let p = parts[base + l * k + t];
+            for c in 0..4 {
+                g[c][l] = p[c];
+            }
+        }
+        g
+    };
+    let mut ok = true;
+    let whole = out.len() / BLOCK * BLOCK;
+    for (b, o) in out[..whole].chunks_exact_mut(BLOCK).enumerate() {
+        let base = b * BLOCK * k;
+        let mut acc = gather(base, 0);
+        for t in 1..k {
+            acc = hamilton_lanes(&gather(base, t), &acc);
+        }
+        for (l, o) in o.iter_mut().enumerate() {
+            let r = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+            ok &= norm_ok(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
+            *o = Quat::from_array(r);
+        }
+    }
+    for (row, o) in q[whole * k..].chunks_exact(k).zip(out[whole..].iter_mut()) {
+        let mut acc = row[0];
+        for next in &row[1..] {
+            acc = hamilton(*next, acc);
+        }
+        *o = acc;
+        ok &= norm_ok(norm2(acc));
+    }
+    ok
+}
+
 /// Chains each row of `k` quaternions, the first applied first:
 /// `out[n] = q[n·k + k−1] ⊗ … ⊗ q[n·k + 1] ⊗ q[n·k]` (raw product, not renormalized).
 ///
@@ -116,16 +161,7 @@ pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
         .zip(quats.par_chunks(CHUNK * k))
         .enumerate()
         .filter_map(|(c, (o, q))| {
-            let mut ok = true;
-            for (row, o) in q.chunks_exact(k).zip(o.iter_mut()) {
-                let mut acc = row[0];
-                for next in &row[1..] {
-                    acc = hamilton(*next, acc);
-                }
-                *o = acc;
-                ok &= norm_ok(norm2(acc));
-            }
-            if ok {
+            if chain_kernel(q, k, o) {
                 return None;
             }
             q.iter()

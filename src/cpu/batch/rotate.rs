@@ -1,6 +1,8 @@
 //! Rotation of vectors: each by its own quaternion, all by one, and the changes of basis.
 
-use super::check::{check_quat, check_vec3, finite3, norm_ok, par_map1, par_map2, rows};
+use super::check::{
+    avx2_dispatch, check_quat, check_vec3, finite3, norm_ok, par_map1, par_map2, stream,
+};
 use super::matrix::quat_to_matrix_row;
 use super::{Mat3, Quat, Real, Vec3, rotate_each_fast};
 use crate::error::{Result, check_len};
@@ -43,6 +45,74 @@ pub(super) fn rotate_each_kernel<const INVERSE: bool>(
     ok
 }
 
+/// [`rotate_each_kernel`] on component arrays, with software prefetch: the same operations (the
+/// same bits), in a loop the compiler vectorizes across rows.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn rotate_each_streamed<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool {
+    let pq: &[[Real; 4]] = bytemuck::cast_slice(q);
+    let pv: &[[Real; 3]] = bytemuck::cast_slice(v);
+    let po: &mut [[Real; 3]] = bytemuck::cast_slice_mut(out);
+    let n = pq.len().min(pv.len()).min(po.len());
+    let mut ok = true;
+    stream(n, pq, pv, |i| {
+        let [x, y, z, w] = pq[i];
+        let (x, y, z) = if INVERSE { (-x, -y, -z) } else { (x, y, z) };
+        let [vx, vy, vz] = pv[i];
+        let n2 = x * x + y * y + z * z + w * w;
+        let s = 2.0 / n2;
+        let tx = y * vz - z * vy;
+        let ty = z * vx - x * vz;
+        let tz = x * vy - y * vx;
+        let r = [
+            vx + s * (w * tx + (y * tz - z * ty)),
+            vy + s * (w * ty + (z * tx - x * tz)),
+            vz + s * (w * tz + (x * ty - y * tx)),
+        ];
+        po[i] = r;
+        ok &= norm_ok(n2) & ((r[0] - r[0]) + (r[1] - r[1]) + (r[2] - r[2]) == 0.0);
+    });
+    ok
+}
+
+avx2_dispatch!(fn rotate_each_wide_forward(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool => rotate_each_streamed::<false>);
+avx2_dispatch!(fn rotate_each_wide_inverse(q: &[Quat], v: &[Vec3], out: &mut [Vec3]) -> bool => rotate_each_streamed::<true>);
+
+/// The row loop of `rotate_each` on the widest vectors present (the precisions without a kernel
+/// of their own use it).
+#[allow(dead_code)]
+pub(super) fn rotate_each_wide<const INVERSE: bool>(
+    q: &[Quat],
+    v: &[Vec3],
+    out: &mut [Vec3],
+) -> bool {
+    if INVERSE {
+        rotate_each_wide_inverse(q, v, out)
+    } else {
+        rotate_each_wide_forward(q, v, out)
+    }
+}
+
+/// `matrix · v` for every row, the operations of glam's `Mat3 * Vec3` on component arrays.
+#[inline(always)]
+#[allow(clippy::eq_op)]
+fn rotate_all_streamed(matrix: &Mat3, v: &[Vec3], out: &mut [Vec3]) -> bool {
+    let [c0, c1, c2] = [matrix.x_axis, matrix.y_axis, matrix.z_axis].map(|c| c.to_array());
+    let pv: &[[Real; 3]] = bytemuck::cast_slice(v);
+    let po: &mut [[Real; 3]] = bytemuck::cast_slice_mut(out);
+    let n = pv.len().min(po.len());
+    let mut ok = true;
+    stream(n, pv, pv, |i| {
+        let [x, y, z] = pv[i];
+        let r: [Real; 3] = std::array::from_fn(|k| c0[k] * x + c1[k] * y + c2[k] * z);
+        po[i] = r;
+        ok &= (r[0] - r[0]) + (r[1] - r[1]) + (r[2] - r[2]) == 0.0;
+    });
+    ok
+}
+
+avx2_dispatch!(fn rotate_all_kernel(matrix: &Mat3, v: &[Vec3], out: &mut [Vec3]) -> bool => rotate_all_streamed);
+
 fn rotate_each_impl<const INVERSE: bool>(
     quats: &[Quat],
     vectors: &[Vec3],
@@ -84,10 +154,7 @@ fn rotate_all_impl(matrix: Mat3, vectors: &[Vec3], out: &mut [Vec3]) -> Result<(
     par_map1(
         vectors,
         out,
-        rows(|v: Vec3| {
-            let value = matrix * v;
-            (value, finite3(value))
-        }),
+        |v, o| rotate_all_kernel(&matrix, v, o),
         |row, v| check_vec3("vectors", row, *v),
     )
 }
