@@ -52,31 +52,36 @@ fn sin_args(limit: f64, dense: usize) -> Vec<f64> {
 }
 
 #[test]
-fn f64_sin_cos_is_within_1_ulp_and_2e_16_absolute_of_std() {
-    let mut worst = 0.0f64;
+fn f64_sin_cos_is_within_2_ulp_or_2e_16_absolute_of_std() {
+    let (mut worst_ulp, mut worst_abs) = (0.0f64, 0.0f64);
     for x in sin_args(1e6, 400_000) {
         let (s, c) = c64::trig_sin_cos(x);
         let (ws, wc) = x.sin_cos();
         for (got, want, what) in [(s, ws, "sin"), (c, wc, "cos")] {
             // Relative where |want| ≥ 1/2 (2 ulp), absolute (2e-16) below: the reduction's
             // error is absolute, like the rounding of x itself.
-            let err = if want.abs() >= 0.5 {
-                ulps64(got, want) * 1.1e-16
+            if want.abs() >= 0.5 {
+                let err = ulps64(got, want);
+                assert!(
+                    err <= 2.0,
+                    "{what}({x:e}) = {got:e}, std {want:e} ({err:.2} ulp)"
+                );
+                worst_ulp = worst_ulp.max(err);
             } else {
-                (got - want).abs()
-            };
-            assert!(
-                err <= 2.2e-16,
-                "{what}({x:e}) = {got:e}, std {want:e} (error {err:e})"
-            );
-            worst = worst.max(err);
+                let err = (got - want).abs();
+                assert!(
+                    err <= 2.2e-16,
+                    "{what}({x:e}) = {got:e}, std {want:e} ({err:e})"
+                );
+                worst_abs = worst_abs.max(err);
+            }
         }
         if x == 0.0 {
             assert_eq!(s.to_bits(), x.to_bits(), "sin(±0) keeps the sign");
             assert_eq!(c, 1.0);
         }
     }
-    eprintln!("f64 sin/cos: worst {worst:e}");
+    eprintln!("f64 sin/cos: worst {worst_ulp:.3} ulp above 1/2, {worst_abs:e} absolute below");
 }
 
 #[test]
