@@ -99,7 +99,9 @@ fn quat_to_euler_round_trips_at_every_size_and_flags_gimbal_lock_in_any_lane() {
         }
         let q32: Vec<Quat> = q.iter().map(|q| q.as_quat()).collect();
         let mut out32 = vec![Vec3::NAN; n];
-        c32::quat_to_euler(&q32, zyx, AngleUnit::Degrees, &mut out32, None).unwrap();
+        // Without flags asked for, the rows at lock are still counted.
+        let count32 = c32::quat_to_euler(&q32, zyx, AngleUnit::Degrees, &mut out32, None).unwrap();
+        assert_eq!(count32, count, "f32 n={n}");
         for i in 0..n {
             let back = euler_ref(
                 zyx,

@@ -3,14 +3,14 @@
 use rayon::prelude::*;
 
 use super::check::{
-    BLOCK, CHUNK, avx2_dispatch, blocks, check_quat, check_vec3, first_error, from_radians,
-    norm_ok, par_map1, to_radians,
+    BLOCK, CHUNK, avx2_dispatch, blocks, check_quat, check_vec3, from_radians, norm_ok, par_map1,
+    to_radians,
 };
 use super::product::{QuatLanes, hamilton_lanes};
 use super::trig::{atan2, norm_scale, sin_cos_lanes};
 use super::{GIMBAL_EPS, Quat, Real, Vec3};
 use crate::convention::{AngleUnit, EulerSeq};
-use crate::error::{Result, check_len};
+use crate::error::{Error, Result, check_len};
 
 avx2_dispatch!(fn euler_to_quat_block(
     seq: EulerSeq,
@@ -222,50 +222,80 @@ pub fn quat_to_euler(
     locked: Option<&mut [bool]>,
 ) -> Result<usize> {
     check_len("quats", quats.len(), "out", out.len())?;
-    let mut scratch = Vec::new();
-    let locked = match locked {
-        Some(l) => {
-            check_len("quats", quats.len(), "locked", l.len())?;
-            l
-        }
-        None => {
-            scratch.resize(quats.len(), false);
-            &mut scratch[..]
-        }
-    };
-    let errors = out
-        .par_chunks_mut(CHUNK)
-        .zip(locked.par_chunks_mut(CHUNK))
-        .zip(quats.par_chunks(CHUNK))
-        .enumerate()
-        .filter_map(|(c, ((o, l), q))| {
-            let mut ok = true;
-            let whole = q.len() / BLOCK * BLOCK;
-            for ((q, o), l) in q[..whole]
-                .chunks_exact(BLOCK)
-                .zip(o.chunks_exact_mut(BLOCK))
-                .zip(l.chunks_exact_mut(BLOCK))
-            {
-                let (o, l) = (o.try_into().unwrap(), l.try_into().unwrap());
-                ok &= quat_to_euler_block(seq, unit, q.try_into().unwrap(), o, l);
-            }
-            if whole < q.len() {
-                // The last, partial block, padded with the chunk's first row.
-                let rest = q.len() - whole;
-                let mut padded = [q[0]; BLOCK];
-                padded[..rest].copy_from_slice(&q[whole..]);
-                let (mut po, mut pl) = ([Vec3::ZERO; BLOCK], [false; BLOCK]);
-                ok &= quat_to_euler_block(seq, unit, &padded, &mut po, &mut pl);
-                o[whole..].copy_from_slice(&po[..rest]);
-                l[whole..].copy_from_slice(&pl[..rest]);
-            }
-            if ok {
-                return None;
-            }
+    // Per chunk: the rows at gimbal lock, and the first bad row's error (re-read row by row only
+    // when the kernel flags the chunk).
+    let chunk = |c: usize, q: &[Quat], o: &mut [Vec3], l: Option<&mut [bool]>| {
+        let (ok, count) = quat_to_euler_chunk(seq, unit, q, o, l);
+        let error = if ok {
+            None
+        } else {
             q.iter()
                 .enumerate()
                 .find_map(|(i, x)| check_quat("quats", c * CHUNK + i, *x).err())
-        });
-    first_error(errors)?;
-    Ok(locked.par_iter().filter(|l| **l).count())
+        };
+        (count, error)
+    };
+    let (count, error) = match locked {
+        Some(l) => {
+            check_len("quats", quats.len(), "locked", l.len())?;
+            out.par_chunks_mut(CHUNK)
+                .zip(l.par_chunks_mut(CHUNK))
+                .zip(quats.par_chunks(CHUNK))
+                .enumerate()
+                .map(|(c, ((o, l), q))| chunk(c, q, o, Some(l)))
+                .reduce(|| (0, None), merge)
+        }
+        // No flags asked for: none written (no buffer to allocate and touch), only counted.
+        None => out
+            .par_chunks_mut(CHUNK)
+            .zip(quats.par_chunks(CHUNK))
+            .enumerate()
+            .map(|(c, (o, q))| chunk(c, q, o, None))
+            .reduce(|| (0, None), merge),
+    };
+    match error {
+        Some(e) => Err(e),
+        None => Ok(count),
+    }
+}
+
+/// Two chunks' results: the lock counts add up, the error of the lower row wins.
+fn merge(a: (usize, Option<Error>), b: (usize, Option<Error>)) -> (usize, Option<Error>) {
+    let error = match (a.1, b.1) {
+        (Some(x), Some(y)) => Some(if y.row() < x.row() { y } else { x }),
+        (x, y) => x.or(y),
+    };
+    (a.0 + b.0, error)
+}
+
+/// One chunk of [`quat_to_euler`] in blocks (the last one padded with the chunk's first row):
+/// whether every row passed, and how many are at gimbal lock.
+fn quat_to_euler_chunk(
+    seq: EulerSeq,
+    unit: AngleUnit,
+    q: &[Quat],
+    o: &mut [Vec3],
+    mut locked: Option<&mut [bool]>,
+) -> (bool, usize) {
+    let (mut ok, mut count) = (true, 0);
+    for (b, start) in (0..q.len()).step_by(BLOCK).enumerate() {
+        let rows = BLOCK.min(q.len() - start);
+        let mut flags = [false; BLOCK];
+        if rows == BLOCK {
+            let block = q[start..start + BLOCK].try_into().unwrap();
+            let out = (&mut o[start..start + BLOCK]).try_into().unwrap();
+            ok &= quat_to_euler_block(seq, unit, block, out, &mut flags);
+        } else {
+            let mut padded = [q[0]; BLOCK];
+            padded[..rows].copy_from_slice(&q[start..]);
+            let mut po = [Vec3::ZERO; BLOCK];
+            ok &= quat_to_euler_block(seq, unit, &padded, &mut po, &mut flags);
+            o[start..].copy_from_slice(&po[..rows]);
+        }
+        count += flags[..rows].iter().filter(|f| **f).count();
+        if let Some(l) = locked.as_deref_mut() {
+            l[b * BLOCK..b * BLOCK + rows].copy_from_slice(&flags[..rows]);
+        }
+    }
+    (ok, count)
 }
