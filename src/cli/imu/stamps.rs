@@ -172,10 +172,7 @@ impl IntegerStamps {
                 if *at == buf.len() {
                     *at = 0;
                     if source.read_integers(STAMP_ROWS, buf)? == 0 {
-                        return Err(self
-                            .place
-                            .error_at(row, None, "the table ended early")
-                            .into());
+                        return Err(self.place.error_at(row, None, "the table ended early").into());
                     }
                 }
                 *at += 1;
