@@ -11,6 +11,9 @@
 //!   synchronizations; the time reported is the GPU's per dispatch);
 //! - `gpu_end_to_end`: upload + compute + readback into the caller's slice.
 //!
+//! `compose_each` and `quat_to_matrix` (memory-bound) also run `copy`: a parallel memcpy moving as
+//! many bytes as the operation reads and writes, the floor of its time.
+//!
 //! Groups ending in `_f64` run cpu_peer and cpu in f64 (glam's `DQuat`), and `quat_to_euler`
 //! (ZYX) has no GPU series here.
 //!
@@ -37,6 +40,29 @@ fn quats(n: usize, seed: u64) -> Vec<Quat> {
     (0..n)
         .map(|_| Quat::from_xyzw(g(), g(), g(), g()).normalize())
         .collect()
+}
+
+/// A parallel memcpy on every core of `bytes / 2` bytes: read + written, the traffic of an
+/// operation that reads and writes `bytes` in all (its time is the memory-bound floor).
+fn copy_series(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    n: usize,
+    bytes: usize,
+) {
+    let src = vec![0x5au8; bytes / 2];
+    let mut dst = vec![0u8; src.len()];
+    g.bench_function(BenchmarkId::new("copy", n), |bn| {
+        bn.iter(|| {
+            let chunk = src
+                .len()
+                .div_ceil(rayon::current_num_threads() * 4)
+                .max(1 << 20);
+            dst.par_chunks_mut(chunk)
+                .zip(src.par_chunks(chunk))
+                .for_each(|(d, s)| d.copy_from_slice(s));
+            black_box(&dst);
+        })
+    });
 }
 
 fn bench(c: &mut Criterion) {
@@ -80,6 +106,7 @@ fn bench(c: &mut Criterion) {
                 black_box(&oq);
             })
         });
+        copy_series(&mut g, n, n * 48);
         g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
             bn.iter(|| {
                 oq.par_iter_mut()
@@ -189,6 +216,7 @@ fn bench(c: &mut Criterion) {
                 black_box(&om);
             })
         });
+        copy_series(&mut g, n, n * (16 + 36));
         g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
             bn.iter(|| {
                 om.par_iter_mut()
@@ -279,6 +307,7 @@ fn bench_f64(c: &mut Criterion, n: usize, zyx: EulerSeq) {
         vec![DVec3::ZERO; n],
     );
     let mut g = group_f64(c, "compose_each", n);
+    copy_series(&mut g, n, n * 96);
     g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
         bn.iter(|| {
             oq.par_iter_mut()
@@ -292,6 +321,7 @@ fn bench_f64(c: &mut Criterion, n: usize, zyx: EulerSeq) {
     });
     g.finish();
     let mut g = group_f64(c, "quat_to_matrix", n);
+    copy_series(&mut g, n, n * (32 + 72));
     g.bench_function(BenchmarkId::new("cpu_peer", n), |bn| {
         bn.iter(|| {
             om.par_iter_mut()
@@ -335,7 +365,8 @@ fn bench_f64(c: &mut Criterion, n: usize, zyx: EulerSeq) {
     c64::quat_to_euler(&a, zyx, AngleUnit::Radians, &mut ov, None).unwrap();
     for (q, v) in a.iter().zip(&ov) {
         let back = DQuat::from_euler(EulerRot::ZYX, v.x, v.y, v.z);
-        assert!(back.dot(*q).abs() > 1.0 - 1e-12, "{q} -> {v}");
+        // The inputs are f32 rotations, unit only to f32's precision.
+        assert!(back.dot(q.normalize()).abs() > 1.0 - 1e-12, "{q} -> {v}");
     }
 }
 
