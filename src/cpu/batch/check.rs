@@ -11,6 +11,80 @@ use crate::error::{Error, Result};
 /// Rows per parallel task: big enough to amortize scheduling, small enough to balance cores.
 pub(super) const CHUNK: usize = 1 << 14;
 
+/// Rows per block of the vectorized kernels (the conversions): the lanes their trigonometry runs
+/// across, two AVX registers of f32.
+pub(super) const BLOCK: usize = 16;
+
+/// Defines `$name` as `$body` compiled twice on x86-64, for the baseline (SSE2) and for AVX2,
+/// chosen at run time: the lane loops then run on 8 f32 (4 f64) lanes instead of 4 (2). Rust never
+/// fuses a multiply and an add on its own, so both builds give the same bits on every machine.
+macro_rules! avx2_dispatch {
+    (fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:path) => {
+        #[inline(always)]
+        fn $name($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                fn avx2($($arg: $ty),*) -> $ret {
+                    $body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: AVX2 is present (checked just above).
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $body($($arg),*)
+        }
+    };
+}
+pub(super) use avx2_dispatch;
+
+/// Rows between two software prefetches of the streaming kernels, and how far ahead they ask.
+const STREAM_ROWS: usize = 64;
+const PREFETCH_AHEAD: usize = 256;
+
+/// Runs `row(i)` for every `i < n` in runs of `STREAM_ROWS`, asking the cache for the lines of each
+/// input `PREFETCH_AHEAD` rows ahead first: the hardware prefetcher alone leaves a core well short
+/// of the machine's copy bandwidth on two or three streams (the measurement is in `simd.rs`).
+/// `row` is inlined into a plain counted loop, which the compiler vectorizes across rows.
+#[inline(always)]
+pub(super) fn stream<T, U>(n: usize, a: &[T], b: &[U], mut row: impl FnMut(usize)) {
+    let mut start = 0;
+    while start < n {
+        let end = (start + STREAM_ROWS).min(n);
+        prefetch_rows(a, start + PREFETCH_AHEAD, STREAM_ROWS);
+        prefetch_rows(b, start + PREFETCH_AHEAD, STREAM_ROWS);
+        for i in start..end {
+            row(i);
+        }
+        start = end;
+    }
+}
+
+/// Asks for the cache lines of `rows` rows of `s` from row `at` (a hint: past the end it does
+/// nothing and never faults).
+#[inline(always)]
+fn prefetch_rows<T>(s: &[T], at: usize, rows: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let size = std::mem::size_of::<T>();
+        if size == 0 {
+            return;
+        }
+        let base = s.as_ptr().wrapping_add(at) as *const i8;
+        for line in (0..rows * size).step_by(64) {
+            // SAFETY: a prefetch is a hint: it never faults, whatever the address.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    base.wrapping_add(line),
+                )
+            };
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (s, at, rows);
+}
+
 /// Branch-free (`&`, not `&&`), so the row loops that use it stay straight-line code.
 #[inline(always)]
 #[allow(clippy::manual_range_contains)]
@@ -52,6 +126,30 @@ pub(super) fn first_error(errors: impl ParallelIterator<Item = Error>) -> Result
     match errors.min_by_key(|e| e.row().unwrap_or(0)) {
         Some(e) => Err(e),
         None => Ok(()),
+    }
+}
+
+/// A chunk kernel from a block function over [`BLOCK`] rows; the last, partial block is padded with
+/// the chunk's first row (a row of the chunk, so it passes or fails with it).
+pub(super) fn blocks<A: Copy, O: Copy + Default>(
+    block: impl Fn(&[A; BLOCK], &mut [O; BLOCK]) -> bool + Sync + Send,
+) -> impl Fn(&[A], &mut [O]) -> bool + Sync + Send {
+    move |a, out| {
+        let mut ok = true;
+        let mut a_blocks = a.chunks_exact(BLOCK);
+        let mut o_blocks = out.chunks_exact_mut(BLOCK);
+        for (a, o) in (&mut a_blocks).zip(&mut o_blocks) {
+            ok &= block(a.try_into().unwrap(), o.try_into().unwrap());
+        }
+        let (rest, o_rest) = (a_blocks.remainder(), o_blocks.into_remainder());
+        if let Some(first) = rest.first() {
+            let mut padded = [*first; BLOCK];
+            padded[..rest.len()].copy_from_slice(rest);
+            let mut o = [O::default(); BLOCK];
+            ok &= block(&padded, &mut o);
+            o_rest.copy_from_slice(&o[..rest.len()]);
+        }
+        ok
     }
 }
 

@@ -2,19 +2,48 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, check_quat, first_error, norm_ok, par_map2, rows2};
+use super::check::{
+    BLOCK, CHUNK, avx2_dispatch, check_quat, first_error, norm_ok, par_map2, stream,
+};
 use super::{Quat, Real};
 use crate::error::{Error, Result, check_len};
 
 /// Hamilton product on components, the formula the GPU kernels use too.
 #[inline(always)]
 pub(super) fn hamilton(a: Quat, b: Quat) -> Quat {
-    Quat::from_xyzw(
-        a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
-        a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x,
-        a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w,
-        a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z,
-    )
+    Quat::from_array(hamilton_parts(a.to_array(), b.to_array()))
+}
+
+/// [`hamilton`] on x, y, z, w arrays, for the lane loops (a glam `Quat` in a lane loop is a
+/// SIMD register per row, which keeps the compiler from vectorizing across rows).
+#[inline(always)]
+pub(super) fn hamilton_parts(a: [Real; 4], b: [Real; 4]) -> [Real; 4] {
+    let ([ax, ay, az, aw], [bx, by, bz, bw]) = (a, b);
+    [
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    ]
+}
+
+/// Lanes of quaternions, component by component: x, y, z, w.
+pub(super) type QuatLanes = [[Real; super::check::BLOCK]; 4];
+
+/// [`hamilton`] of every lane.
+#[inline(always)]
+pub(super) fn hamilton_lanes(a: &QuatLanes, b: &QuatLanes) -> QuatLanes {
+    let mut r = [[0.0; super::check::BLOCK]; 4];
+    for l in 0..super::check::BLOCK {
+        let p = hamilton_parts(
+            [a[0][l], a[1][l], a[2][l], a[3][l]],
+            [b[0][l], b[1][l], b[2][l], b[3][l]],
+        );
+        for c in 0..4 {
+            r[c][l] = p[c];
+        }
+    }
+    r
 }
 
 #[inline(always)]
@@ -40,19 +69,71 @@ pub(super) fn renormalize(q: Quat) -> Quat {
 pub fn compose_each(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<()> {
     check_len("left", left.len(), "right", right.len())?;
     check_len("right", right.len(), "out", out.len())?;
-    par_map2(
-        left,
-        right,
-        out,
-        rows2(|a: Quat, b: Quat| {
-            let value = hamilton(a, b);
-            (value, norm_ok(norm2(value)))
-        }),
-        |row, a, b| {
-            check_quat("left", row, *a)?;
-            check_quat("right", row, *b)
-        },
-    )
+    par_map2(left, right, out, compose_kernel, |row, a, b| {
+        check_quat("left", row, *a)?;
+        check_quat("right", row, *b)
+    })
+}
+
+avx2_dispatch!(fn compose_kernel(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool => compose_kernel_lanes);
+
+/// The row loop of [`compose_each`] on x, y, z, w arrays (so that it vectorizes across rows, with
+/// the validation in the same pass): false when some product has a norm out of range.
+#[inline(always)]
+fn compose_kernel_lanes(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+    let (pa, pb): (&[[Real; 4]], &[[Real; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
+    let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(out);
+    let n = pa.len().min(pb.len()).min(po.len());
+    let mut ok = true;
+    stream(n, pa, pb, |i| {
+        let p = hamilton_parts(pa[i], pb[i]);
+        po[i] = p;
+        ok &= norm_ok(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
+    });
+    ok
+}
+
+avx2_dispatch!(fn chain_kernel(q: &[Quat], k: usize, out: &mut [Quat]) -> bool => chain_lanes);
+
+/// The row loop of [`chain`]: blocks of `BLOCK` chains stepped in lockstep, the products of
+/// [`hamilton`] across the chains (so that they vectorize), the rest one chain at a time; false
+/// when a product has a norm out of range.
+#[inline(always)]
+fn chain_lanes(q: &[Quat], k: usize, out: &mut [Quat]) -> bool {
+    let parts: &[[Real; 4]] = bytemuck::cast_slice(q);
+    let gather = |base: usize, t: usize| -> QuatLanes {
+        let mut g = [[0.0; BLOCK]; 4];
+        for l in 0..BLOCK {
+            let p = parts[base + l * k + t];
+            for c in 0..4 {
+                g[c][l] = p[c];
+            }
+        }
+        g
+    };
+    let mut ok = true;
+    let whole = out.len() / BLOCK * BLOCK;
+    for (b, o) in out[..whole].chunks_exact_mut(BLOCK).enumerate() {
+        let base = b * BLOCK * k;
+        let mut acc = gather(base, 0);
+        for t in 1..k {
+            acc = hamilton_lanes(&gather(base, t), &acc);
+        }
+        for (l, o) in o.iter_mut().enumerate() {
+            let r = [acc[0][l], acc[1][l], acc[2][l], acc[3][l]];
+            ok &= norm_ok(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
+            *o = Quat::from_array(r);
+        }
+    }
+    for (row, o) in q[whole * k..].chunks_exact(k).zip(out[whole..].iter_mut()) {
+        let mut acc = row[0];
+        for next in &row[1..] {
+            acc = hamilton(*next, acc);
+        }
+        *o = acc;
+        ok &= norm_ok(norm2(acc));
+    }
+    ok
 }
 
 /// Chains each row of `k` quaternions, the first applied first:
@@ -80,16 +161,7 @@ pub fn chain(quats: &[Quat], k: usize, out: &mut [Quat]) -> Result<()> {
         .zip(quats.par_chunks(CHUNK * k))
         .enumerate()
         .filter_map(|(c, (o, q))| {
-            let mut ok = true;
-            for (row, o) in q.chunks_exact(k).zip(o.iter_mut()) {
-                let mut acc = row[0];
-                for next in &row[1..] {
-                    acc = hamilton(*next, acc);
-                }
-                *o = acc;
-                ok &= norm_ok(norm2(acc));
-            }
-            if ok {
+            if chain_kernel(q, k, o) {
                 return None;
             }
             q.iter()
@@ -112,13 +184,22 @@ pub fn normalize(quats: &[Quat], out: &mut [Quat]) -> Result<Real> {
         .map(|(c, (o, q))| {
             let mut ok = true;
             let mut worst: Real = 0.0;
-            for (q, o) in q.iter().zip(o.iter_mut()) {
-                let n2 = norm2(*q);
+            let pq: &[[Real; 4]] = bytemuck::cast_slice(q);
+            let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(o);
+            stream(pq.len().min(po.len()), pq, pq, |i| {
+                let [x, y, z, w] = pq[i];
+                let n2 = x * x + y * y + z * z + w * w;
                 let n = n2.sqrt();
-                *o = *q * (1.0 / n);
-                worst = worst.max((n - 1.0).abs());
-                ok &= norm_ok(n2) & o.is_finite();
-            }
+                let inv = 1.0 / n;
+                let r = [x * inv, y * inv, z * inv, w * inv];
+                po[i] = r;
+                // Not `max`: its NaN rule is a branch per row; a NaN row fails `ok` anyway.
+                let d = (n - 1.0).abs();
+                worst = if d > worst { d } else { worst };
+                #[allow(clippy::eq_op)]
+                let finite = (r[0] - r[0]) + (r[1] - r[1]) + (r[2] - r[2]) + (r[3] - r[3]) == 0.0;
+                ok &= norm_ok(n2) & finite;
+            });
             let bad = if ok {
                 None
             } else {
