@@ -1,18 +1,20 @@
 // filter: Madgwick's or Mahony's orientation filter over whole recordings, one recording per
 // thread (each is sequential; the parallelism is across recordings). The same arithmetic as the
 // CPU's src/filter/step.rs, line for line. Dispatch: workgroups of 64, grid-stride over the
-// recordings of the chunk. Bindings (the scan layout; 0 and 4 in common.wgsl):
+// recordings of a group (src/gpu/records.rs: sorted longest first), k time steps of them, the
+// rows time-major. Bindings (the scan layout; 0 and 4 in common.wgsl):
 //   1  samples  read        array<f32>        9 per sample: gx,gy,gz, ax,ay,az, mx,my,mz; 10 with
 //                                                 flags bit 2, the 10th the sample's own step dt_k
-//   2  offsets  read_write  array<u32>        R + 1 sample offsets into samples (only read)
-//   3  out      read_write  array<vec4<f32>>  the orientation after each sample
+//   2  bases    read_write  array<u32>        k + 1 row offsets (only read): step t of recording
+//                                                 r at row bases[t] + r, while that is < bases[t + 1]
+//   3  out      read_write  array<vec4<f32>>  the orientation after each sample (by row)
 //   5  states   read_write  array<vec4<f32>>  2 per recording: q (x, y, z, w), integral (xyz)
-// params: n = recordings; flags bit 0: Mahony (else Madgwick), bit 1: use the magnetometer,
+// params: n = recordings, k = time steps; flags bit 0: Mahony (else Madgwick), bit 1: use the magnetometer,
 // bit 2: each sample's own step (in the samples) instead of s0;
 // s0 = dt; s1 = β (Madgwick) or Kp (Mahony); m0.x = Ki; m1.xyz = what a level accelerometer
 // reads (unit); m2.xyz = north (unit).
 @group(0) @binding(1) var<storage, read> samples: array<f32>;
-@group(0) @binding(2) var<storage, read_write> offsets: array<u32>;
+@group(0) @binding(2) var<storage, read_write> bases: array<u32>;
 @group(0) @binding(3) var<storage, read_write> out: array<vec4<f32>>;
 @group(0) @binding(5) var<storage, read_write> states: array<vec4<f32>>;
 
@@ -43,10 +45,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
     let up = params.m1.xyz;
     let north = params.m2.xyz;
     for (var r = gid.x; r < params.n; r += stride) {
-        var q = renormalize(states[2u * r]);
+        // Normalized once per call on the host, as the CPU does: renormalizing here, at every
+        // window, would make the results depend on the windowing.
+        var q = states[2u * r];
         var integral = states[2u * r + 1u].xyz;
-        let end = offsets[r + 1u];
-        for (var i = offsets[r]; i < end; i++) {
+        for (var t = 0u; t < params.k; t++) {
+            // The recordings still running at step t are the first bases[t + 1] − bases[t].
+            let i = bases[t] + r;
+            if i >= bases[t + 1u] {
+                break;
+            }
             let b = width * i;
             var dt = params.s0;
             if stepped {

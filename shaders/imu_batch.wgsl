@@ -4,12 +4,14 @@
 // The sequential definition of src/imu.rs, for recordings too short to fill the three-pass
 // scans; with each sample's own step dt_k in place of dt when params.flags bit 0 is set (the
 // rule of src/imu/pipeline.rs: q ⊗ exp(ω_k·dt_k), then dt_k/2 in both trapezoid sums).
-// Dispatch: workgroups of 64, grid-stride over the recordings of the chunk. Bindings (the scan
+// Dispatch: workgroups of 64, grid-stride over the recordings of a group (src/gpu/records.rs:
+// sorted longest first), params.k time steps of them, the rows time-major. Bindings (the scan
 // layout; 0 and 4 in common.wgsl):
 //   1  samples  read        array<f32>        10 per sample: gx,gy,gz,0 (or qx,qy,qz,qw), a, m;
 //                                                 11 with flags bit 0, the 11th the step dt_k
-//   2  offsets  read_write  array<u32>        R + 1 sample offsets into samples (only read)
-//   3  out      read_write  array<f32>        16 per sample: q (4), a, v, p, m (3 each)
+//   2  bases    read_write  array<u32>        k + 1 row offsets (only read): step t of recording
+//                                                 r at row bases[t] + r, while that is < bases[t + 1]
+//   3  out      read_write  array<f32>        16 per row: q (4), a, v, p, m (3 each)
 //   5  states   read_write  array<vec4<f32>>  8 per recording:
 //        0 q before the next sample   1 v, w: 1 once the first sample is done   2 p
 //        3 a of the last sample, w: flags (1 given orientation, 2 magnetometer)
@@ -21,7 +23,7 @@
 // compensation would be better still, but Mesa's compiler may simplify its (t − s) − y to 0:
 // WGSL offers no way to mark arithmetic exact.)
 @group(0) @binding(1) var<storage, read> samples: array<f32>;
-@group(0) @binding(2) var<storage, read_write> offsets: array<u32>;
+@group(0) @binding(2) var<storage, read_write> bases: array<u32>;
 @group(0) @binding(3) var<storage, read_write> out: array<f32>;
 @group(0) @binding(5) var<storage, read_write> states: array<vec4<f32>>;
 
@@ -45,8 +47,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(num_workgroups) 
         let flags = u32(states[base + 3u].w);
         let g = states[base + 6u].xyz;
         let recording_dt = states[base + 6u].w;
-        let end = offsets[r + 1u];
-        for (var i = offsets[r]; i < end; i++) {
+        for (var t = 0u; t < params.k; t++) {
+            // The recordings still running at step t are the first bases[t + 1] − bases[t].
+            let i = bases[t] + r;
+            if i >= bases[t + 1u] {
+                break;
+            }
             let b = width * i;
             var dt = recording_dt;
             if stepped {

@@ -97,19 +97,21 @@ impl Gpu {
         let mut words: Vec<f32> = states
             .iter()
             .flat_map(|s| {
-                let (q, e) = (s.q.to_array(), s.integral.to_array());
+                // Normalized here once per call (the CPU's `run` does the same), not per window.
+                let (q, e) = (s.q.normalize().to_array(), s.integral.to_array());
                 [q[0], q[1], q[2], q[3], e[0], e[1], e[2], 0.0]
             })
             .collect();
         self.per_recording(
             &job,
-            |i, data| {
+            |r, k, row| {
+                let i = batch.offsets[r] + k;
                 let m = batch.mag.map_or(Vec3::ZERO, |m| m[i]);
-                for v in [batch.gyro[i], batch.accel[i], m] {
-                    data.extend_from_slice(&v.to_array());
-                }
+                row[..3].copy_from_slice(&batch.gyro[i].to_array());
+                row[3..6].copy_from_slice(&batch.accel[i].to_array());
+                row[6..9].copy_from_slice(&m.to_array());
                 if let Some(s) = steps {
-                    data.push(s[i] as f32);
+                    row[9] = s[i] as f32;
                 }
             },
             &mut words,

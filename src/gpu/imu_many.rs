@@ -137,20 +137,19 @@ impl Gpu {
         let mut out = vec![0.0f32; 16 * total];
         self.per_recording(
             &job,
-            |i, data| {
-                let (r, k) = crate::filter::locate(&offsets, i);
+            |r, k, row| {
                 let rec = recordings[r];
                 match rec.orientation {
-                    Orientation::Given(q) => data.extend_from_slice(&q[k].to_array()),
+                    Orientation::Given(q) => row[..4].copy_from_slice(&q[k].to_array()),
                     Orientation::Gyro => {
-                        data.extend_from_slice(&rec.gyro[k].to_array());
-                        data.push(0.0);
+                        row[..3].copy_from_slice(&rec.gyro[k].to_array());
+                        row[3] = 0.0;
                     }
                 }
-                data.extend_from_slice(&rec.accel[k].to_array());
-                data.extend_from_slice(&rec.mag.map_or(Vec3::ZERO, |m| m[k]).to_array());
+                row[4..7].copy_from_slice(&rec.accel[k].to_array());
+                row[7..10].copy_from_slice(&rec.mag.map_or(Vec3::ZERO, |m| m[k]).to_array());
                 if stepped {
-                    data.push(rec.steps.map_or(rec.config.dt, |s| s[k]) as f32);
+                    row[10] = rec.steps.map_or(rec.config.dt, |s| s[k]) as f32;
                 }
             },
             &mut states,

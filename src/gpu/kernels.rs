@@ -312,7 +312,7 @@ pub(crate) const SUM_BINDINGS: &[Binding] = &[
 /// The bindings of the one-recording-per-thread kernels (filters, batched IMU).
 pub(crate) const RECORD_BINDINGS: &[Binding] = &[
     read(1, "samples", Row::Opaque("f32")),
-    write(2, "offsets", Row::Opaque("u32")),
+    write(2, "bases", Row::Opaque("u32")),
     write(3, "out", Row::Opaque("vec4<f32>")),
     write(5, "states", Row::Opaque("vec4<f32>")),
 ];

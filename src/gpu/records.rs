@@ -1,29 +1,39 @@
 //! The driver of the one-recording-per-thread kernels (the orientation filters, the batched IMU
-//! pipeline): recordings packed with offsets, each thread walking one recording's samples in
-//! order from its state, the states carried from call to call.
+//! pipeline): each thread walks one recording's samples in order from its state, the states
+//! carried from call to call.
 //!
-//! A call is cut into chunks of at most `budget` samples: recordings in groups of at most
-//! `budget`, each group in time windows of `budget / group` samples per recording, and never more
-//! than [`MAX_WINDOW`]: so thousands of short recordings go in one dispatch, and a long one is
-//! streamed with its state uploaded with each window and read back with its results.
+//! The recordings are sorted by length (longest first) and cut into groups; a group is streamed
+//! in windows of time steps, its samples time-major (sample t of the group's recording j at row
+//! `bases[t] + j`, the rows of step t holding only the recordings still running then, which the
+//! sort makes a prefix), so that neighbouring threads read neighbouring rows. A group's states
+//! are uploaded with its first window, stay on the device across its windows, and are read back
+//! once, with its last. Windows are sized in bytes (at least 256 steps, or the whole group when
+//! shorter), packed straight into a mapped upload buffer and double-buffered: window k + 1 is
+//! packed and submitted before window k is read back. The buffers are pooled across calls.
 
 use super::Gpu;
 use super::kernels::{Kernel, Params};
-use crate::error::Result;
+use crate::error::{Error, Result};
 
-/// Samples per chunk when the options do not say.
-const CHUNK_SAMPLES: usize = 1 << 20;
+/// Bytes of one window's samples (or results) at most, when the binding limit allows.
+const WINDOW_BYTES: u64 = 32 << 20;
+/// Time steps per window at least (unless the group is shorter): fewer would make a dispatch
+/// per handful of samples.
+const MIN_STEPS: usize = 256;
 /// Threads per workgroup of these kernels (`@workgroup_size(64)`).
 const WORKGROUP: usize = 64;
-/// Samples of one recording per dispatch at most: llvmpipe and lavapipe end any shader loop
-/// after 65,535 iterations (gallivm's guard against endless loops; measured here: a 100,000-
-/// sample recording stopped at sample 65,535), so longer recordings go in several windows.
+/// Time steps per dispatch at most: llvmpipe and lavapipe end any shader loop after 65,535
+/// iterations (gallivm's guard against endless loops; measured here: a 100,000-sample
+/// recording stopped at sample 65,535), so longer recordings go in several windows.
 pub(super) const MAX_WINDOW: usize = 1 << 15;
+/// Bytes of the parameters at the head of an upload (a multiple of 16).
+const PARAMS_BYTES: u64 = std::mem::size_of::<Params>().next_multiple_of(16) as u64;
 
 /// One run of a per-recording kernel.
 pub(super) struct PerRecording<'a> {
     pub kernel: Kernel,
-    /// The kernel's parameters (`n`, the recordings of a chunk, is set here).
+    /// The kernel's parameters (`n`, the recordings of a group, and `k`, the steps of a window,
+    /// are set here).
     pub params: Params,
     /// R + 1 sample offsets.
     pub offsets: &'a [usize],
@@ -33,145 +43,479 @@ pub(super) struct PerRecording<'a> {
     pub state_width: usize,
 }
 
+/// Byte sizes of a window's buffers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Caps {
+    samples: u64,
+    out: u64,
+    bases: u64,
+    states: u64,
+}
+
+impl Caps {
+    fn holds(&self, other: &Caps) -> bool {
+        self.samples >= other.samples
+            && self.out >= other.out
+            && self.bases >= other.bases
+            && self.states >= other.states
+    }
+
+    fn max(&self, other: &Caps) -> Caps {
+        Caps {
+            samples: self.samples.max(other.samples),
+            out: self.out.max(other.out),
+            bases: self.bases.max(other.bases),
+            states: self.states.max(other.states),
+        }
+    }
+
+    /// Offsets in an upload: parameters, bases, states, samples.
+    fn upload_at(&self) -> [u64; 3] {
+        [
+            PARAMS_BYTES,
+            PARAMS_BYTES + self.bases,
+            PARAMS_BYTES + self.bases + self.states,
+        ]
+    }
+}
+
+/// The buffers of one window in flight.
+struct WindowSet {
+    /// Parameters, bases, states (a group's first window) and samples, packed on the host.
+    upload: wgpu::Buffer,
+    /// Whether `upload` is mapped for writing.
+    mapped: bool,
+    params: wgpu::Buffer,
+    samples: wgpu::Buffer,
+    bases: wgpu::Buffer,
+    out: wgpu::Buffer,
+    /// Results, then the states (a group's last window).
+    readback: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+/// The pooled buffers of the per-recording driver: two window sets and the group's states.
+pub(super) struct RecordsBuffers {
+    caps: Caps,
+    states: wgpu::Buffer,
+    sets: [WindowSet; 2],
+}
+
+/// A group of recordings (`order[start..start + len]`, longest first) and its steps per window.
+#[derive(Clone, Copy)]
+struct Group {
+    start: usize,
+    len: usize,
+    steps: usize,
+}
+
+/// The groups of recordings of lengths `lens` (longest first) for windows of `budget` samples.
+fn plan(lens: &[usize], budget: usize) -> Vec<Group> {
+    let mut groups = Vec::new();
+    let mut start = 0;
+    while start < lens.len() {
+        let longest = lens[start];
+        let min_steps = MIN_STEPS.min(longest);
+        let len = (budget / min_steps).clamp(1, lens.len() - start);
+        let steps = (budget / len).max(min_steps).min(MAX_WINDOW).min(longest);
+        groups.push(Group { start, len, steps });
+        start += len;
+    }
+    groups
+}
+
+/// A window submitted and not yet read back.
+struct Pending {
+    index: wgpu::SubmissionIndex,
+    group: Group,
+    t0: usize,
+    bases: Vec<u32>,
+    last: bool,
+}
+
 impl Gpu {
-    /// Runs `job`: `fill(i, buf)` appends the `in_width` inputs of packed sample `i`; `states`
-    /// holds `state_width` values per recording (read and updated); `out` receives `out_width`
-    /// values per sample, packed as the inputs.
+    /// Runs `job`: `fill(r, k, row)` writes the `in_width` inputs of sample `k` of recording `r`;
+    /// `states` holds `state_width` values per recording (read and updated); `out` receives
+    /// `out_width` values per sample, packed as the inputs.
     pub(super) fn per_recording(
         &self,
         job: &PerRecording<'_>,
-        fill: impl Fn(usize, &mut Vec<f32>),
+        fill: impl Fn(usize, usize, &mut [f32]),
         states: &mut [f32],
         out: &mut [f32],
     ) -> Result<()> {
         let r_total = job.offsets.len().saturating_sub(1);
-        let widest = 4 * job.in_width.max(job.out_width);
-        let budget = ((self.report.max_binding as usize) / widest)
-            .min(self.options.chunk_rows.unwrap_or(CHUNK_SAMPLES))
-            .max(1);
-        let group_max = r_total.min(budget).max(1);
-        let buffer = |label, size: usize, usage| {
-            self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: (size as u64).max(16),
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        use wgpu::BufferUsages as U;
-        let rw = U::STORAGE | U::COPY_DST | U::COPY_SRC;
-        let (sw, ow) = (4 * job.state_width, 4 * job.out_width);
-        let samples_buf = buffer("records in", 4 * job.in_width * budget, rw);
-        let offsets_buf = buffer("records offsets", 4 * (group_max + 1), rw);
-        let out_buf = buffer("records out", ow * budget, rw);
-        let states_buf = buffer("records states", sw * group_max, rw);
-        let status_buf = buffer("records status", 16, rw);
-        // Binding 6 of the scan layout, unused here: these kernels read a sample's own step
-        // from its row of samples.
-        let unused_steps = buffer("records unused steps", 16, rw);
-        let params_buf = buffer(
-            "records params",
-            std::mem::size_of::<Params>(),
-            U::UNIFORM | U::COPY_DST,
-        );
-        let readback = buffer(
-            "records readback",
-            ow * budget + sw * group_max,
-            U::MAP_READ | U::COPY_DST,
-        );
-        let entries: Vec<wgpu::BindGroupEntry<'_>> = [
-            (0, &params_buf),
-            (1, &samples_buf),
-            (2, &offsets_buf),
-            (3, &out_buf),
-            (4, &status_buf),
-            (5, &states_buf),
-            (6, &unused_steps),
-        ]
-        .into_iter()
-        .map(|(binding, b)| wgpu::BindGroupEntry {
-            binding,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-        let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some(job.kernel.file()),
-            layout: &self.scan_layout,
-            entries: &entries,
-        });
         let len = |r: usize| job.offsets[r + 1] - job.offsets[r];
+        // Recordings without samples keep their states and are not sent.
+        let mut order: Vec<usize> = (0..r_total).filter(|&r| len(r) > 0).collect();
+        order.sort_by_key(|&r| std::cmp::Reverse(len(r)));
+        let lens: Vec<usize> = order.iter().map(|&r| len(r)).collect();
+        let (iw, ow, sw) = (job.in_width, job.out_width, job.state_width);
+        let widest = 4 * iw.max(ow) as u64;
+        let budget = (self.report.max_binding.min(WINDOW_BYTES) / widest) as usize;
+        let budget = budget
+            .min(self.options.chunk_rows.unwrap_or(usize::MAX))
+            .max(1);
+        let groups = plan(&lens, budget);
+        let Some(caps) = groups
+            .iter()
+            .map(|g| {
+                let rows = (g.len * g.steps) as u64;
+                Caps {
+                    samples: (4 * iw as u64 * rows).next_multiple_of(16),
+                    out: (4 * ow as u64 * rows).next_multiple_of(16),
+                    bases: (4 * (g.steps as u64 + 1)).next_multiple_of(16),
+                    states: (4 * (sw * g.len) as u64).next_multiple_of(16),
+                }
+            })
+            .reduce(|a, b| a.max(&b))
+        else {
+            return Ok(());
+        };
+        let mut pooled = self.records.lock().unwrap_or_else(|p| p.into_inner());
+        if !pooled.as_ref().is_some_and(|b| b.caps.holds(&caps)) {
+            let caps = pooled.as_ref().map_or(caps, |b| b.caps.max(&caps));
+            *pooled = None;
+            *pooled = Some(self.records_buffers(caps));
+        }
+        let bufs = pooled.as_mut().expect("allocated above");
+        let mut pending: [Option<Pending>; 2] = [None, None];
+        let mut window = 0;
         let mut params = job.params;
-        let mut data: Vec<f32> = Vec::with_capacity(job.in_width * budget);
-        let mut local: Vec<u32> = Vec::with_capacity(group_max + 1);
-        let mut start = 0;
-        while start < r_total {
-            let end = (start + budget).min(r_total);
-            let g = end - start;
-            let window = (budget / g).clamp(1, MAX_WINDOW);
-            let longest = (start..end).map(len).max().unwrap_or(0);
+        let mut scratch: Vec<f32> = Vec::new();
+        for group in &groups {
+            // Recordings of the group running at the current step: a prefix (longest first).
+            let mut running = group.len;
             let mut t0 = 0;
-            while t0 < longest {
-                data.clear();
-                local.clear();
-                local.push(0);
-                let mut samples = 0;
-                for r in start..end {
-                    let (a, b) = (t0.min(len(r)), (t0 + window).min(len(r)));
-                    for i in job.offsets[r] + a..job.offsets[r] + b {
-                        fill(i, &mut data);
+            while t0 < lens[group.start] {
+                let steps = group.steps.min(lens[group.start] - t0);
+                let (first, last) = (t0 == 0, t0 + steps == lens[group.start]);
+                let s = window % 2;
+                window += 1;
+                if let Some(p) = pending[s].take() {
+                    self.finish_window(job, bufs, s, p, &order, states, out)?;
+                }
+                let set = &mut bufs.sets[s];
+                if !set.mapped {
+                    self.map_upload(&set.upload, None)?;
+                    set.mapped = true;
+                }
+                let mut bases = Vec::with_capacity(steps + 1);
+                bases.push(0u32);
+                for t in t0..t0 + steps {
+                    while running > 0 && lens[group.start + running - 1] <= t {
+                        running -= 1;
                     }
-                    samples += b - a;
-                    local.push(samples as u32);
+                    bases.push(bases.last().expect("one") + running as u32);
                 }
-                debug_assert_eq!(data.len(), samples * job.in_width);
-                params.n = g as u32;
-                let state_range = start * job.state_width..end * job.state_width;
-                self.queue
-                    .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
-                if !data.is_empty() {
-                    self.queue
-                        .write_buffer(&samples_buf, 0, bytemuck::cast_slice(&data));
+                let rows = *bases.last().expect("one") as usize;
+                params.n = group.len as u32;
+                params.k = steps as u32;
+                let [at_bases, at_states, at_samples] = bufs.caps.upload_at();
+                {
+                    let mut view = set
+                        .upload
+                        .slice(..)
+                        .get_mapped_range_mut()
+                        .map_err(|e| Error::Gpu(format!("writing the upload: {e}")))?;
+                    // The view is write-only (mapped memory may be write-combining): each piece
+                    // is assembled in `scratch` and copied in once.
+                    view.slice(..std::mem::size_of::<Params>())
+                        .copy_from_slice(bytemuck::bytes_of(&params));
+                    let b = at_bases as usize;
+                    view.slice(b..b + 4 * bases.len())
+                        .copy_from_slice(bytemuck::cast_slice(&bases));
+                    if first {
+                        scratch.clear();
+                        for &r in &order[group.start..group.start + group.len] {
+                            scratch.extend_from_slice(&states[r * sw..(r + 1) * sw]);
+                        }
+                        let at = at_states as usize;
+                        view.slice(at..at + 4 * scratch.len())
+                            .copy_from_slice(bytemuck::cast_slice(&scratch));
+                    }
+                    for (t, w) in bases.windows(2).enumerate() {
+                        let (a, b) = (w[0] as usize, w[1] as usize);
+                        scratch.clear();
+                        scratch.resize(iw * (b - a), 0.0);
+                        for (j, x) in scratch.chunks_exact_mut(iw).enumerate() {
+                            fill(order[group.start + j], t0 + t, x);
+                        }
+                        let at = at_samples as usize + 4 * iw * a;
+                        view.slice(at..at + 4 * scratch.len())
+                            .copy_from_slice(bytemuck::cast_slice(&scratch));
+                    }
                 }
-                self.queue
-                    .write_buffer(&offsets_buf, 0, bytemuck::cast_slice(&local));
-                self.queue.write_buffer(
-                    &states_buf,
-                    0,
-                    bytemuck::cast_slice(&states[state_range.clone()]),
-                );
+                set.upload.unmap();
+                set.mapped = false;
                 let mut encoder =
                     self.device
                         .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                             label: Some(job.kernel.file()),
                         });
-                let workgroups = g
+                let copy = |e: &mut wgpu::CommandEncoder, to: &wgpu::Buffer, at, bytes| {
+                    e.copy_buffer_to_buffer(&set.upload, at, to, 0, bytes)
+                };
+                copy(&mut encoder, &set.params, 0, PARAMS_BYTES);
+                copy(&mut encoder, &set.bases, at_bases, 4 * bases.len() as u64);
+                if first {
+                    copy(
+                        &mut encoder,
+                        &bufs.states,
+                        at_states,
+                        (4 * sw * group.len) as u64,
+                    );
+                }
+                copy(
+                    &mut encoder,
+                    &set.samples,
+                    at_samples,
+                    (4 * iw * rows) as u64,
+                );
+                let workgroups = group
+                    .len
                     .div_ceil(WORKGROUP)
                     .min(self.report.max_workgroups.clamp(1, 65_535) as usize);
-                self.encode_passes(&mut encoder, &[(job.kernel, &group, workgroups as u32)]);
-                let out_bytes = ((ow * samples) as u64).max(16);
-                let state_bytes = (sw * g) as u64;
-                encoder.copy_buffer_to_buffer(&out_buf, 0, &readback, 0, out_bytes);
-                encoder.copy_buffer_to_buffer(&states_buf, 0, &readback, out_bytes, state_bytes);
-                let index = self.queue.submit([encoder.finish()]);
-                {
-                    let view = self.map_read(readback.slice(..out_bytes + state_bytes), index)?;
-                    let values: &[f32] = bytemuck::cast_slice(&view);
-                    for (j, r) in (start..end).enumerate() {
-                        let a = t0.min(len(r));
-                        let (la, lb) = (local[j] as usize, local[j + 1] as usize);
-                        let at = (job.offsets[r] + a) * job.out_width;
-                        out[at..at + (lb - la) * job.out_width]
-                            .copy_from_slice(&values[la * job.out_width..lb * job.out_width]);
-                    }
-                    let s0 = out_bytes as usize / 4;
-                    states[state_range].copy_from_slice(&values[s0..s0 + g * job.state_width]);
+                self.encode_passes(
+                    &mut encoder,
+                    &[(job.kernel, &set.bind_group, workgroups as u32)],
+                );
+                encoder.copy_buffer_to_buffer(
+                    &set.out,
+                    0,
+                    &set.readback,
+                    0,
+                    (4 * ow * rows) as u64,
+                );
+                if last {
+                    let bytes = (4 * sw * group.len) as u64;
+                    encoder.copy_buffer_to_buffer(
+                        &bufs.states,
+                        0,
+                        &set.readback,
+                        bufs.caps.out,
+                        bytes,
+                    );
                 }
-                readback.unmap();
-                self.device_error()?;
-                t0 += window;
+                let index = self.queue.submit([encoder.finish()]);
+                pending[s] = Some(Pending {
+                    index,
+                    group: *group,
+                    t0,
+                    bases,
+                    last,
+                });
+                t0 += steps;
             }
-            start = end;
+        }
+        // The older of the two windows in flight first.
+        for s in [window % 2, (window + 1) % 2] {
+            if let Some(p) = pending[s].take() {
+                self.finish_window(job, bufs, s, p, &order, states, out)?;
+            }
         }
         Ok(())
+    }
+
+    /// Waits for window `p` in set `s`, scatters its results (and, after a group's last window,
+    /// its states) into the caller's order, and maps the set's upload again.
+    #[expect(clippy::too_many_arguments)]
+    fn finish_window(
+        &self,
+        job: &PerRecording<'_>,
+        bufs: &mut RecordsBuffers,
+        s: usize,
+        p: Pending,
+        order: &[usize],
+        states: &mut [f32],
+        out: &mut [f32],
+    ) -> Result<()> {
+        let (ow, sw) = (job.out_width, job.state_width);
+        let set = &mut bufs.sets[s];
+        // Mapped for the next window by the same wait as the readback.
+        let (tx, rx) = std::sync::mpsc::channel();
+        set.upload
+            .slice(..)
+            .map_async(wgpu::MapMode::Write, move |r| {
+                let _ = tx.send(r);
+            });
+        let rows = *p.bases.last().expect("one") as usize;
+        let out_bytes = (4 * ow * rows) as u64;
+        let state_bytes = if p.last {
+            (4 * sw * p.group.len) as u64
+        } else {
+            0
+        };
+        let end = if p.last {
+            bufs.caps.out + state_bytes
+        } else {
+            out_bytes
+        };
+        {
+            let view = self.map_read(
+                set.readback.slice(..end.next_multiple_of(8)),
+                p.index.clone(),
+            )?;
+            let values: &[f32] = bytemuck::cast_slice(&view);
+            for (t, w) in p.bases.windows(2).enumerate() {
+                let rows = &values[ow * w[0] as usize..ow * w[1] as usize];
+                for (j, v) in rows.chunks_exact(ow).enumerate() {
+                    let at = ow * (job.offsets[order[p.group.start + j]] + p.t0 + t);
+                    out[at..at + ow].copy_from_slice(v);
+                }
+            }
+            if p.last {
+                let s0 = bufs.caps.out as usize / 4;
+                let words = &values[s0..s0 + sw * p.group.len];
+                for (j, w) in words.chunks_exact(sw).enumerate() {
+                    let r = order[p.group.start + j];
+                    states[r * sw..(r + 1) * sw].copy_from_slice(w);
+                }
+            }
+        }
+        set.readback.unmap();
+        self.map_upload_wait(rx, Some(p.index))?;
+        set.mapped = true;
+        Ok(())
+    }
+
+    /// Maps `upload` for writing and waits for it (`after`: the submission that last used it).
+    fn map_upload(
+        &self,
+        upload: &wgpu::Buffer,
+        after: Option<wgpu::SubmissionIndex>,
+    ) -> Result<()> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        upload.slice(..).map_async(wgpu::MapMode::Write, move |r| {
+            let _ = tx.send(r);
+        });
+        self.map_upload_wait(rx, after)
+    }
+
+    fn map_upload_wait(
+        &self,
+        rx: std::sync::mpsc::Receiver<std::result::Result<(), wgpu::BufferAsyncError>>,
+        after: Option<wgpu::SubmissionIndex>,
+    ) -> Result<()> {
+        let result = match rx.try_recv() {
+            Ok(r) => r,
+            Err(_) => {
+                self.device
+                    .poll(wgpu::PollType::Wait {
+                        submission_index: after,
+                        timeout: None,
+                    })
+                    .map_err(|e| Error::Gpu(format!("waiting for {}: {e}", self.report.name)))?;
+                rx.recv()
+                    .map_err(|_| Error::Gpu("upload mapping callback never ran".into()))?
+            }
+        };
+        result.map_err(|e| Error::Gpu(format!("mapping the upload buffer: {e}")))?;
+        self.device_error()
+    }
+
+    /// The pooled buffers for windows of sizes `caps`.
+    fn records_buffers(&self, caps: Caps) -> RecordsBuffers {
+        use wgpu::BufferUsages as U;
+        let buffer = |label, size: u64, usage, mapped| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: mapped,
+            })
+        };
+        let rw = U::STORAGE | U::COPY_DST | U::COPY_SRC;
+        let states = buffer("records states", caps.states, rw, false);
+        let status = buffer("records status", 16, rw, false);
+        // Binding 6 of the scan layout, unused here: these kernels read a sample's own step
+        // from its row of samples.
+        let unused_steps = buffer("records unused steps", 16, rw, false);
+        let set = || {
+            let upload_bytes = caps.upload_at()[2] + caps.samples;
+            let upload = buffer(
+                "records upload",
+                upload_bytes,
+                U::MAP_WRITE | U::COPY_SRC,
+                true,
+            );
+            let params = buffer(
+                "records params",
+                PARAMS_BYTES,
+                U::UNIFORM | U::COPY_DST,
+                false,
+            );
+            let samples = buffer("records in", caps.samples, rw, false);
+            let bases = buffer("records bases", caps.bases, rw, false);
+            let out = buffer("records out", caps.out, rw, false);
+            let readback = buffer(
+                "records readback",
+                caps.out + caps.states,
+                U::MAP_READ | U::COPY_DST,
+                false,
+            );
+            let entries: Vec<wgpu::BindGroupEntry<'_>> = [
+                (0, &params),
+                (1, &samples),
+                (2, &bases),
+                (3, &out),
+                (4, &status),
+                (5, &states),
+                (6, &unused_steps),
+            ]
+            .into_iter()
+            .map(|(binding, b)| wgpu::BindGroupEntry {
+                binding,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+            let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("quatflux per-recording"),
+                layout: &self.scan_layout,
+                entries: &entries,
+            });
+            WindowSet {
+                upload,
+                mapped: true,
+                params,
+                samples,
+                bases,
+                out,
+                readback,
+                bind_group,
+            }
+        };
+        RecordsBuffers {
+            caps,
+            sets: [set(), set()],
+            states,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{MAX_WINDOW, MIN_STEPS, plan};
+
+    #[test]
+    fn groups_cover_every_recording_with_windows_of_at_least_256_steps() {
+        // A million recordings of 64 samples: windows the whole recordings, the budget filled.
+        let lens = vec![64; 1_000_000];
+        let groups = plan(&lens, 1 << 20);
+        assert_eq!(groups.iter().map(|g| g.len).sum::<usize>(), lens.len());
+        assert_eq!(groups[0].len, (1 << 20) / 64);
+        assert!(groups.iter().all(|g| g.steps == 64));
+        // Long and short recordings, a small budget: never under 256 steps, never over the
+        // shader's loop limit, the groups consecutive.
+        let mut lens: Vec<usize> = (0..1000).map(|i| 1 + (i * 7919) % 100_000).collect();
+        lens.sort_by(|a, b| b.cmp(a));
+        let groups = plan(&lens, 1000);
+        let mut next = 0;
+        for g in &groups {
+            assert_eq!(g.start, next);
+            next += g.len;
+            assert!(g.steps >= MIN_STEPS.min(lens[g.start]) && g.steps <= MAX_WINDOW);
+        }
+        assert_eq!(next, lens.len());
     }
 }

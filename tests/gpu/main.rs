@@ -14,6 +14,7 @@ mod filter;
 mod imu;
 mod imu_many_steps;
 mod precision;
+mod records;
 mod scan;
 mod shaders;
 mod steps;
