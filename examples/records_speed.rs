@@ -59,13 +59,18 @@ fn main() {
         let cfg = FilterConfig::new(FilterKind::MADGWICK, 0.01, EarthFrame::Enu);
         let mut out = vec![Quat::IDENTITY; total];
         let fresh = || vec![FilterState::<Quat, Vec3>::new(Quat::IDENTITY); recordings];
-        gpu.filter(&cfg, &batch, &mut fresh(), &mut out).expect("filter");
+        gpu.filter(&cfg, &batch, &mut fresh(), &mut out)
+            .expect("filter");
         let t = best(runs, || {
-            gpu.filter(&cfg, &batch, &mut fresh(), &mut out).expect("filter")
+            gpu.filter(&cfg, &batch, &mut fresh(), &mut out)
+                .expect("filter")
         });
         let label = format!("{recordings} × {samples}");
         let rate = total as f64 / t.as_secs_f64() / 1e6;
-        println!("| filter | {label} | {:.1} | {rate:.1} |", t.as_secs_f64() * 1e3);
+        println!(
+            "| filter | {label} | {:.1} | {rate:.1} |",
+            t.as_secs_f64() * 1e3
+        );
         // A checksum, so that a change of results between runs of this program shows.
         let sum: f64 = out.iter().map(|q| (q.x + q.y + q.z) as f64).sum();
         eprintln!("filter {label}: checksum {sum:.6}");
@@ -77,12 +82,8 @@ fn main() {
             let recs: Vec<Recording<'_>> = offsets
                 .windows(2)
                 .map(|w| {
-                    let mut r = Recording::new(
-                        Orientation::Gyro,
-                        &g[w[0]..w[1]],
-                        &a[w[0]..w[1]],
-                        config,
-                    );
+                    let mut r =
+                        Recording::new(Orientation::Gyro, &g[w[0]..w[1]], &a[w[0]..w[1]], config);
                     r.mag = Some(&m[w[0]..w[1]]);
                     r
                 })
@@ -90,7 +91,10 @@ fn main() {
             let mut tracks = gpu.imu_many(&recs).expect("imu_many");
             let t = best(runs, || tracks = gpu.imu_many(&recs).expect("imu_many"));
             let rate = total as f64 / t.as_secs_f64() / 1e6;
-            println!("| imu_many | {label} | {:.1} | {rate:.1} |", t.as_secs_f64() * 1e3);
+            println!(
+                "| imu_many | {label} | {:.1} | {rate:.1} |",
+                t.as_secs_f64() * 1e3
+            );
             let sum: f64 = tracks
                 .iter()
                 .flat_map(|t| &t.position)

@@ -57,8 +57,9 @@ fn readings(lengths: &[usize]) -> (Vec<usize>, Vec<Vec3>, Vec<Vec3>, Vec<Vec3>) 
 /// contracts rounding; measured here 1.1e-5 with Mahony's integral, while a result of another
 /// recording, another stretch from another initial state, would be off by more than 2e-4), each
 /// final state too, in the caller's order; the same bits on the full-size and the small-window
-/// context (the grouping and windowing change nothing), and within 5e-6 rad (measured 5.5e-7) when the call is cut
-/// in two with the states carried between them (each call normalizes its starting states).
+/// context (the grouping and windowing change nothing), and within 5e-6 rad (measured 5.5e-7)
+/// when the call is cut in two with the states carried between them (each call normalizes its
+/// starting states).
 #[test]
 fn many_recordings_of_mixed_lengths_come_back_in_the_callers_order() {
     let lengths = mixed_lengths();
