@@ -61,7 +61,7 @@ kernels! {
     Filter => "filter.wgsl", Scan, Common, RECORD_BINDINGS;
     ImuBatch => "imu_batch.wgsl", Scan, Common, &[
         read(1, "samples", Row::Opaque("f32")),
-        write(2, "offsets", Row::Opaque("u32")),
+        write(2, "bases", Row::Opaque("u32")),
         write(3, "out", Row::Opaque("f32")),
         write(5, "states", Row::Opaque("vec4<f32>")),
     ];
