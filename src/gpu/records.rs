@@ -178,7 +178,10 @@ impl Gpu {
             *pooled = None;
             *pooled = Some(self.records_buffers(caps));
         }
-        let bufs = pooled.as_mut().expect("allocated above");
+        // Taken out of the pool while in use: a call that fails midway drops them (a window may
+        // be left in flight, an upload half mapped), and the next call builds fresh ones.
+        let mut taken = pooled.take().expect("allocated above");
+        let bufs = &mut taken;
         let mut pending: [Option<Pending>; 2] = [None, None];
         let mut window = 0;
         let mut params = job.params;
@@ -314,6 +317,7 @@ impl Gpu {
                 self.finish_window(job, bufs, s, p, &order, states, out)?;
             }
         }
+        *pooled = Some(taken);
         Ok(())
     }
 
