@@ -16,6 +16,7 @@ mod imu;
 mod imu_many_steps;
 mod operations;
 mod precision;
+mod records;
 mod scan;
 mod shaders;
 mod steps;
