@@ -144,6 +144,7 @@ mod scan;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/sign.rs"]
 mod sign;
+#[allow(clippy::duplicate_mod)]
 #[path = "batch/trig.rs"]
 mod trig;
 
