@@ -464,12 +464,9 @@ fn uneven_stamps_on_the_gpu_backend_run_on_the_gpu() {
             .zip(&b)
             .map(|(x, y)| max_diff(x, y))
             .fold(0.0, f64::max);
+        // Both engines now carry the running state beyond f32 (f64 on the CPU, double-f32 on the
+        // GPU), so their rows may agree bit for bit: that the GPU ran is the note's to say.
         assert!(worst <= tol, "{name}: GPU and CPU differ by {worst:e}");
-        // The GPU's own f32 sums and products: its rows are not the CPU engine's bit for bit.
-        assert_ne!(
-            a, b,
-            "{name}: the GPU run gave the CPU engine's rows exactly"
-        );
     }
 }
 
