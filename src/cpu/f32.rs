@@ -123,6 +123,9 @@ mod product;
 #[path = "batch/random.rs"]
 mod random;
 #[allow(clippy::duplicate_mod)]
+#[path = "batch/rates.rs"]
+mod rates;
+#[allow(clippy::duplicate_mod)]
 #[path = "batch/rotate.rs"]
 mod rotate;
 #[allow(clippy::duplicate_mod)]
@@ -148,6 +151,7 @@ pub use plane::*;
 pub use pose::*;
 pub use product::*;
 pub use random::*;
+pub use rates::*;
 use rotate::rotate_each_kernel;
 pub use rotate::*;
 pub use rotvec::*;
