@@ -133,22 +133,7 @@ impl Gpu {
         let (first, last) = (times[0], times[times.len() - 1]);
         let mut queries = Vec::with_capacity(at.len());
         for (row, &t) in at.iter().enumerate() {
-            if !t.is_finite() {
-                return Err(Error::NonFinite { field: "at", row });
-            }
-            let t = if clamp {
-                t.clamp(first, last)
-            } else if t < first || t > last {
-                // The CPU engine's refusal, word for word.
-                return Err(Error::InvalidParameter {
-                    name: "at",
-                    reason: format!(
-                        "row {row}: {t} is outside the key times [{first}, {last}] (clamp takes the nearest key)"
-                    ),
-                });
-            } else {
-                t
-            };
+            let t = crate::cpu::f32::query_time(t, row, first, last, clamp)?;
             queries.push(split(t - first));
         }
         let starts: Vec<Quat> = keys.iter().map(|q| q.normalize()).collect();

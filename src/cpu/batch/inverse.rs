@@ -3,7 +3,8 @@
 
 use super::check::{check_quat, check_vec3, finite3, norm_ok, par_map1, par_map2, rows, rows2};
 use super::product::{hamilton, norm2, renormalize};
-use super::{Quat, Real, Vec3};
+use super::rotate::rotate_row;
+use super::{Quat, Vec3};
 use crate::convention::Frame;
 use crate::error::{Result, check_len};
 
@@ -131,23 +132,6 @@ pub fn compose(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<()> {
     )
 }
 
-/// `q ⊗ v ⊗ q* / |q|²`, the formula of `rotate_each`.
-#[inline(always)]
-pub(super) fn rotate_by(q: Quat, v: Vec3) -> (Vec3, Real) {
-    let (x, y, z, w) = (q.x, q.y, q.z, q.w);
-    let n2 = x * x + y * y + z * z + w * w;
-    let s = 2.0 / n2;
-    let tx = y * v.z - z * v.y;
-    let ty = z * v.x - x * v.z;
-    let tz = x * v.y - y * v.x;
-    let r = Vec3::new(
-        v.x + s * (w * tx + (y * tz - z * ty)),
-        v.y + s * (w * ty + (z * tx - x * tz)),
-        v.z + s * (w * tz + (x * ty - y * tx)),
-    );
-    (r, n2)
-}
-
 fn rotate_vector_impl(quats: &[Quat], vector: Vec3, out: &mut [Vec3], inverse: bool) -> Result<()> {
     check_vec3("vector", 0, vector)?;
     check_len("quats", quats.len(), "out", out.len())?;
@@ -156,7 +140,7 @@ fn rotate_vector_impl(quats: &[Quat], vector: Vec3, out: &mut [Vec3], inverse: b
         out,
         rows(|q: Quat| {
             let q = if inverse { conjugate(q) } else { q };
-            let (r, n2) = rotate_by(q, vector);
+            let (r, n2) = rotate_row(q, vector);
             (r, norm_ok(n2) & finite3(r))
         }),
         |row, q| check_quat("quats", row, *q),

@@ -5,8 +5,9 @@
 use rayon::prelude::*;
 
 use super::check::{CHUNK, check_quat, check_vec3, finite3, first_error, norm_ok};
-use super::inverse::{broadcast_len, conjugate, rotate_by};
+use super::inverse::{broadcast_len, conjugate};
 use super::product::{hamilton, norm2, renormalize};
+use super::rotate::rotate_row;
 use super::{Quat, Vec3};
 use crate::error::{Error, Result, check_len};
 
@@ -76,9 +77,9 @@ fn transform_impl(
     let row = |i: usize| {
         let (q, t, v) = (quats[at(m, i)], translations[at(m, i)], points[at(p, i)]);
         let (r, n2) = if inverse {
-            rotate_by(conjugate(q), v - t)
+            rotate_row(conjugate(q), v - t)
         } else {
-            let (r, n2) = rotate_by(q, v);
+            let (r, n2) = rotate_row(q, v);
             (r + t, n2)
         };
         (r, (), norm_ok(n2) & finite3(r))
@@ -117,9 +118,9 @@ fn transform_each(
             let mut ok = true;
             for (((o, q), t), v) in o.iter_mut().zip(q).zip(t).zip(v) {
                 let (r, n2) = if inverse {
-                    rotate_by(conjugate(*q), *v - *t)
+                    rotate_row(conjugate(*q), *v - *t)
                 } else {
-                    let (r, n2) = rotate_by(*q, *v);
+                    let (r, n2) = rotate_row(*q, *v);
                     (r + *t, n2)
                 };
                 *o = r;
@@ -171,7 +172,7 @@ pub fn transform_inverse(
 /// `a ∘ b`, b applied first: `(q_a ⊗ q_b, R(q_a)·t_b + t_a)`, the quaternion unit.
 #[inline(always)]
 fn compose_pose(qa: Quat, ta: Vec3, qb: Quat, tb: Vec3) -> (Quat, Vec3, bool) {
-    let (rt, n2) = rotate_by(qa, tb);
+    let (rt, n2) = rotate_row(qa, tb);
     let q = renormalize(hamilton(qa, qb));
     let t = rt + ta;
     (
@@ -266,7 +267,7 @@ pub fn pose_invert(
     )?;
     let row = |i: usize| {
         let inv = conjugate(quats[i]);
-        let (rt, n2) = rotate_by(inv, translations[i]);
+        let (rt, n2) = rotate_row(inv, translations[i]);
         let q = renormalize(inv);
         (q, -rt, norm_ok(n2) & q.is_finite() & finite3(rt))
     };

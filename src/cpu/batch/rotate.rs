@@ -11,7 +11,7 @@ use crate::error::{Result, check_len};
 /// compiler vectorizes the loop across rows. The GPU kernels use the same formula:
 /// `t = u × v`, `v_r = v + (2/|q|²)·(w·t + u × t)`.
 #[inline(always)]
-fn rotate_row(q: Quat, v: Vec3) -> (Vec3, Real) {
+pub(super) fn rotate_row(q: Quat, v: Vec3) -> (Vec3, Real) {
     let (x, y, z, w) = (q.x, q.y, q.z, q.w);
     let n2 = x * x + y * y + z * z + w * w;
     let s = 2.0 / n2;

@@ -125,20 +125,9 @@ pub fn slerp(
             let mut hint = 0;
             for (i, (o, &t)) in out.iter_mut().zip(at).enumerate() {
                 let row = c * CHUNK + i;
-                if !t.is_finite() {
-                    return Some(Error::NonFinite { field: "at", row });
-                }
-                let t = if clamp {
-                    t.clamp(first, last)
-                } else if t < first || t > last {
-                    return Some(Error::InvalidParameter {
-                        name: "at",
-                        reason: format!(
-                            "row {row}: {t} is outside the key times [{first}, {last}] (clamp takes the nearest key)"
-                        ),
-                    });
-                } else {
-                    t
+                let t = match query_time(t, row, first, last, clamp) {
+                    Ok(t) => t,
+                    Err(e) => return Some(e),
                 };
                 hint = segment(times, t, hint);
                 let alpha = (t - times[hint]) / (times[hint + 1] - times[hint]);
@@ -151,4 +140,27 @@ pub fn slerp(
             None
         });
     first_error(errors)
+}
+
+/// Query time `t` of row `row` checked against the key times [`first`, `last`]: clamped into
+/// them with `clamp`, else refused outside them (the CPU's and the GPU's refusal alike).
+///
+/// # Errors
+/// A time that is not finite, or outside the keys without `clamp`.
+pub(crate) fn query_time(t: f64, row: usize, first: f64, last: f64, clamp: bool) -> Result<f64> {
+    if !t.is_finite() {
+        return Err(Error::NonFinite { field: "at", row });
+    }
+    if clamp {
+        Ok(t.clamp(first, last))
+    } else if t < first || t > last {
+        Err(Error::InvalidParameter {
+            name: "at",
+            reason: format!(
+                "row {row}: {t} is outside the key times [{first}, {last}] (clamp takes the nearest key)"
+            ),
+        })
+    } else {
+        Ok(t)
+    }
 }
