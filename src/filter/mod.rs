@@ -231,3 +231,17 @@ mod tests {
         assert_eq!(locate(&offsets, 6), (2, 3));
     }
 }
+
+/// The first of a sample's sensors whose reading is not finite (gyroscope, accelerometer, then
+/// magnetometer when there is one), for the error that names it.
+pub(crate) fn non_finite(gyro: bool, accel: bool, mag: Option<bool>) -> Option<&'static str> {
+    if !gyro {
+        Some("gyro")
+    } else if !accel {
+        Some("accel")
+    } else if mag == Some(false) {
+        Some("mag")
+    } else {
+        None
+    }
+}

@@ -397,15 +397,11 @@ pub fn run(
                 let i = start + k;
                 let (g, a) = (batch.gyro[i], batch.accel[i]);
                 let m = batch.mag.map(|m| m[i]);
-                let field = if !g.is_finite() {
-                    Some("gyro")
-                } else if !a.is_finite() {
-                    Some("accel")
-                } else if m.is_some_and(|m| !m.is_finite()) {
-                    Some("mag")
-                } else {
-                    None
-                };
+                let field = crate::filter::non_finite(
+                    g.is_finite(),
+                    a.is_finite(),
+                    m.map(|m| m.is_finite()),
+                );
                 if let Some(field) = field {
                     return Err(Error::in_recording(r, Error::NonFinite { field, row: k }));
                 }
