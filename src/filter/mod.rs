@@ -191,6 +191,20 @@ impl FilterState<DQuat, DVec3> {
     }
 }
 
+/// The first of a sample's sensors whose reading is not finite (gyroscope, accelerometer, then
+/// magnetometer when there is one), for the error that names it.
+pub(crate) fn non_finite(gyro: bool, accel: bool, mag: Option<bool>) -> Option<&'static str> {
+    if !gyro {
+        Some("gyro")
+    } else if !accel {
+        Some("accel")
+    } else if mag == Some(false) {
+        Some("mag")
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -229,19 +243,5 @@ mod tests {
         assert_eq!(locate(&offsets, 2), (0, 2));
         assert_eq!(locate(&offsets, 3), (2, 0));
         assert_eq!(locate(&offsets, 6), (2, 3));
-    }
-}
-
-/// The first of a sample's sensors whose reading is not finite (gyroscope, accelerometer, then
-/// magnetometer when there is one), for the error that names it.
-pub(crate) fn non_finite(gyro: bool, accel: bool, mag: Option<bool>) -> Option<&'static str> {
-    if !gyro {
-        Some("gyro")
-    } else if !accel {
-        Some("accel")
-    } else if mag == Some(false) {
-        Some("mag")
-    } else {
-        None
     }
 }
