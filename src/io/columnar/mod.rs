@@ -303,29 +303,15 @@ impl ColumnRows {
         out: &mut Vec<T>,
     ) -> Result<usize, ReadError> {
         let width = self.kinds.len();
-        let mut rows = 0;
-        while rows < max_rows {
-            if !self.advance()? {
-                break;
-            }
-            let (batch, offset) = (self.batch.as_ref().expect("advanced"), self.offset);
-            let n = (batch.num_rows() - offset).min(max_rows - rows);
+        self.slices(first, max_rows, |batch, offset, n, _| {
             let start = out.len();
             out.resize(start + n * width, T::from_f64(0.0));
             let chunk = &mut out[start..];
             for (j, column) in batch.columns().iter().enumerate() {
-                let row = first + rows as u64;
-                nulls(column.as_ref(), offset, n).map_err(|i| ReadError::At {
-                    row: row + i as u64,
-                    column: j,
-                    msg: "a null (missing) value: fill or drop the row".into(),
-                })?;
                 convert(column.as_ref(), offset, n, &mut chunk[j..], width);
             }
-            self.offset = offset + n;
-            rows += n;
-        }
-        Ok(rows)
+            Ok(())
+        })
     }
 
     /// Appends up to `max_rows` values of a one-column table of integers (timestamps included)
@@ -339,6 +325,24 @@ impl ColumnRows {
         max_rows: usize,
         out: &mut Vec<i64>,
     ) -> Result<usize, ReadError> {
+        self.slices(first, max_rows, |batch, offset, n, row| {
+            integers(batch.column(0).as_ref(), offset, n, out).map_err(|msg| ReadError::At {
+                row,
+                column: 0,
+                msg,
+            })
+        })
+    }
+
+    /// Hands `take` the next rows, up to `max_rows` in all, a batch's slice at a time (the
+    /// batch, the slice's offset and length, and the 0-based row of its first, `first` being the
+    /// next row's), each slice's nulls refused first; returns the number of rows handed out.
+    fn slices(
+        &mut self,
+        first: u64,
+        max_rows: usize,
+        mut take: impl FnMut(&RecordBatch, usize, usize, u64) -> Result<(), ReadError>,
+    ) -> Result<usize, ReadError> {
         let mut rows = 0;
         while rows < max_rows {
             if !self.advance()? {
@@ -346,17 +350,15 @@ impl ColumnRows {
             }
             let (batch, offset) = (self.batch.as_ref().expect("advanced"), self.offset);
             let n = (batch.num_rows() - offset).min(max_rows - rows);
-            let column = batch.column(0).as_ref();
-            nulls(column, offset, n).map_err(|i| ReadError::At {
-                row: first + (rows + i) as u64,
-                column: 0,
-                msg: "a null (missing) value: fill or drop the row".into(),
-            })?;
-            integers(column, offset, n, out).map_err(|msg| ReadError::At {
-                row: first + rows as u64,
-                column: 0,
-                msg,
-            })?;
+            let row = first + rows as u64;
+            for (j, column) in batch.columns().iter().enumerate() {
+                nulls(column.as_ref(), offset, n).map_err(|i| ReadError::At {
+                    row: row + i as u64,
+                    column: j,
+                    msg: "a null (missing) value: fill or drop the row".into(),
+                })?;
+            }
+            take(batch, offset, n, row)?;
             self.offset = offset + n;
             rows += n;
         }
