@@ -170,8 +170,8 @@ mod slerp;
 pub use align::{align, align_groups};
 pub use mean::{mean, mean_groups};
 pub use sign::*;
-/// The check of a slerp query time, shared with the GPU.
-pub(crate) use slerp::query_time;
 pub use slerp::slerp;
+/// The check of a slerp query time and the arc of a key pair, shared with the GPU.
+pub(crate) use slerp::{query_time, rotvec_of_unit};
 #[doc(hidden)]
 pub use trig::{trig_atan2, trig_sin_cos};

@@ -1,7 +1,7 @@
 //! Interpolation on the GPU: `slerp` (`shaders/slerp.wgsl`), each query's segment found by
 //! bisection on the device over a key table uploaded once per call.
 
-use glam::{Quat, Vec3};
+use glam::Quat;
 
 use super::Gpu;
 use super::kernels::{Kernel, Params, Status};
@@ -17,20 +17,6 @@ const SEGMENT_FLOATS: usize = 16;
 fn split(t: f64) -> [f32; 2] {
     let hi = t as f32;
     [hi, (t - f64::from(hi)) as f32]
-}
-
-/// scipy's `as_rotvec` of a unit quaternion (w ≥ 0 first: the shorter arc), as the CPU engine.
-fn rotvec_of_unit(q: Quat) -> Vec3 {
-    let q = if q.w < 0.0 { -q } else { q };
-    let v = Vec3::new(q.x, q.y, q.z);
-    let angle = 2.0 * v.length().atan2(q.w);
-    let scale = if angle <= 1e-3 {
-        let a2 = angle * angle;
-        2.0 + a2 / 12.0 + 7.0 * a2 * a2 / 2880.0
-    } else {
-        angle / (angle * 0.5).sin()
-    };
-    v * scale
 }
 
 /// The buffers of one `slerp` call: the scan layout's bindings, 2 and 5 bound to a stand-in.
@@ -140,7 +126,7 @@ impl Gpu {
         let mut table = Vec::with_capacity((keys.len() - 1) * SEGMENT_FLOATS);
         for (i, w) in starts.windows(2).enumerate() {
             let relative = w[0].conjugate() * w[1];
-            let arc = rotvec_of_unit(relative);
+            let arc = crate::cpu::f32::rotvec_of_unit(relative);
             let end = if relative.w < 0.0 { -w[1] } else { w[1] };
             let (s, e) = (split(times[i] - first), split(times[i + 1] - first));
             table.extend_from_slice(&w[0].to_array());

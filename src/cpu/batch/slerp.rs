@@ -12,8 +12,8 @@ use super::{Quat, Real, Vec3};
 use crate::error::{Error, Result, check_len};
 
 /// scipy's `as_rotvec` of a unit quaternion: the canonical sign (w ≥ 0) first, so the rotation
-/// vector's angle is at most π: the shorter arc.
-fn rotvec_of_unit(q: Quat) -> Vec3 {
+/// vector's angle is at most π: the shorter arc (shared with the GPU's key table).
+pub(crate) fn rotvec_of_unit(q: Quat) -> Vec3 {
     let q = if q.w < 0.0 { -q } else { q };
     let v = Vec3::new(q.x, q.y, q.z);
     let angle = 2.0 * v.length().atan2(q.w);
