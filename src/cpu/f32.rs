@@ -86,6 +86,24 @@ fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3
     super::simd::rotate_each::<INVERSE>(q, v, out, rotate_each_kernel::<INVERSE>)
 }
 
+/// The row loop of `inverse` (AVX here, `simd_quat.rs`; its portable twin in `batch/inverse.rs`),
+/// `NT`: with non-temporal stores.
+fn inverse_each<const NT: bool>(q: &[Quat], out: &mut [Quat]) -> bool {
+    super::simd_quat::inverse::<NT>(q, out, inverse::inverse_portable)
+}
+
+/// The N-against-N row loops of `compose`, `compose_each` and `relative` (`OP` as in
+/// `batch/inverse.rs`), AVX here.
+fn pair_each<const OP: u8, const NT: bool>(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+    use super::simd_quat::Pair;
+    let kind = match OP {
+        inverse::COMPOSE => Pair::Compose,
+        inverse::RELATIVE_BODY => Pair::RelativeBody,
+        _ => Pair::RelativeWorld,
+    };
+    super::simd_quat::pair::<NT>(kind, a, b, out, inverse::pair_portable::<OP>)
+}
+
 /// The portable row loop of `rotate_each` (the SIMD kernel's twin), for tests.
 #[doc(hidden)]
 pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> bool {

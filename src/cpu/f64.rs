@@ -96,6 +96,16 @@ fn rotate_each_fast<const INVERSE: bool>(q: &[Quat], v: &[Vec3], out: &mut [Vec3
     rotate::rotate_each_wide::<INVERSE>(q, v, out)
 }
 
+/// The row loop of `inverse` (the portable one; f32 has an AVX twin, and `NT` stores).
+fn inverse_each<const NT: bool>(q: &[Quat], out: &mut [Quat]) -> bool {
+    inverse::inverse_portable(q, out)
+}
+
+/// The N-against-N row loops of `compose`, `compose_each` and `relative`.
+fn pair_each<const OP: u8, const NT: bool>(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+    inverse::pair_portable::<OP>(a, b, out)
+}
+
 /// The portable row loop of `rotate_each` (the vectorized kernel's twin), for tests.
 #[doc(hidden)]
 pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> bool {

@@ -19,9 +19,9 @@ pub(super) const BLOCK: usize = 16;
 /// chosen at run time: the lane loops then run on 8 f32 (4 f64) lanes instead of 4 (2). Rust never
 /// fuses a multiply and an add on its own, so both builds give the same bits on every machine.
 macro_rules! avx2_dispatch {
-    (fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:path) => {
+    ($vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:path) => {
         #[inline(always)]
-        fn $name($($arg: $ty),*) -> $ret {
+        $vis fn $name($($arg: $ty),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
@@ -38,9 +38,9 @@ macro_rules! avx2_dispatch {
     };
     // The same for a function generic over constants (which variant of a row loop), `$body`
     // taking the same constants.
-    (fn $name:ident<$(const $c:ident: $ct:ty),+>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:ident) => {
+    ($vis:vis fn $name:ident<$(const $c:ident: $ct:ty),+>($($arg:ident: $ty:ty),* $(,)?) -> $ret:ty => $body:ident) => {
         #[inline(always)]
-        fn $name<$(const $c: $ct),+>($($arg: $ty),*) -> $ret {
+        $vis fn $name<$(const $c: $ct),+>($($arg: $ty),*) -> $ret {
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
@@ -78,6 +78,17 @@ pub(super) fn stream<T, U>(n: usize, a: &[T], b: &[U], mut row: impl FnMut(usize
         }
         start = end;
     }
+}
+
+/// Output bytes from which the memory-bound f32 kernels (`simd_quat.rs`) store with
+/// non-temporal stores, which skip reading each output line before writing it but leave the
+/// output out of cache. Measured on the CI machine with `inverse`: plain stores faster at 16 MB,
+/// non-temporal ones at 32 MB and above.
+const STREAM_STORE_MIN: usize = 32 << 20;
+
+/// Whether an output of `rows` rows of `O` is large enough for non-temporal stores.
+pub(super) fn stores_stream<O>(rows: usize) -> bool {
+    rows.saturating_mul(std::mem::size_of::<O>()) >= STREAM_STORE_MIN
 }
 
 /// Asks for the cache lines of `rows` rows of `s` from row `at` (a hint: past the end it does

@@ -1,7 +1,9 @@
 //! Inverses, relative rotations and the broadcasting products: one row of either input may
 //! stand for every row of the other (scipy's N-against-1 broadcasting).
 
-use super::check::{avx2_dispatch, check_quat, check_vec3, finite4, norm_ok, par_map1, par_map2};
+use super::check::{
+    avx2_dispatch, check_quat, check_vec3, finite4, norm_ok, par_map1, par_map2, stores_stream,
+};
 use super::product::hamilton_parts;
 use super::rotate::rotate_parts;
 use super::{Quat, Real, Vec3};
@@ -69,9 +71,9 @@ pub(super) fn pair_rows(a: usize, one_a: bool, b: usize, one_b: bool, out: usize
 }
 
 /// The kernels of [`pair_kernel`]: what it computes from a row of each input.
-const COMPOSE: u8 = 0;
-const RELATIVE_BODY: u8 = 1;
-const RELATIVE_WORLD: u8 = 2;
+pub(super) const COMPOSE: u8 = 0;
+pub(super) const RELATIVE_BODY: u8 = 1;
+pub(super) const RELATIVE_WORLD: u8 = 2;
 
 /// The row loop of [`compose`] on x, y, z, w arrays (`ONE_A` / `ONE_B`: that input is one row
 /// standing for all), so that it vectorizes across rows, the validation in the same pass: false
@@ -138,19 +140,32 @@ avx2_dispatch!(fn compose_fast<const ONE_A: bool, const ONE_B: bool>(a: &[Quat],
 avx2_dispatch!(fn relative_fast<const WORLD: bool, const ONE_A: bool, const ONE_B: bool>(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool => relative_lanes);
 
 /// The row loops of [`compose`] and [`relative`] (`OP`) for chunks of a broadcast: a single row
-/// of either input stands for all.
-pub(super) fn pair_kernel<const OP: u8>(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+/// of either input stands for all. `NT`: non-temporal stores where the precision has them.
+pub(super) fn pair_kernel<const OP: u8, const NT: bool>(
+    a: &[Quat],
+    b: &[Quat],
+    out: &mut [Quat],
+) -> bool {
     let world = OP == RELATIVE_WORLD;
     match (OP == COMPOSE, a.len() == 1, b.len() == 1, world) {
         (true, true, _, _) => compose_fast::<true, false>(a, b, out),
         (true, false, true, _) => compose_fast::<false, true>(a, b, out),
-        (true, false, false, _) => compose_fast::<false, false>(a, b, out),
         (false, true, _, false) => relative_fast::<false, true, false>(a, b, out),
         (false, false, true, false) => relative_fast::<false, false, true>(a, b, out),
-        (false, false, false, false) => relative_fast::<false, false, false>(a, b, out),
         (false, true, _, true) => relative_fast::<true, true, false>(a, b, out),
         (false, false, true, true) => relative_fast::<true, false, true>(a, b, out),
-        (false, false, false, true) => relative_fast::<true, false, false>(a, b, out),
+        // N against N: the precision's own loop (AVX in f32), its portable twin below.
+        (_, false, false, _) => super::pair_each::<OP, NT>(a, b, out),
+    }
+}
+
+/// The portable row loops of [`pair_kernel`] for arrays of one length (the twin of the
+/// precision's `pair_each`).
+pub(super) fn pair_portable<const OP: u8>(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
+    match OP {
+        COMPOSE => compose_fast::<false, false>(a, b, out),
+        RELATIVE_BODY => relative_fast::<false, false, false>(a, b, out),
+        _ => relative_fast::<true, false, false>(a, b, out),
     }
 }
 
@@ -166,12 +181,16 @@ pub(super) fn conjugate(q: Quat) -> Quat {
 /// Mismatched lengths; a quaternion that is not finite or has zero norm.
 pub fn inverse(quats: &[Quat], out: &mut [Quat]) -> Result<()> {
     check_len("quats", quats.len(), "out", out.len())?;
-    par_map1(quats, out, inverse_kernel, |row, q| {
-        check_quat("quats", row, *q)
-    })
+    let diagnose = |row, q: &Quat| check_quat("quats", row, *q);
+    if stores_stream::<Quat>(out.len()) {
+        par_map1(quats, out, super::inverse_each::<true>, diagnose)
+    } else {
+        par_map1(quats, out, super::inverse_each::<false>, diagnose)
+    }
 }
 
-avx2_dispatch!(fn inverse_kernel(q: &[Quat], out: &mut [Quat]) -> bool => inverse_lanes);
+// The portable row loop of [`inverse`] (the twin of the precision's `inverse_each`).
+avx2_dispatch!(pub(super) fn inverse_portable(q: &[Quat], out: &mut [Quat]) -> bool => inverse_lanes);
 
 /// The row loop of [`inverse`] on x, y, z, w arrays (it vectorizes across rows), the validation
 /// in the same pass: `q* / |q|`, false when a norm is out of range or a result not finite.
@@ -200,9 +219,11 @@ fn inverse_lanes(q: &[Quat], out: &mut [Quat]) -> bool {
 /// Lengths that neither match nor broadcast; a quaternion that is not finite or has zero norm.
 pub fn relative(from: &[Quat], to: &[Quat], frame: Frame, out: &mut [Quat]) -> Result<()> {
     broadcast_len("from", from.len(), "to", to.len(), out.len())?;
-    let kernel = match frame {
-        Frame::Body => pair_kernel::<RELATIVE_BODY>,
-        Frame::World => pair_kernel::<RELATIVE_WORLD>,
+    let kernel = match (frame, stores_stream::<Quat>(out.len())) {
+        (Frame::Body, false) => pair_kernel::<RELATIVE_BODY, false>,
+        (Frame::Body, true) => pair_kernel::<RELATIVE_BODY, true>,
+        (Frame::World, false) => pair_kernel::<RELATIVE_WORLD, false>,
+        (Frame::World, true) => pair_kernel::<RELATIVE_WORLD, true>,
     };
     par_broadcast(
         from,
@@ -222,11 +243,16 @@ pub fn relative(from: &[Quat], to: &[Quat], frame: Frame, out: &mut [Quat]) -> R
 /// Lengths that neither match nor broadcast; an input that is not finite or has zero norm.
 pub fn compose(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<()> {
     broadcast_len("left", left.len(), "right", right.len(), out.len())?;
+    let kernel = if stores_stream::<Quat>(out.len()) {
+        pair_kernel::<COMPOSE, true>
+    } else {
+        pair_kernel::<COMPOSE, false>
+    };
     par_broadcast(
         left,
         right,
         out,
-        pair_kernel::<COMPOSE>,
+        kernel,
         |r, q| check_quat("left", r, *q),
         |r, q| check_quat("right", r, *q),
     )

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use super::check::{
-    BLOCK, CHUNK, avx2_dispatch, check_quat, first_error, norm_ok, par_map2, stream,
+    BLOCK, CHUNK, avx2_dispatch, check_quat, first_error, norm_ok, par_map2, stores_stream, stream,
 };
 use super::{Quat, Real};
 use crate::error::{Error, Result, check_len};
@@ -69,28 +69,16 @@ pub(super) fn renormalize(q: Quat) -> Quat {
 pub fn compose_each(left: &[Quat], right: &[Quat], out: &mut [Quat]) -> Result<()> {
     check_len("left", left.len(), "right", right.len())?;
     check_len("right", right.len(), "out", out.len())?;
-    par_map2(left, right, out, compose_kernel, |row, a, b| {
+    // The N-against-N loop of `compose` (AVX in f32).
+    let kernel = if stores_stream::<Quat>(out.len()) {
+        super::pair_each::<{ super::inverse::COMPOSE }, true>
+    } else {
+        super::pair_each::<{ super::inverse::COMPOSE }, false>
+    };
+    par_map2(left, right, out, kernel, |row, a, b| {
         check_quat("left", row, *a)?;
         check_quat("right", row, *b)
     })
-}
-
-avx2_dispatch!(fn compose_kernel(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool => compose_kernel_lanes);
-
-/// The row loop of [`compose_each`] on x, y, z, w arrays (so that it vectorizes across rows, with
-/// the validation in the same pass): false when some product has a norm out of range.
-#[inline(always)]
-fn compose_kernel_lanes(a: &[Quat], b: &[Quat], out: &mut [Quat]) -> bool {
-    let (pa, pb): (&[[Real; 4]], &[[Real; 4]]) = (bytemuck::cast_slice(a), bytemuck::cast_slice(b));
-    let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(out);
-    let n = pa.len().min(pb.len()).min(po.len());
-    let mut ok = true;
-    stream(n, pa, pb, |i| {
-        let p = hamilton_parts(pa[i], pb[i]);
-        po[i] = p;
-        ok &= norm_ok(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
-    });
-    ok
 }
 
 avx2_dispatch!(fn chain_kernel(q: &[Quat], k: usize, out: &mut [Quat]) -> bool => chain_lanes);
