@@ -86,6 +86,20 @@ kernels! {
         write(3, "out", Row::Opaque("vec4<f32>")),
         read(6, "keys", Row::Opaque("vec4<f32>")),
     ];
+    // The per-group reductions' sums: driven by src/gpu/groups.rs; tiles of rows in, one
+    // partial per tile out.
+    MeanPartials => "mean_partials.wgsl", Scan, Df32, &[
+        read(1, "quats", Row::Opaque("vec4<f32>")),
+        write(2, "tiles", Row::Opaque("u32")),
+        write(3, "out", Row::Opaque("f32")),
+        read(6, "weights", Row::Opaque("f32")),
+    ];
+    AlignPartials => "align_partials.wgsl", Scan, Df32, &[
+        read(1, "vectors", Row::Opaque("f32")),
+        write(2, "tiles", Row::Opaque("u32")),
+        write(3, "out", Row::Opaque("f32")),
+        read(6, "weights", Row::Opaque("f32")),
+    ];
 }
 
 /// The elementwise operations of the engines, handed to `$emit` all at once, each in braces.

@@ -82,8 +82,12 @@ pub fn align(ctx: &Context, args: AlignArgs) -> Result<()> {
         None => None,
     };
     let p = ctx.precision(&[&sa, &sb])?;
-    let (labels, quats, rssd) =
-        solve(&a, &b, weights.as_deref(), groups.as_deref(), p).map_err(|e| {
+    let engine = match p {
+        Precision::F32 => Some(ctx.engine()?.f32()),
+        Precision::F64 => None,
+    };
+    let (labels, quats, rssd) = solve(engine, &a, &b, weights.as_deref(), groups.as_deref())
+        .map_err(|e| {
             let path = match subject(&e) {
                 Some("b") => &args.b,
                 Some("weights") => args.weights.as_ref().unwrap_or(&args.a),
@@ -117,17 +121,18 @@ pub fn align(ctx: &Context, args: AlignArgs) -> Result<()> {
     Ok(())
 }
 
-/// Labels (0 when ungrouped), rotations (x, y, z, w) and rssd, in precision `p`.
+/// Labels (0 when ungrouped), rotations (x, y, z, w) and rssd: on the f32 facade `engine` (the
+/// GPU under `--backend gpu`), else in f64.
 #[allow(clippy::type_complexity)]
 fn solve(
+    engine: Option<quatflux::F32<'_>>,
     a: &[[f64; 3]],
     b: &[[f64; 3]],
     weights: Option<&[f64]>,
     groups: Option<&[i64]>,
-    p: Precision,
 ) -> quatflux::Result<(Vec<i64>, Vec<[f64; 4]>, Vec<f64>)> {
-    Ok(match p {
-        Precision::F64 => {
+    Ok(match engine {
+        None => {
             let a: Vec<DVec3> = a.iter().map(|v| DVec3::from_array(*v)).collect();
             let b: Vec<DVec3> = b.iter().map(|v| DVec3::from_array(*v)).collect();
             let (labels, quats, rssd) = match groups {
@@ -139,7 +144,7 @@ fn solve(
             };
             (labels, quats.iter().map(|q| q.to_array()).collect(), rssd)
         }
-        Precision::F32 => {
+        Some(engine) => {
             let narrow = |v: &[[f64; 3]]| -> Vec<Vec3> {
                 v.iter()
                     .map(|v| Vec3::from_array(v.map(|x| x as f32)))
@@ -148,9 +153,9 @@ fn solve(
             let (a, b) = (narrow(a), narrow(b));
             let w: Option<Vec<f32>> = weights.map(|w| w.iter().map(|x| *x as f32).collect());
             let (labels, quats, rssd) = match groups {
-                Some(g) => quatflux::cpu::f32::align_groups(&a, &b, w.as_deref(), g)?,
+                Some(g) => engine.align_groups(&a, &b, w.as_deref(), g)?,
                 None => {
-                    let (q, r) = quatflux::cpu::f32::align(&a, &b, w.as_deref())?;
+                    let (q, r) = engine.align(&a, &b, w.as_deref())?;
                     (vec![0], vec![q], vec![r])
                 }
             };

@@ -74,7 +74,11 @@ pub fn mean(ctx: &Context, args: MeanArgs) -> Result<()> {
         None => None,
     };
     let p = ctx.precision(&[&source])?;
-    let (labels, means) = average(&quats, weights.as_deref(), groups.as_deref(), p)
+    let engine = match p {
+        Precision::F32 => Some(ctx.engine()?.f32()),
+        Precision::F64 => None,
+    };
+    let (labels, means) = average(engine, &quats, weights.as_deref(), groups.as_deref())
         .map_err(|e| in_file(e, &args.quats))?;
     let labelled = groups.is_some() && output_has_names(ctx, &args.out)?;
     let mut header = Vec::new();
@@ -100,15 +104,16 @@ pub fn mean(ctx: &Context, args: MeanArgs) -> Result<()> {
     Ok(())
 }
 
-/// The means (x, y, z, w) and their labels (0 when ungrouped), in precision `p`.
+/// The means (x, y, z, w) and their labels (0 when ungrouped): on the f32 facade `engine` (the
+/// GPU under `--backend gpu`), else in f64.
 fn average(
+    engine: Option<quatflux::F32<'_>>,
     quats: &[[f64; 4]],
     weights: Option<&[f64]>,
     groups: Option<&[i64]>,
-    p: Precision,
 ) -> quatflux::Result<(Vec<i64>, Vec<[f64; 4]>)> {
-    Ok(match p {
-        Precision::F64 => {
+    Ok(match engine {
+        None => {
             let q: Vec<DQuat> = quats.iter().map(|q| DQuat::from_array(*q)).collect();
             let (labels, means) = match groups {
                 Some(g) => quatflux::F64.mean_groups(&q, weights, g)?,
@@ -116,15 +121,15 @@ fn average(
             };
             (labels, means.iter().map(|q| q.to_array()).collect())
         }
-        Precision::F32 => {
+        Some(engine) => {
             let q: Vec<Quat> = quats
                 .iter()
                 .map(|q| Quat::from_array(q.map(|x| x as f32)))
                 .collect();
             let w: Option<Vec<f32>> = weights.map(|w| w.iter().map(|x| *x as f32).collect());
             let (labels, means) = match groups {
-                Some(g) => quatflux::cpu::f32::mean_groups(&q, w.as_deref(), g)?,
-                None => (vec![0], vec![quatflux::cpu::f32::mean(&q, w.as_deref())?]),
+                Some(g) => engine.mean_groups(&q, w.as_deref(), g)?,
+                None => (vec![0], vec![engine.mean(&q, w.as_deref())?]),
             };
             let means = means.iter().map(|q| q.to_array().map(f64::from)).collect();
             (labels, means)

@@ -171,7 +171,10 @@ mod mean;
 #[allow(clippy::duplicate_mod)]
 #[path = "batch/slerp.rs"]
 mod slerp;
+/// The per-group solvers from their sums, shared with the GPU.
+pub(crate) use align::align_from_sums;
 pub use align::{align, align_groups};
+pub(crate) use mean::mean_from_sums;
 pub use mean::{mean, mean_groups};
 pub use sign::*;
 pub use slerp::slerp;

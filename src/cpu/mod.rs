@@ -26,4 +26,4 @@ pub mod f64;
 mod simd;
 // The per-group reductions' shared parts (f64, precision-free).
 mod eigen;
-mod groups;
+pub(crate) mod groups;

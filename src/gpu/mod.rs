@@ -11,6 +11,7 @@
 mod context;
 mod dispatch;
 mod filter;
+mod groups;
 mod imu;
 mod imu_many;
 mod interp;
@@ -25,6 +26,7 @@ mod scan;
 
 pub use crate::ops::Kernel;
 pub use context::{AdapterReport, Gpu, GpuOptions, device_kind};
+pub use groups::reductions_on_cpu;
 pub use imu_many::BATCH_MAX;
 pub use kernels::{Binding, Layout, Prelude, Row};
 #[cfg(feature = "measure")]

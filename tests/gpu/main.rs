@@ -12,6 +12,7 @@ mod elementwise;
 mod engine;
 mod f32_accuracy;
 mod filter;
+mod groups;
 mod imu;
 mod imu_many_steps;
 mod operations;

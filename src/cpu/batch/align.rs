@@ -59,6 +59,12 @@ fn align_general(p: &Problem) -> (DQuat, f64) {
         }
         norms += w * (a.length_squared() + b.length_squared());
     }
+    align_from_sums(m, norms)
+}
+
+/// The general case from its sums: `m = Σ wᵢ aᵢ bᵢᵀ` and `norms = Σ wᵢ (|aᵢ|² + |bᵢ|²)`
+/// (shared with the GPU, which accumulates them).
+pub(crate) fn align_from_sums(m: [[f64; 3]; 3], norms: f64) -> (DQuat, f64) {
     let sigma = m[0][0] + m[1][1] + m[2][2];
     // Davenport's z, negated: his attitude matrix is passive, ours the active Hamilton one.
     let z = [m[2][1] - m[1][2], m[0][2] - m[2][0], m[1][0] - m[0][1]];

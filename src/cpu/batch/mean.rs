@@ -65,8 +65,14 @@ fn mean_of(quats: &[Quat], weights: Option<&[Real]>, groups: &Groups, k: usize) 
             ),
         });
     }
+    Ok(mean_from_sums(m))
+}
+
+/// The mean rotation from the upper triangle of `Σ wᵢ q̂ᵢ q̂ᵀᵢ` (q̂ᵢ = qᵢ/|qᵢ|): its largest
+/// eigenvector, with scipy's canonical sign (shared with the GPU, which accumulates the sums).
+pub(crate) fn mean_from_sums(m: [[f64; 4]; 4]) -> Quat {
     let (e, _) = largest_eigenvector4(m);
-    Ok(narrow_quat(canonical64(glam::DQuat::from_array(e))))
+    narrow_quat(canonical64(glam::DQuat::from_array(e)))
 }
 
 fn check_quats(quats: &[Quat]) -> Result<()> {
