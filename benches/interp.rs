@@ -7,9 +7,11 @@
 //!   `Quat::slerp` per query; `cpu_f32`, `cpu_f64`, `cpu_f32_unsorted` with the queries
 //!   shuffled, and `gpu_end_to_end`, `Gpu::slerp` with upload and readback, on any adapter);
 //! - `mean_groups`: N rows in groups of 10 (`glam_rayon`: Σ q qᵀ in a `DMat4` per group, then
-//!   power iteration; `cpu_f64`, `cpu_f32`), and `mean_one`: one mean of all N rows;
+//!   power iteration; `cpu_f64`, `cpu_f32`, `gpu_end_to_end`: `Gpu::mean_groups`, the sums on
+//!   the device with upload and readback, the eigenvectors on the host), and `mean_one`: one
+//!   mean of all N rows (`cpu_f64_one_group`, `gpu_one_group`);
 //! - `align_groups`: N vector pairs in groups of 10 (`glam_rayon`: Davenport's matrix in a
-//!   `DMat4`, shifted power iteration; `cpu_f64`, `cpu_f32`).
+//!   `DMat4`, shifted power iteration; `cpu_f64`, `cpu_f32`, `gpu_end_to_end`).
 //!
 //! Throughput is in elements (query times, rows, vector pairs per second).
 
@@ -250,6 +252,33 @@ fn bench(c: &mut Criterion) {
     g.bench_function("cpu_f64_one_group", |b| {
         b.iter(|| c64::mean(black_box(&q64), None).unwrap())
     });
+    // The GPU's sums (one context for both reductions).
+    let gpu = quatflux::gpu::Gpu::new(Default::default());
+    match &gpu {
+        Ok(gpu) => {
+            eprintln!("mean_groups gpu_end_to_end on: {}", gpu.adapter());
+            // Against the CPU f32 engine on the same f32 rows (random groups of 10 can be
+            // ill-conditioned, which the rounding of the inputs would show, not the GPU).
+            let (_, got) = gpu.mean_groups(&q32, None, &labels).unwrap();
+            let (_, cpu32) = c32::mean_groups(&q32, None, &labels).unwrap();
+            let agree = got
+                .iter()
+                .zip(&cpu32)
+                .filter(|(a, b)| a.dot(**b).abs() > 1.0 - 1e-6)
+                .count();
+            assert!(
+                agree * 100 >= groups * 99,
+                "{agree} of {groups} GPU means agree"
+            );
+            g.bench_function("gpu_end_to_end", |b| {
+                b.iter(|| gpu.mean_groups(black_box(&q32), None, &labels).unwrap())
+            });
+            g.bench_function("gpu_one_group", |b| {
+                b.iter(|| gpu.mean(black_box(&q32), None).unwrap())
+            });
+        }
+        Err(e) => eprintln!("mean_groups gpu_end_to_end skipped: {e}"),
+    }
     g.finish();
 
     // align: N vector pairs in groups of GROUP, b rotated by a random rotation plus noise.
@@ -288,6 +317,25 @@ fn bench(c: &mut Criterion) {
     g.bench_function("cpu_f32", |b| {
         b.iter(|| c32::align_groups(black_box(&a32), &b32, None, &labels).unwrap())
     });
+    if let Ok(gpu) = &gpu {
+        let (_, got, _) = gpu.align_groups(&a32, &b32, None, &labels).unwrap();
+        let (_, cpu32, _) = c32::align_groups(&a32, &b32, None, &labels).unwrap();
+        let agree = got
+            .iter()
+            .zip(&cpu32)
+            .filter(|(a, b)| a.dot(**b).abs() > 1.0 - 1e-6)
+            .count();
+        assert!(
+            agree * 100 >= groups * 99,
+            "{agree} of {groups} GPU alignments agree"
+        );
+        g.bench_function("gpu_end_to_end", |b| {
+            b.iter(|| {
+                gpu.align_groups(black_box(&a32), &b32, None, &labels)
+                    .unwrap()
+            })
+        });
+    }
     g.finish();
 }
 

@@ -1,6 +1,7 @@
 //! The bench entries of the operations whose GPU method is written by hand (two inputs
-//! with broadcasting, rigid transforms), so not generated from the table: each times the f32
-//! engine against the f64 CPU engine's result, as the generated entries do.
+//! with broadcasting, rigid transforms, the per-group reductions), so not generated from the
+//! table: each times the f32 engine against the f64 CPU engine's result, as the generated
+//! entries do.
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
@@ -18,7 +19,16 @@ pub const EXTRA: &[(&str, Prepare)] = &[
     ("angle_between", angle_between),
     ("rotate_vector", rotate_vector),
     ("transform", transform),
+    ("mean_groups", mean_groups),
+    ("align_groups", align_groups),
 ];
+
+/// Rows per group of the per-group reductions' entries (n/10 groups: a point set per frame).
+const GROUP_ROWS: usize = 10;
+
+fn group_labels(n: usize) -> Vec<i64> {
+    (0..n).map(|i| (i / GROUP_ROWS) as i64).collect()
+}
 
 fn relative(input: &Inputs) -> quatflux::Result<Op<'_>> {
     let n = input.q.len();
@@ -110,6 +120,63 @@ fn transform(input: &Inputs) -> quatflux::Result<Op<'_>> {
                 Some(g) => g.transform(&input.q, &input.w, &input.v, &mut o[..]),
                 None => c32::transform(&input.q, &input.w, &input.v, &mut o[..]),
             }
+        }),
+    })
+}
+
+fn mean_groups(input: &Inputs) -> quatflux::Result<Op<'_>> {
+    let labels = group_labels(input.q.len());
+    let (_, r) = c64::mean_groups(&input.q64, None, &labels)?;
+    let buffer = shared_output(r.len(), Quat::IDENTITY);
+    let output = flat_reader(&buffer);
+    Ok(Op {
+        // Per row: a quaternion and its label in, a tenth of a mean out.
+        bytes: (24, 16 / GROUP_ROWS),
+        kernel: None,
+        quats: true,
+        tolerance: 2e-5,
+        reference: flat_f64(&r),
+        output,
+        run: Box::new(move |gpu| {
+            let (_, means) = match gpu {
+                Some(g) => g.mean_groups(&input.q, None, &labels)?,
+                None => c32::mean_groups(&input.q, None, &labels)?,
+            };
+            buffer.borrow_mut().copy_from_slice(&means);
+            Ok(())
+        }),
+    })
+}
+
+fn align_groups(input: &Inputs) -> quatflux::Result<Op<'_>> {
+    // b: the Gaussian vectors; a: them rotated by the rates as rotation vectors, one per row
+    // (each group a noisy set), so every group is a general Wahba problem.
+    let labels = group_labels(input.v.len());
+    let b64 = &input.v64;
+    let a64: Vec<DVec3> = b64
+        .iter()
+        .zip(&input.w64)
+        .map(|(b, w)| DQuat::from_scaled_axis(*w * 0.1 + DVec3::new(0.3, 0.2, 0.1)) * *b)
+        .collect();
+    let (_, r, _) = c64::align_groups(&a64, b64, None, &labels)?;
+    let a: Vec<Vec3> = a64.iter().map(|v| v.as_vec3()).collect();
+    let buffer = shared_output(r.len(), Quat::IDENTITY);
+    let output = flat_reader(&buffer);
+    Ok(Op {
+        // Per row: two vectors and the label in, a tenth of a rotation and rssd out.
+        bytes: (32, 20 / GROUP_ROWS),
+        kernel: None,
+        quats: true,
+        tolerance: 2e-5,
+        reference: flat_f64(&r),
+        output,
+        run: Box::new(move |gpu| {
+            let (_, quats, _) = match gpu {
+                Some(g) => g.align_groups(&a, &input.v, None, &labels)?,
+                None => c32::align_groups(&a, &input.v, None, &labels)?,
+            };
+            buffer.borrow_mut().copy_from_slice(&quats);
+            Ok(())
         }),
     })
 }
