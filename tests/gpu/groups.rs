@@ -19,7 +19,7 @@ use super::devices;
 type AlignGroup = (Vec<DVec3>, Vec<DVec3>, Vec<f64>);
 
 /// f32's unit roundoff.
-const U: f64 = 1.0 / (1u64 << 24) as f64;
+pub(super) const U: f64 = 1.0 / (1u64 << 24) as f64;
 
 /// The numeric rows of a fixture (header skipped).
 fn rows(name: &str) -> Vec<Vec<f64>> {
@@ -129,7 +129,7 @@ fn rssd_close(got: f64, want: f64, norms: f64) -> bool {
 }
 
 /// Asserts the call ran on the GPU: the context handed nothing to the CPU engine.
-fn on_gpu<T>(gpu: &Gpu, call: impl FnOnce() -> T) -> T {
+pub(super) fn on_gpu<T>(gpu: &Gpu, call: impl FnOnce() -> T) -> T {
     let before = reductions_on_cpu();
     let out = call();
     assert_eq!(
@@ -254,7 +254,7 @@ fn align_matches_scipy_as_rotations_within_the_derived_bound() {
 
 /// Quaternions within `spread` rad of a random centre (a mean with a clear gap), q or −q at
 /// random (the chordal mean does not see the sign).
-fn clustered_quats(seed: u64, n: usize, spread: f64) -> Vec<Quat> {
+pub(super) fn clustered_quats(seed: u64, n: usize, spread: f64) -> Vec<Quat> {
     let mut r = rng(seed);
     let centre = uniform_dquat(&mut r);
     (0..n)
@@ -268,7 +268,7 @@ fn clustered_quats(seed: u64, n: usize, spread: f64) -> Vec<Quat> {
 }
 
 /// Vector pairs a = R b + noise for one random R per call.
-fn pairs(seed: u64, n: usize, noise: f64) -> (Vec<Vec3>, Vec<Vec3>) {
+pub(super) fn pairs(seed: u64, n: usize, noise: f64) -> (Vec<Vec3>, Vec<Vec3>) {
     let mut r = rng(seed);
     let rot = uniform_dquat(&mut r);
     let b: Vec<DVec3> = (0..n).map(|_| gaussian_dvec3(&mut r) * 2.0).collect();
@@ -294,7 +294,7 @@ fn widen_f(w: &[f32]) -> Vec<f64> {
 /// Against the f64 CPU engine on the same (f32) rows, the sums' rounding and the output's are
 /// all that differ: for these clustered sets (gap ≥ Σw/2) the df32 sums' 2^-40·Σw turns the
 /// eigenvector by 2^-39 at most, the f32 output by ≤ 2u as a rotation: 3u in all.
-const VS_F64: f64 = 3.0 * U;
+pub(super) const VS_F64: f64 = 3.0 * U;
 
 /// Group labels for `n` rows: groups of 1..=`most` rows, labels shuffled (rows out of order).
 fn labels(seed: u64, n: usize, most: usize) -> Vec<i64> {
@@ -376,71 +376,6 @@ fn mean_matches_the_f64_cpu_on_large_and_many_groups() {
 }
 
 #[test]
-fn mean_edges_on_the_gpu() {
-    for d in devices() {
-        let gpu = &d.small;
-        let q = DQuat::from_rotation_x(0.7);
-        // Antipodal rows: the rotation itself, not the zero a plain average gives.
-        let pair = [q.as_quat(), -q.as_quat()];
-        let m = on_gpu(gpu, || gpu.mean(&pair, None).unwrap());
-        assert!(angle_between(m.as_dquat(), q) <= VS_F64, "{m}");
-        // A row of weight 0 counts for nothing.
-        let other = DQuat::from_rotation_y(1.0).as_quat();
-        let m = on_gpu(gpu, || {
-            gpu.mean(&[q.as_quat(), other], Some(&[1.0, 0.0])).unwrap()
-        });
-        assert!(angle_between(m.as_dquat(), q) <= VS_F64, "{m}");
-        // Huge and tiny norms (the kernel's power-of-two scaling): the same rotation.
-        let scaled = [q.as_quat() * 1e18, q.as_quat() * 1e-18];
-        let m = on_gpu(gpu, || gpu.mean(&scaled, None).unwrap());
-        assert!(angle_between(m.as_dquat(), q) <= VS_F64, "{m}");
-        // Empty input: no groups (the CPU engine's answer; nothing is dispatched).
-        let (l, m) = gpu.mean_groups(&[], None, &[]).unwrap();
-        assert!(l.is_empty() && m.is_empty());
-        // Errors: the CPU engine's own, naming the row or the group.
-        let qs: Vec<Quat> = clustered_quats(6, 700, 0.5);
-        let lab: Vec<i64> = (0..700).map(|i| i % 13).collect();
-        let mut bad = qs.clone();
-        bad[417] = Quat::from_xyzw(0.0, f32::NAN, 0.0, 1.0);
-        bad[600] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
-        let cpu_err = c32::mean_groups(&bad, None, &lab).unwrap_err().to_string();
-        assert!(cpu_err.contains("417"), "{cpu_err}");
-        assert_eq!(
-            gpu.mean_groups(&bad, None, &lab).unwrap_err().to_string(),
-            cpu_err
-        );
-        let mut bad = qs.clone();
-        bad[33] = Quat::from_xyzw(0.0, 0.0, 0.0, 0.0);
-        let cpu_err = c32::mean(&bad, None).unwrap_err().to_string();
-        assert_eq!(gpu.mean(&bad, None).unwrap_err().to_string(), cpu_err);
-        let mut w = vec![1.0f32; 700];
-        w[250] = -1.0;
-        let cpu_err = c32::mean_groups(&qs, Some(&w), &lab)
-            .unwrap_err()
-            .to_string();
-        assert!(cpu_err.contains("250"), "{cpu_err}");
-        assert_eq!(
-            gpu.mean_groups(&qs, Some(&w), &lab)
-                .unwrap_err()
-                .to_string(),
-            cpu_err
-        );
-        // A group whose weights sum to 0.
-        let w: Vec<f32> = lab
-            .iter()
-            .map(|&l| if l == 5 { 0.0 } else { 1.0 })
-            .collect();
-        let err = gpu
-            .mean_groups(&qs, Some(&w), &lab)
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("group 5"), "{err}");
-        assert!(gpu.mean(&[], None).is_err());
-        assert!(gpu.mean_groups(&qs, None, &lab[1..]).is_err());
-    }
-}
-
-#[test]
 fn align_matches_the_f64_cpu_on_large_and_many_groups() {
     for d in devices() {
         for gpu in [&d.full, &d.small] {
@@ -506,86 +441,5 @@ fn align_matches_the_f64_cpu_on_large_and_many_groups() {
                 .count();
             assert!(close * 100 >= gl.len() * 99, "{close} of {}", gl.len());
         }
-    }
-}
-
-#[test]
-fn align_edges_on_the_gpu() {
-    for d in devices() {
-        let gpu = &d.small;
-        let x = Vec3::X;
-        // A single pair: the shortest rotation (the CPU engine's steps on its row).
-        let (q, rssd) = gpu.align(&[Vec3::Y], &[x], None).unwrap();
-        let want = DQuat::from_rotation_z(std::f64::consts::FRAC_PI_2);
-        assert!(angle_between(q.as_dquat(), want) <= VS_F64 && rssd < 1e-6);
-        // Two pairs: the general case, exact for an exact rotation.
-        let rot = DQuat::from_rotation_y(0.5);
-        let b = [Vec3::new(1.0, 0.5, 0.0), Vec3::new(0.0, 1.0, 2.0)];
-        let a = b.map(|v| (rot * v.as_dvec3()).as_vec3());
-        let (q, rssd) = on_gpu(gpu, || gpu.align(&a, &b, None).unwrap());
-        assert!(angle_between(q.as_dquat(), rot) <= 4.0 * U, "{q}");
-        assert!(rssd < 1e-3, "{rssd}");
-        // Groups mixing one pair, an infinite weight and the general case.
-        let (ga, gb) = pairs(11, 40, 0.1);
-        let labels: Vec<i64> = (0..40).map(|i| if i == 3 { 99 } else { i % 3 }).collect();
-        let mut w = vec![1.0f32; 40];
-        w[7] = f32::INFINITY; // group 1's primary pair
-        w[9] = 0.0;
-        let (wl, want, want_rssd) = c32::align_groups(&ga, &gb, Some(&w), &labels).unwrap();
-        let (gl, got, rssd) = on_gpu(gpu, || {
-            gpu.align_groups(&ga, &gb, Some(&w), &labels).unwrap()
-        });
-        assert_eq!((gl, wl.clone()), (wl, vec![0, 1, 2, 99]));
-        for k in 0..4 {
-            assert!(
-                angle_between(got[k].as_dquat(), want[k].as_dquat()) <= VS_F64,
-                "group {k}"
-            );
-            assert!((rssd[k] - want_rssd[k]).abs() <= 1e-5 * (1.0 + want_rssd[k]));
-        }
-        // Empty input.
-        let (l, q, r) = gpu.align_groups(&[], &[], None, &[]).unwrap();
-        assert!(l.is_empty() && q.is_empty() && r.is_empty());
-        assert!(gpu.align(&[], &[], None).is_err());
-        // Errors: the CPU engine's own.
-        let mut bad = gb.clone();
-        bad[21] = Vec3::new(0.0, f32::INFINITY, 0.0);
-        let cpu_err = c32::align_groups(&ga, &bad, None, &labels)
-            .unwrap_err()
-            .to_string();
-        assert!(cpu_err.contains("21"), "{cpu_err}");
-        assert_eq!(
-            gpu.align_groups(&ga, &bad, None, &labels)
-                .unwrap_err()
-                .to_string(),
-            cpu_err
-        );
-        let mut w = vec![1.0f32; 40];
-        w[30] = f32::NAN;
-        let cpu_err = c32::align(&ga, &gb, Some(&w)).unwrap_err().to_string();
-        assert!(cpu_err.contains("30"), "{cpu_err}");
-        assert_eq!(
-            gpu.align(&ga, &gb, Some(&w)).unwrap_err().to_string(),
-            cpu_err
-        );
-        w[30] = f32::INFINITY;
-        w[31] = f32::INFINITY;
-        let cpu_err = c32::align_groups(&ga, &gb, Some(&w), &vec![4; 40])
-            .unwrap_err()
-            .to_string();
-        assert!(cpu_err.contains("one infinite"), "{cpu_err}");
-        assert_eq!(
-            gpu.align_groups(&ga, &gb, Some(&w), &vec![4; 40])
-                .unwrap_err()
-                .to_string(),
-            cpu_err
-        );
-        // A pair too large for the df32 sums: the CPU engine decides, the answer is its own.
-        let mut big = ga.clone();
-        big[5] *= 1e30;
-        let before = reductions_on_cpu();
-        let got = gpu.align_groups(&big, &gb, None, &labels).unwrap();
-        assert_eq!(reductions_on_cpu(), before + 1);
-        assert_eq!(got, c32::align_groups(&big, &gb, None, &labels).unwrap());
     }
 }

@@ -13,6 +13,7 @@ mod engine;
 mod f32_accuracy;
 mod filter;
 mod groups;
+mod groups_edges;
 mod imu;
 mod imu_many_steps;
 mod operations;
