@@ -134,6 +134,8 @@ fn bench_writes_checked_records_as_json() {
         "angle_between",
         "rotate_vector",
         "transform",
+        "mean_groups",
+        "align_groups",
     ] {
         for backend in backends {
             for n in SIZES {
@@ -154,7 +156,7 @@ fn bench_writes_checked_records_as_json() {
     want.sort();
     got.sort();
     assert_eq!(got, want, "the records' (op, backend, n)");
-    assert_eq!(records.len(), SIZES.len() * 21 * backends.len());
+    assert_eq!(records.len(), SIZES.len() * 23 * backends.len());
     for r in records {
         for key in [
             "op",

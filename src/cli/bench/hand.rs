@@ -24,7 +24,7 @@ pub const EXTRA: &[(&str, Prepare)] = &[
 ];
 
 /// Rows per group of the per-group reductions' entries (n/10 groups: a point set per frame).
-const GROUP_ROWS: usize = 10;
+pub(super) const GROUP_ROWS: usize = 10;
 
 fn group_labels(n: usize) -> Vec<i64> {
     (0..n).map(|i| (i / GROUP_ROWS) as i64).collect()

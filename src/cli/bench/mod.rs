@@ -166,6 +166,15 @@ fn gpu_time_split(
         (Some((kernel, k)), _) => Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds),
         (None, Operation::Integrate) => Some(scaled(g.measure_scan_resident(n, 10)?, 40)),
         (None, Operation::Imu) => Some(scaled(g.measure_imu_resident(n, false, 10)?, 76)),
+        // The per-group reductions: the sums kernel alone (the host's solves are not in it).
+        (None, Operation::Extra(_))
+            if matches!(operation.name(), "mean_groups" | "align_groups") =>
+        {
+            let align = operation.name() == "align_groups";
+            let rows = if align { 24 } else { 16 };
+            let m = g.measure_group_sums(align, n, hand::GROUP_ROWS, 10)?;
+            Some(scaled(m, rows))
+        }
         (None, _) => None,
     };
     let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
