@@ -27,10 +27,10 @@ use crate::cpu::groups::Groups;
 use crate::error::{Error, Result};
 
 /// Most rows of one tile (one thread's sequential df32 sum).
-const TILE_ROWS: usize = 64;
+pub(super) const TILE_ROWS: usize = 64;
 /// f32s of one tile's partial: value v as hi `[2v]`, lo `[2v + 1]`. Keep in sync with `PARTIAL`
 /// in shaders/mean_partials.wgsl and shaders/align_partials.wgsl.
-const PARTIAL_FLOATS: usize = 24;
+pub(super) const PARTIAL_FLOATS: usize = 24;
 /// Values of a partial. mean: the upper triangle of `Σ wᵢ qᵢ qᵢᵀ / |qᵢ|²` (00 01 02 03 11 12 13
 /// 22 23 33), then `Σ wᵢ`; align: `Σ wᵢ aᵢ bᵢᵀ` row-major, `Σ wᵢ (|aᵢ|² + |bᵢ|²)`, then the
 /// count of infinite weights.
@@ -44,16 +44,16 @@ type Sums = [f64; VALUES];
 pub(super) struct GroupBuffers {
     /// Bytes of rows, weights, tiles, out.
     capacity: [u64; 4],
-    rows: wgpu::Buffer,
+    pub(super) rows: wgpu::Buffer,
     weights: wgpu::Buffer,
-    tiles: wgpu::Buffer,
+    pub(super) tiles: wgpu::Buffer,
     out: wgpu::Buffer,
-    params: wgpu::Buffer,
-    status: wgpu::Buffer,
+    pub(super) params: wgpu::Buffer,
+    pub(super) status: wgpu::Buffer,
     /// Slot 5 of the scan layout, which these kernels do not use.
     _unused: wgpu::Buffer,
     readback: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
+    pub(super) bind_group: wgpu::BindGroup,
     /// The chunk in flight in this set: submission, first tile, tiles.
     pending: Option<(wgpu::SubmissionIndex, usize, usize)>,
 }
@@ -102,13 +102,13 @@ impl Terms<'_> {
 
 /// Each group's rows cut into tiles: tile t is positions `starts[t] .. starts[t + 1]` of the
 /// grouped order, all of group `group[t]`.
-struct Tiles {
-    starts: Vec<usize>,
+pub(super) struct Tiles {
+    pub(super) starts: Vec<usize>,
     group: Vec<u32>,
 }
 
 impl Tiles {
-    fn of(groups: &Groups) -> Tiles {
+    pub(super) fn of(groups: &Groups) -> Tiles {
         let mut tiles = Tiles {
             starts: Vec::new(),
             group: Vec::new(),
@@ -128,7 +128,7 @@ impl Tiles {
     }
 
     /// Consecutive tiles in chunks of at most `rows` rows and `tiles` tiles (at least one tile).
-    fn chunks(&self, rows: usize, tiles: usize) -> Vec<Range<usize>> {
+    pub(super) fn chunks(&self, rows: usize, tiles: usize) -> Vec<Range<usize>> {
         let mut chunks = Vec::new();
         let mut first = 0;
         while first < self.len() {
@@ -188,7 +188,7 @@ impl Gpu {
     }
 
     /// A buffer set of `capacity` bytes (rows, weights, tiles, out).
-    fn group_buffers(&self, capacity: [u64; 4]) -> GroupBuffers {
+    pub(super) fn group_buffers(&self, capacity: [u64; 4]) -> GroupBuffers {
         let storage = |label, size: u64| {
             self.device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -571,84 +571,4 @@ fn align_of_sums(s: &Sums) -> (Quat, f32) {
     let m = [[s[0], s[1], s[2]], [s[3], s[4], s[5]], [s[6], s[7], s[8]]];
     let (q, rssd) = cpu::align_from_sums(m, s[9]);
     (q.as_quat(), rssd as f32)
-}
-
-#[cfg(feature = "measure")]
-impl Gpu {
-    /// The sums kernel of `mean` (of `align` when `align`) with its data resident on the device:
-    /// `rows` valid rows (every float 0.5) in groups of `group_rows`, capped to one chunk, and
-    /// `reps` dispatches in one submission. Returns seconds per dispatch and the rows' bytes read
-    /// (16 a row for `mean`, 24 for `align`).
-    ///
-    /// # Errors
-    /// [`Error::Gpu`] when the device fails.
-    pub fn measure_group_sums(
-        &self,
-        align: bool,
-        rows: usize,
-        group_rows: usize,
-        reps: u32,
-    ) -> Result<super::Measured> {
-        let (kernel, row_bytes) = if align {
-            (Kernel::AlignPartials, 24)
-        } else {
-            (Kernel::MeanPartials, 16)
-        };
-        let labels: Vec<i64> = (0..rows.max(1))
-            .map(|i| (i / group_rows.max(1)) as i64)
-            .collect();
-        let tiles = Tiles::of(&Groups::of(&labels));
-        let row_limit = self.chunk_rows(row_bytes).max(TILE_ROWS);
-        let chunk = tiles.chunks(row_limit, self.chunk_rows(PARTIAL_FLOATS * 4))[0].clone();
-        let rows = tiles.starts[chunk.end];
-        let bytes = |b: usize| (b as u64).max(16).next_multiple_of(4);
-        let set = self.group_buffers([
-            bytes(rows * row_bytes),
-            16,
-            bytes((chunk.len() + 1) * 4),
-            bytes(chunk.len() * PARTIAL_FLOATS * 4),
-        ]);
-        let half = vec![0.5f32; rows * row_bytes / 4];
-        self.queue
-            .write_buffer(&set.rows, 0, bytemuck::cast_slice(&half));
-        let bounds: Vec<u32> = tiles.starts[..=chunk.end]
-            .iter()
-            .map(|&p| p as u32)
-            .collect();
-        self.queue
-            .write_buffer(&set.tiles, 0, bytemuck::cast_slice(&bounds));
-        let params = Params {
-            n: rows as u32,
-            k: chunk.len() as u32,
-            ..Default::default()
-        };
-        self.queue
-            .write_buffer(&set.params, 0, bytemuck::bytes_of(&params));
-        self.queue
-            .write_buffer(&set.status, 0, bytemuck::bytes_of(&Status::INITIAL));
-        let workgroups = (chunk.len() as u32)
-            .div_ceil(super::WORKGROUP)
-            .clamp(1, self.report.max_workgroups.clamp(1, 65_535));
-        let run = |reps: u32| -> Result<f64> {
-            let mut encoder = self.device.create_command_encoder(&Default::default());
-            {
-                let mut pass = encoder.begin_compute_pass(&Default::default());
-                pass.set_pipeline(self.pipeline(kernel));
-                pass.set_bind_group(0, &set.bind_group, &[]);
-                for _ in 0..reps {
-                    pass.dispatch_workgroups(workgroups, 1, 1);
-                }
-            }
-            let start = std::time::Instant::now();
-            let index = self.queue.submit([encoder.finish()]);
-            self.wait(index)?;
-            Ok(start.elapsed().as_secs_f64())
-        };
-        run(1)?;
-        let reps = reps.max(1);
-        Ok(super::Measured {
-            seconds: run(reps)? / f64::from(reps),
-            bytes: (rows * row_bytes) as u64,
-        })
-    }
 }

@@ -3,6 +3,7 @@
 //! resident on the device. Each runs many operations between two synchronizations, so the
 //! submission and wait overheads are amortized; times are wall-clock around submit + wait.
 
+mod groups;
 mod resident;
 
 use std::time::Instant;
