@@ -28,4 +28,4 @@ mod simd;
 mod simd_quat;
 // The per-group reductions' shared parts (f64, precision-free).
 mod eigen;
-mod groups;
+pub(crate) mod groups;

@@ -12,6 +12,8 @@ mod elementwise;
 mod engine;
 mod f32_accuracy;
 mod filter;
+mod groups;
+mod groups_edges;
 mod imu;
 mod imu_many_steps;
 mod operations;
