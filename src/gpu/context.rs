@@ -5,7 +5,7 @@ use std::sync::{Arc, Mutex};
 
 use super::kernels::Layout;
 use super::pool::Pool;
-use super::{CHUNK_BYTES, Kernel, imu, scan};
+use super::{Kernel, imu, scan};
 use crate::error::{Error, Result};
 
 /// How to choose and drive the adapter.
@@ -315,10 +315,7 @@ impl Gpu {
                 info.name
             )));
         }
-        let pool = Pool {
-            sets: [None, None],
-            belt: wgpu::util::StagingBelt::new(device.clone(), CHUNK_BYTES),
-        };
+        let pool = Pool::new(&device);
         Ok(Gpu {
             device,
             queue,

@@ -1,8 +1,11 @@
-//! The elementwise dispatch: a job's rows in chunks through two alternating buffer sets, the
-//! upload and dispatch of one chunk overlapping the readback of the previous one.
+//! The elementwise dispatch: a job's rows in chunks through [`SETS`] rotating buffer sets.
+//! Chunk k is uploaded, dispatched and submitted before chunk k − 2 is waited on and read back,
+//! so the device has work queued while the host copies; the host copies into the staging belt
+//! and out of the mapped readback split over the rayon threads when large (host_copy.rs).
 
+use super::host_copy;
 use super::kernels::{Kernel, Params, Status};
-use super::pool::{BufferSet, Pool};
+use super::pool::{BufferSet, Pool, SETS};
 use super::{Gpu, WORKGROUP};
 use crate::error::Result;
 
@@ -29,12 +32,28 @@ pub(crate) struct Job<'a> {
     pub out_row: usize,
 }
 
+/// What runs on the device between a chunk's upload and its readback.
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Work {
+    /// The job's kernel.
+    Kernel,
+    /// A device copy of input `a` to the output (`a`'s rows must be output rows): the engine's
+    /// transfers with the kernel taken out, the fair ceiling of `measure`.
+    CopyOnly,
+}
+
 impl Gpu {
     /// Runs `job` over all its rows in chunks, handing each chunk's output bytes to `sink`
     /// (first row of the chunk, bytes) in order.
-    pub(crate) fn run(
+    pub(crate) fn run(&self, job: &Job<'_>, sink: impl FnMut(usize, &[u8])) -> Result<RunReport> {
+        self.stream(job, Work::Kernel, sink)
+    }
+
+    /// [`Gpu::run`] with `work` on the device per chunk.
+    pub(super) fn stream(
         &self,
         job: &Job<'_>,
+        work: Work,
         mut sink: impl FnMut(usize, &[u8]),
     ) -> Result<RunReport> {
         let mut report = RunReport {
@@ -50,7 +69,7 @@ impl Gpu {
         let need = |row: usize| ((chunk * row) as u64).max(16).next_multiple_of(4);
         let capacity = [need(job.a.1), need(b_row), need(job.out_row)];
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-        let Pool { sets, belt } = &mut *pool;
+        let Pool { sets, belt, built } = &mut *pool;
         for slot in sets.iter_mut() {
             let fits = slot.as_ref().is_some_and(|s| {
                 s.capacity
@@ -67,6 +86,7 @@ impl Gpu {
                     None => capacity,
                 };
                 *slot = Some(self.new_set(grown));
+                *built += 1;
             }
         }
         let poison = if self.options.poison_outputs {
@@ -98,14 +118,10 @@ impl Gpu {
         let mut turn = 0;
         while start < job.n {
             let rows = chunk.min(job.n - start);
-            let [first_set, second_set] = &mut *sets;
-            let (set, other) = if turn % 2 == 0 {
-                (first_set, second_set)
-            } else {
-                (second_set, first_set)
-            };
-            let set = set.as_mut().expect("allocated above");
-            finish(set, &mut report)?; // the chunk this set held two turns ago
+            let set = sets[turn % SETS].as_mut().expect("allocated above");
+            // Read back by the previous turn's wait in steady state; a call with fewer chunks
+            // than sets never waits here.
+            finish(set, &mut report)?;
             let mut encoder = self
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -114,8 +130,10 @@ impl Gpu {
             let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
                 let size =
                     wgpu::BufferSize::new(data.len() as u64).expect("a chunk has at least one row");
-                belt.write_buffer(&mut encoder, target, 0, size)
-                    .copy_from_slice(data);
+                host_copy::copy_in(
+                    belt.write_buffer(&mut encoder, target, 0, size).slice(..),
+                    data,
+                );
             };
             upload(&set.a, &job.a.0[start * job.a.1..(start + rows) * job.a.1]);
             if let Some((b, row)) = job.b {
@@ -131,36 +149,38 @@ impl Gpu {
             upload(&set.params, bytemuck::bytes_of(&params));
             upload(&set.status, bytemuck::bytes_of(&Status::INITIAL));
             belt.finish();
-            {
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some(job.kernel.file()),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(self.pipeline(job.kernel));
-                pass.set_bind_group(0, &set.bind_group, &[]);
-                let groups = (rows as u32).div_ceil(WORKGROUP).clamp(1, groups_cap);
-                pass.dispatch_workgroups(groups, 1, 1);
+            let out_bytes = (rows * job.out_row) as u64;
+            match work {
+                Work::Kernel => {
+                    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some(job.kernel.file()),
+                        timestamp_writes: None,
+                    });
+                    pass.set_pipeline(self.pipeline(job.kernel));
+                    pass.set_bind_group(0, &set.bind_group, &[]);
+                    let groups = (rows as u32).div_ceil(WORKGROUP).clamp(1, groups_cap);
+                    pass.dispatch_workgroups(groups, 1, 1);
+                }
+                Work::CopyOnly => encoder.copy_buffer_to_buffer(&set.a, 0, &set.out, 0, out_bytes),
             }
             encoder.copy_buffer_to_buffer(&set.status, 0, &set.readback, 0, 16);
-            encoder.copy_buffer_to_buffer(
-                &set.out,
-                0,
-                &set.readback,
-                16,
-                (rows * job.out_row) as u64,
-            );
+            encoder.copy_buffer_to_buffer(&set.out, 0, &set.readback, 16, out_bytes);
             let index = self.queue.submit([encoder.finish()]);
             belt.recall();
             set.pending = Some((index, start, rows));
-            // While this chunk runs, read back the previous one.
-            if let Some(other) = other.as_mut() {
-                finish(other, &mut report)?;
+            // While this chunk and the one before it run, read back the oldest in flight, which
+            // frees the set the next turn takes.
+            if let Some(oldest) = sets[(turn + 1) % SETS].as_mut() {
+                finish(oldest, &mut report)?;
             }
             start += rows;
             turn += 1;
         }
-        for set in sets.iter_mut().flatten() {
-            finish(set, &mut report)?;
+        // The rest in submission order (the sink sees chunks in order).
+        for i in 1..=SETS {
+            if let Some(set) = sets[(turn + i) % SETS].as_mut() {
+                finish(set, &mut report)?;
+            }
         }
         self.device_error()?;
         Ok(report)

@@ -24,7 +24,34 @@ impl Gpu {
         states: &mut [FilterState<Quat, Vec3>],
         out: &mut [Quat],
     ) -> Result<()> {
-        self.filter_with(cfg, batch, None, states, out)
+        self.filter_with(cfg, batch, None, states, out, None)
+    }
+
+    /// [`Gpu::filter`] (or, with `steps`, [`Gpu::filter_steps`]) that also hands each
+    /// recording's state to `observe` mid-call: after every window the driver streams (at least
+    /// 256 samples, about 32 MiB of samples for all recordings running), as (recording, samples
+    /// of it consumed so far in this call, the state after them). A recording's states arrive
+    /// in order, the last after its last sample (equal to what `states` holds at the end), so
+    /// a caller streaming a long recording can checkpoint it (resume with that state on the
+    /// samples after it) or watch it converge. Each window then also reads the states back,
+    /// 32 bytes per running recording.
+    ///
+    /// # Errors
+    /// As [`Gpu::filter`] or [`Gpu::filter_steps`].
+    pub fn filter_observed(
+        &self,
+        cfg: &FilterConfig,
+        batch: &Batch<'_, Vec3>,
+        steps: Option<&[f64]>,
+        states: &mut [FilterState<Quat, Vec3>],
+        out: &mut [Quat],
+        mut observe: impl FnMut(usize, usize, &FilterState<Quat, Vec3>),
+    ) -> Result<()> {
+        if let Some(s) = steps {
+            crate::imu::check_steps(s, batch.accel.len())?;
+        }
+        let mut words = |r: usize, done: usize, w: &[f32]| observe(r, done, &state_of(w));
+        self.filter_with(cfg, batch, steps, states, out, Some(&mut words))
     }
 
     /// [`crate::filter::f32::run_steps`] on the GPU, with the same contract: [`Gpu::filter`]
@@ -42,7 +69,7 @@ impl Gpu {
         out: &mut [Quat],
     ) -> Result<()> {
         crate::imu::check_steps(steps, batch.accel.len())?;
-        self.filter_with(cfg, batch, Some(steps), states, out)
+        self.filter_with(cfg, batch, Some(steps), states, out, None)
     }
 
     /// The filter with `cfg.dt` (`steps` None) or each sample's own step.
@@ -53,6 +80,7 @@ impl Gpu {
         steps: Option<&[f64]>,
         states: &mut [FilterState<Quat, Vec3>],
         out: &mut [Quat],
+        observe: Option<super::records::Observer<'_>>,
     ) -> Result<()> {
         // The checks the CPU path makes, in the same order.
         cfg.check()?;
@@ -104,7 +132,7 @@ impl Gpu {
                 [q[0], q[1], q[2], q[3], e[0], e[1], e[2], 0.0]
             })
             .collect();
-        self.per_recording(
+        self.per_recording_observed(
             &job,
             |r, k, row| {
                 let i = batch.offsets[r] + k;
@@ -118,10 +146,10 @@ impl Gpu {
             },
             &mut words,
             bytemuck::cast_slice_mut(out),
+            observe,
         )?;
         for (state, w) in states.iter_mut().zip(words.chunks_exact(8)) {
-            state.q = Quat::from_xyzw(w[0], w[1], w[2], w[3]);
-            state.integral = Vec3::new(w[4], w[5], w[6]);
+            *state = state_of(w);
         }
         if out.iter().any(|q| !q.is_finite()) {
             return Err(Error::Gpu(format!(
@@ -130,5 +158,13 @@ impl Gpu {
             )));
         }
         Ok(())
+    }
+}
+
+/// A filter state from its eight words on the device (q as xyzw, the integral, a pad).
+fn state_of(w: &[f32]) -> FilterState<Quat, Vec3> {
+    FilterState {
+        q: Quat::from_xyzw(w[0], w[1], w[2], w[3]),
+        integral: Vec3::new(w[4], w[5], w[6]),
     }
 }

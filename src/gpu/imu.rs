@@ -10,13 +10,20 @@
 //! the time step and gravity travel as df32 pairs. Results are rounded to f32 once, so the error
 //! is that of the f32 inputs, as on the CPU path (docs/accuracy.md).
 //!
+//! Streaming: chunk k + 1 is uploaded and submitted before chunk k is read back (two pooled
+//! readback buffers; the device buffers are reused in queue order, which the carries need
+//! anyway), and the host copies run on the rayon threads when large (host_copy.rs). Every buffer
+//! and bind group is pooled across calls and rebuilt only for larger chunks.
+//!
 //! Per-sample time steps ([`Gpu::imu_steps`]) travel with the samples: each chunk's steps are
 //! uploaded beside its rates as df32 pairs (binding 6 of the scan and sum passes), read by the
 //! gyro scan (ω_k·dt_k) and by both trapezoid sums (dt_k/2); the uniform path reads
 //! `params.s0`, `s1`.
 
 use glam::{Quat, Vec3};
+use rayon::prelude::*;
 
+use super::host_copy;
 use super::kernels::{Kernel, Params, Status};
 use super::{Gpu, WORKGROUP};
 use crate::cpu::f32 as cpu;
@@ -26,6 +33,10 @@ use crate::imu::{ImuConfig, ImuTrack, Orientation};
 /// Rows per scan block and the largest chunk, as in the prefix product (scan.rs).
 const BLOCK: usize = 2048;
 pub(super) const MAX_CHUNK: usize = 2048 * BLOCK;
+/// Rows per chunk when streaming: small enough that two readbacks (80 bytes a row) take less
+/// host-visible memory than one chunk of [`MAX_CHUNK`] did, large enough that a submission per
+/// chunk is amortized (80 MiB moved per chunk).
+const STREAM_CHUNK: usize = 1 << 20;
 impl Gpu {
     /// The IMU pipeline of [`crate::imu::process`] on the GPU, with the same contract; scan,
     /// rotation and sums run in double-f32 on the device.
@@ -156,7 +167,13 @@ impl Gpu {
             Orientation::Gyro => None,
         };
         let limit = (self.report.max_binding / 16) as usize;
-        let chunk = MAX_CHUNK
+        // The timed path measures one chunk's passes: as large as the scan allows.
+        let chunk = if reps.is_some() {
+            MAX_CHUNK
+        } else {
+            STREAM_CHUNK
+        };
+        let chunk = chunk
             .min(limit)
             .min(self.options.chunk_rows.unwrap_or(usize::MAX))
             .max(1)
@@ -164,15 +181,20 @@ impl Gpu {
 
         let mut pooled = self.imu_pool.lock().unwrap_or_else(|p| p.into_inner());
         let stepped = steps.is_some();
-        if pooled
+        let rebuild = pooled
             .as_ref()
-            .is_none_or(|b| b.chunk < chunk || (stepped && !b.stepped))
-        {
+            .is_none_or(|b| b.chunk < chunk || (stepped && !b.stepped));
+        if rebuild {
             // A call with steps keeps the room for them, so calls of both kinds share buffers.
             let keep = pooled.as_ref().is_some_and(|b| b.stepped);
-            *pooled = Some(self.imu_buffers(chunk, stepped || keep));
+            let grown = pooled.as_ref().map_or(chunk, |b| b.chunk.max(chunk));
+            *pooled = None;
+            *pooled = Some(self.imu_buffers(grown, stepped || keep));
         }
-        let bufs = pooled.as_ref().expect("made above");
+        // Taken out of the pool while in use: a call that fails midway (a readback may be left
+        // mid-map) drops them, and the next call builds fresh ones.
+        let taken = pooled.take().expect("made above");
+        let bufs = &taken;
         let ImuBuffers {
             gyro: gyro_buf,
             accel: accel_buf,
@@ -187,7 +209,7 @@ impl Gpu {
             carry_sum,
             status,
             params,
-            readback,
+            readbacks,
             scan_group,
             accel_group,
             mag_group,
@@ -199,10 +221,46 @@ impl Gpu {
         let g = cfg.frame.gravity_reading(cfg.gravity);
         let dt = cfg.dt;
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
+        pool.built += u64::from(rebuild);
         let belt = &mut pool.belt;
         let mut start = 0;
         let mut turn = 0u32;
         let mut flagged = false;
+        // The chunk in flight: its submission, rows and readback.
+        let mut pending: Option<Pending> = None;
+        let finish = |(index, range, set): Pending, track: &mut ImuTrack<Quat, Vec3>| {
+            let rows = range.len();
+            let readback = &readbacks[set];
+            let slice = readback.slice(..16 + 80 * rows as u64);
+            let bad;
+            {
+                let view = self.map_read(slice, index)?;
+                let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
+                bad = st.first_bad != u32::MAX;
+                let (q_bytes, rest) = view[16..].split_at(32 * rows);
+                track.orientation[range.clone()]
+                    .par_iter_mut()
+                    .zip(q_bytes.par_chunks_exact(32))
+                    .with_min_len(1 << 14)
+                    .for_each(|(o, pair)| *o = bytemuck::pod_read_unaligned(&pair[..16]));
+                let mut vectors = rest.chunks_exact(12 * rows);
+                for dst in [&mut track.accel, &mut track.velocity, &mut track.position] {
+                    host_copy::copy_out(
+                        bytemuck::cast_slice_mut::<Vec3, u8>(&mut dst[range.clone()]),
+                        vectors.next().expect("four blocks"),
+                    );
+                }
+                if let Some(m) = track.mag.as_mut() {
+                    host_copy::copy_out(
+                        bytemuck::cast_slice_mut::<Vec3, u8>(&mut m[range.clone()]),
+                        vectors.next().expect("four blocks"),
+                    );
+                }
+            }
+            readback.unmap();
+            self.device_error()?;
+            Ok::<bool, crate::Error>(bad)
+        };
         while start < n {
             let rows = chunk.min(n - start);
             let blocks = rows.div_ceil(BLOCK) as u32;
@@ -223,8 +281,10 @@ impl Gpu {
             }
             let mut upload = |target: &wgpu::Buffer, data: &[u8]| {
                 let size = wgpu::BufferSize::new(data.len() as u64).expect("non-empty");
-                belt.write_buffer(&mut encoder, target, 0, size)
-                    .copy_from_slice(data);
+                host_copy::copy_in(
+                    belt.write_buffer(&mut encoder, target, 0, size).slice(..),
+                    data,
+                );
             };
             upload(accel_buf, bytemuck::cast_slice(&accel[range.clone()]));
             if let Some(m) = mag {
@@ -287,6 +347,8 @@ impl Gpu {
             }
             self.encode_passes(&mut encoder, &passes);
             let r = rows as u64;
+            let set = turn as usize % 2;
+            let readback = &readbacks[set];
             encoder.copy_buffer_to_buffer(status, 0, readback, 0, 16);
             // The orientations as df32 pairs (32 bytes a row); the f32 result is each pair's hi.
             encoder.copy_buffer_to_buffer(q_buf, 0, readback, 16, 32 * r);
@@ -301,38 +363,21 @@ impl Gpu {
             }
             let index = self.queue.submit([encoder.finish()]);
             belt.recall();
-            let slice = readback.slice(..16 + 80 * r);
-            {
-                let view = self.map_read(slice, index)?;
-                let st: Status = bytemuck::pod_read_unaligned(&view[..16]);
-                flagged |= st.first_bad != u32::MAX;
-                let (q_bytes, rest) = view[16..].split_at(32 * rows);
-                for (o, pair) in track.orientation[range.clone()]
-                    .iter_mut()
-                    .zip(q_bytes.chunks_exact(32))
-                {
-                    *o = bytemuck::pod_read_unaligned(&pair[..16]);
+            // While this chunk runs, read back the previous one.
+            let previous = pending.replace((index.clone(), range.clone(), set));
+            if let Some(p) = previous {
+                flagged |= finish(p, track)?;
+                if flagged {
+                    break;
                 }
-                let mut vectors = rest.chunks_exact(12 * rows);
-                for dst in [&mut track.accel, &mut track.velocity, &mut track.position] {
-                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut dst[range.clone()])
-                        .copy_from_slice(vectors.next().expect("four blocks"));
-                }
-                if let Some(m) = track.mag.as_mut() {
-                    bytemuck::cast_slice_mut::<Vec3, u8>(&mut m[range.clone()])
-                        .copy_from_slice(vectors.next().expect("four blocks"));
-                }
-            }
-            readback.unmap();
-            self.device_error()?;
-            if flagged {
-                break;
             }
             if let (Some(reps), 0) = (reps, start) {
                 let mut encoder = self.device.create_command_encoder(&Default::default());
                 for _ in 0..reps {
                     self.encode_passes(&mut encoder, &passes);
                 }
+                // The chunk itself first, so the clock times only the repetitions.
+                self.wait(index)?;
                 let clock = std::time::Instant::now();
                 let index = self.queue.submit([encoder.finish()]);
                 self.wait(index)?;
@@ -341,10 +386,15 @@ impl Gpu {
             start += rows;
             turn += 1;
         }
+        if let Some(p) = pending.take().filter(|_| !flagged) {
+            flagged |= finish(p, track)?;
+        }
+        *pooled = Some(taken);
         if flagged {
             // A kernel flagged a row: the CPU path names the error (or, for a GPU artefact, gives
             // the result).
             drop(pool);
+            drop(pooled);
             match steps {
                 Some(s) => crate::imu::f32::process_steps_into(
                     orientation,
@@ -362,6 +412,9 @@ impl Gpu {
         Ok(timed)
     }
 }
+
+/// A chunk in flight: its submission, its rows, its readback buffer.
+type Pending = (wgpu::SubmissionIndex, std::ops::Range<usize>, usize);
 
 /// The IMU pipeline's device buffers and bind groups, kept and reused across calls (rebuilt
 /// only when a call needs larger chunks).
@@ -384,7 +437,8 @@ pub(super) struct ImuBuffers {
     carry_sum: wgpu::Buffer,
     status: wgpu::Buffer,
     params: Vec<wgpu::Buffer>,
-    readback: wgpu::Buffer,
+    /// Two, alternating: chunk k + 1 is copied into one while chunk k is read out of the other.
+    readbacks: [wgpu::Buffer; 2],
     scan_group: wgpu::BindGroup,
     accel_group: wgpu::BindGroup,
     mag_group: wgpu::BindGroup,
@@ -443,11 +497,13 @@ impl Gpu {
             storage("imu status", 16),
         );
         let params: Vec<wgpu::Buffer> = (0..5).map(|_| uniform("imu params")).collect();
-        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("imu readback"),
-            size: 16 + 80 * c,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
+        let readbacks = std::array::from_fn(|_| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("imu readback"),
+                size: 16 + 80 * c,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            })
         });
         let group = |layout: &wgpu::BindGroupLayout, buffers: &[(u32, &wgpu::Buffer)]| {
             let entries: Vec<wgpu::BindGroupEntry<'_>> = buffers
@@ -537,7 +593,7 @@ impl Gpu {
             carry_sum,
             status,
             params,
-            readback,
+            readbacks,
             scan_group,
             accel_group,
             mag_group,

@@ -11,6 +11,7 @@
 mod context;
 mod dispatch;
 mod filter;
+mod host_copy;
 mod imu;
 mod imu_many;
 mod interp;

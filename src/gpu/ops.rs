@@ -120,7 +120,7 @@ impl Gpu {
         let n = out.len();
         self.elementwise_rows(kernel, params, n, a, b, |first, chunk| {
             let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut out[first..]);
-            dst[..chunk.len()].copy_from_slice(chunk);
+            super::host_copy::copy_out(&mut dst[..chunk.len()], chunk);
         })
     }
 }

@@ -1,8 +1,12 @@
-//! The buffers the elementwise dispatch reuses across calls: two chunk sets and the staging belt
-//! that uploads into them.
+//! The buffers the elementwise dispatch reuses across calls: [`SETS`] chunk sets and the
+//! staging belt that uploads into them.
 
 use super::kernels::Params;
 use super::{CHUNK_BYTES, Gpu};
+
+/// Chunk sets of the elementwise dispatch: chunk k + 1 (and k + 2) is uploaded and submitted
+/// before chunk k is read back, so the device always has a chunk queued while the host copies.
+pub(super) const SETS: usize = 3;
 
 /// One set of pooled buffers: a chunk's inputs, output, status and readback, and their bind group.
 pub(super) struct BufferSet {
@@ -18,14 +22,35 @@ pub(super) struct BufferSet {
     pub(super) pending: Option<(wgpu::SubmissionIndex, usize, usize)>, // (index, first row, rows)
 }
 
-/// The buffers reused across calls: two chunk sets and the staging belt that uploads into them
+/// The buffers reused across calls: the chunk sets and the staging belt that uploads into them
 /// (`queue.write_buffer` would allocate a staging buffer per call).
 pub(super) struct Pool {
-    pub(super) sets: [Option<BufferSet>; 2],
+    pub(super) sets: [Option<BufferSet>; SETS],
     pub(super) belt: wgpu::util::StagingBelt,
+    /// Sets of buffers built by the pooled drivers (elementwise and IMU) since the context was
+    /// made.
+    pub(super) built: u64,
+}
+
+impl Pool {
+    /// An empty pool whose belt stages in pieces of [`CHUNK_BYTES`].
+    pub(super) fn new(device: &wgpu::Device) -> Pool {
+        Pool {
+            sets: Default::default(),
+            belt: wgpu::util::StagingBelt::new(device.clone(), CHUNK_BYTES),
+            built: 0,
+        }
+    }
 }
 
 impl Gpu {
+    /// How many sets of device buffers (with their bind groups) the elementwise and IMU drivers
+    /// have built since this context was made: a call that finds its buffers pooled adds none,
+    /// so a repeated call of the same size leaves it unchanged.
+    pub fn pooled_builds(&self) -> u64 {
+        self.pool.lock().unwrap_or_else(|p| p.into_inner()).built
+    }
+
     /// Rows per chunk for rows of these sizes: within one binding and CHUNK_BYTES.
     pub(super) fn chunk_rows(&self, row_bytes: usize) -> usize {
         let limit = self.report.max_binding.min(CHUNK_BYTES) / row_bytes as u64;

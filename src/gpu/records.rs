@@ -10,6 +10,11 @@
 //! once, with its last. Windows are sized in bytes (at least 256 steps, or the whole group when
 //! shorter), packed straight into a mapped upload buffer and double-buffered: window k + 1 is
 //! packed and submitted before window k is read back. The buffers are pooled across calls.
+//!
+//! Mid-call states: [`Gpu::per_recording_observed`] also reads a group's states back after each
+//! of its windows and hands them to an observer (recording, samples of it consumed so far in
+//! this call, state), so a caller streaming a long recording can checkpoint or watch it without
+//! cutting the call into pieces; without an observer the states cross the bus once per group.
 
 use super::Gpu;
 use super::kernels::{Kernel, Params};
@@ -131,7 +136,15 @@ struct Pending {
     t0: usize,
     bases: Vec<u32>,
     last: bool,
+    /// Whether the group's states were copied back after this window (its last, or every one
+    /// when observed).
+    states_back: bool,
 }
+
+/// What an observer of a per-recording run is handed after each window: the recording (the
+/// caller's index), how many of its samples this call has consumed, and its `state_width`
+/// state values after them.
+pub(super) type Observer<'o> = &'o mut dyn FnMut(usize, usize, &[f32]);
 
 impl Gpu {
     /// Runs `job`: `fill(r, k, row)` writes the `in_width` inputs of sample `k` of recording `r`;
@@ -143,6 +156,20 @@ impl Gpu {
         fill: impl Fn(usize, usize, &mut [f32]),
         states: &mut [f32],
         out: &mut [f32],
+    ) -> Result<()> {
+        self.per_recording_observed(job, fill, states, out, None)
+    }
+
+    /// [`Gpu::per_recording`], and with `observe`, each running recording's state read back
+    /// after every window of its group and handed to it (see [`Observer`]), in window order: a
+    /// recording's states arrive with increasing sample counts, the last equal to its length.
+    pub(super) fn per_recording_observed(
+        &self,
+        job: &PerRecording<'_>,
+        fill: impl Fn(usize, usize, &mut [f32]),
+        states: &mut [f32],
+        out: &mut [f32],
+        mut observe: Option<Observer<'_>>,
     ) -> Result<()> {
         let r_total = job.offsets.len().saturating_sub(1);
         let len = |r: usize| job.offsets[r + 1] - job.offsets[r];
@@ -196,7 +223,7 @@ impl Gpu {
                 let s = window % 2;
                 window += 1;
                 if let Some(p) = pending[s].take() {
-                    self.finish_window(job, bufs, s, p, &order, states, out)?;
+                    self.finish_window(job, bufs, s, p, &order, states, out, &mut observe)?;
                 }
                 let set = &mut bufs.sets[s];
                 if !set.mapped {
@@ -290,7 +317,8 @@ impl Gpu {
                     0,
                     (4 * ow * rows) as u64,
                 );
-                if last {
+                let states_back = last || observe.is_some();
+                if states_back {
                     let bytes = (4 * sw * group.len) as u64;
                     encoder.copy_buffer_to_buffer(
                         &bufs.states,
@@ -307,6 +335,7 @@ impl Gpu {
                     t0,
                     bases,
                     last,
+                    states_back,
                 });
                 t0 += steps;
             }
@@ -314,7 +343,7 @@ impl Gpu {
         // The older of the two windows in flight first.
         for s in [window % 2, (window + 1) % 2] {
             if let Some(p) = pending[s].take() {
-                self.finish_window(job, bufs, s, p, &order, states, out)?;
+                self.finish_window(job, bufs, s, p, &order, states, out, &mut observe)?;
             }
         }
         *pooled = Some(taken);
@@ -322,7 +351,8 @@ impl Gpu {
     }
 
     /// Waits for window `p` in set `s`, scatters its results (and, after a group's last window,
-    /// its states) into the caller's order, and maps the set's upload again.
+    /// its states) into the caller's order, hands the states to `observe` when they came back,
+    /// and maps the set's upload again.
     #[expect(clippy::too_many_arguments)]
     fn finish_window(
         &self,
@@ -333,6 +363,7 @@ impl Gpu {
         order: &[usize],
         states: &mut [f32],
         out: &mut [f32],
+        observe: &mut Option<Observer<'_>>,
     ) -> Result<()> {
         let (ow, sw) = (job.out_width, job.state_width);
         let set = &mut bufs.sets[s];
@@ -345,12 +376,12 @@ impl Gpu {
             });
         let rows = *p.bases.last().expect("one") as usize;
         let out_bytes = (4 * ow * rows) as u64;
-        let state_bytes = if p.last {
+        let state_bytes = if p.states_back {
             (4 * sw * p.group.len) as u64
         } else {
             0
         };
-        let end = if p.last {
+        let end = if p.states_back {
             bufs.caps.out + state_bytes
         } else {
             out_bytes
@@ -368,12 +399,21 @@ impl Gpu {
                     out[at..at + ow].copy_from_slice(v);
                 }
             }
-            if p.last {
+            if p.states_back {
                 let s0 = bufs.caps.out as usize / 4;
                 let words = &values[s0..s0 + sw * p.group.len];
+                // Samples of every recording consumed after this window (a shorter one stops
+                // at its length; one that ended before the window is not reported again).
+                let end = p.t0 + p.bases.len() - 1;
                 for (j, w) in words.chunks_exact(sw).enumerate() {
                     let r = order[p.group.start + j];
-                    states[r * sw..(r + 1) * sw].copy_from_slice(w);
+                    if p.last {
+                        states[r * sw..(r + 1) * sw].copy_from_slice(w);
+                    }
+                    let len = job.offsets[r + 1] - job.offsets[r];
+                    if let Some(f) = observe.as_mut().filter(|_| len > p.t0) {
+                        f(r, len.min(end), w);
+                    }
                 }
             }
         }

@@ -196,16 +196,24 @@ pub fn bench(args: &BenchArgs, quiet: bool) -> Result<()> {
     } else {
         None
     };
+    let mut naive_transfer = None;
     let ceilings = match &gpu {
         Some(g) => {
             let device_copy = g.measure_device_copy(128 << 20, 10)?;
-            let transfer = g.measure_transfer(64 << 20, 5)?;
+            // The fair ceiling (the engine's own pipelined transfers, no kernel) is what GPU rows
+            // are divided by; the single-thread one is printed beside it, as it was reported.
+            let transfer = g.measure_transfer_streamed(256 << 20, 3)?;
+            let naive = g.measure_transfer(64 << 20, 5)?;
             println!(
-                "GPU: {}; device copy {:.2} GB/s, host<->device transfer {:.2} GB/s",
+                "GPU: {}; device copy {:.2} GB/s, host<->device transfer {:.2} GB/s (the engine's \
+                 streamed transfers, {} threads; one thread, fresh staging: {:.2} GB/s)",
                 g.adapter(),
                 device_copy.gb_per_s(),
-                transfer.gb_per_s()
+                transfer.gb_per_s(),
+                rayon::current_num_threads(),
+                naive.gb_per_s()
             );
+            naive_transfer = Some(naive.gb_per_s());
             Some((device_copy.gb_per_s(), transfer.gb_per_s()))
         }
         None => None,
@@ -278,6 +286,7 @@ pub fn bench(args: &BenchArgs, quiet: bool) -> Result<()> {
                     readback_s,
                     device_copy_gb_per_s: device.and(ceilings.map(|c| c.0)),
                     transfer_gb_per_s: device.and(ceilings.map(|c| c.1)),
+                    single_thread_transfer_gb_per_s: device.and(naive_transfer),
                 };
                 print_row(&record, worst);
                 records.push(record);

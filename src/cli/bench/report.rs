@@ -26,7 +26,11 @@ pub struct Record {
     pub kernel_s: Option<f64>,
     pub readback_s: Option<f64>,
     pub device_copy_gb_per_s: Option<f64>,
+    /// The engine's streamed transfers without a kernel (`Gpu::measure_transfer_streamed`).
     pub transfer_gb_per_s: Option<f64>,
+    /// One buffer up and back on one thread with fresh staging (`Gpu::measure_transfer`), the
+    /// ceiling reported before the streamed one.
+    pub single_thread_transfer_gb_per_s: Option<f64>,
 }
 
 /// Prints the table's header.

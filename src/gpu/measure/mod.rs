@@ -2,6 +2,14 @@
 //! device's copy bandwidth, the host↔device transfer rate, and `rotate_each` with its data
 //! resident on the device. Each runs many operations between two synchronizations, so the
 //! submission and wait overheads are amortized; times are wall-clock around submit + wait.
+//!
+//! Two transfer ceilings: [`Gpu::measure_transfer`], one buffer moved up and back by one thread
+//! with a fresh staging buffer per call (what a naive caller gets), and
+//! [`Gpu::measure_transfer_streamed`], the engine's own elementwise driver with the kernel
+//! replaced by a device copy: the same pooled staging and readback, the same rotating chunk
+//! sets with uploads and readbacks in flight at once, the same host threads. An end-to-end
+//! elementwise figure is fairly compared with the second: what the engine could reach if its
+//! kernels took no time.
 
 mod resident;
 
@@ -103,6 +111,47 @@ impl Gpu {
         Ok(Measured {
             seconds: total / reps as f64,
             bytes: 2 * bytes,
+        })
+    }
+
+    /// The engine's transfer ceiling: `bytes` (of 16-byte rows) streamed through the
+    /// elementwise driver with the kernel replaced by a device copy, so each chunk is uploaded
+    /// through the pooled staging belt, copied on the device, read back through the pooled
+    /// readback, the uploads of later chunks in flight while earlier ones are read back, on the
+    /// same host threads as the engine. Counts bytes moved each way.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when the device fails, or the bytes read back differ.
+    pub fn measure_transfer_streamed(&self, bytes: u64, reps: u32) -> Result<Measured> {
+        let rows = (bytes / 16).max(1) as usize;
+        let host: Vec<u8> = (0..16 * rows).map(|i| (i % 251) as u8).collect();
+        let mut back = vec![0u8; host.len()];
+        let job = super::dispatch::Job {
+            // Only its name labels the command buffers: no kernel runs.
+            kernel: super::Kernel::Inverse,
+            params: Default::default(),
+            n: rows,
+            a: (&host, 16),
+            b: None,
+            out_row: 16,
+        };
+        let mut once = || -> Result<f64> {
+            let start = Instant::now();
+            self.stream(&job, super::dispatch::Work::CopyOnly, |first, chunk| {
+                super::host_copy::copy_out(&mut back[16 * first..][..chunk.len()], chunk);
+            })?;
+            Ok(start.elapsed().as_secs_f64())
+        };
+        once()?;
+        let total: f64 = (0..reps.max(1)).map(|_| once()).sum::<Result<f64>>()?;
+        if back != host {
+            return Err(Error::Gpu(
+                "streamed transfer measurement read back different bytes".into(),
+            ));
+        }
+        Ok(Measured {
+            seconds: total / reps.max(1) as f64,
+            bytes: 2 * 16 * rows as u64,
         })
     }
 
