@@ -37,7 +37,7 @@ pub(crate) struct Job<'a> {
 pub(super) enum Work {
     /// The job's kernel.
     Kernel,
-    /// A device copy of input `a` to the output (`a`'s rows must be output rows): the engine's
+    /// Input `a` read back as the output (`a`'s rows must be output rows): the engine's
     /// transfers with the kernel taken out, the fair ceiling of `measure`.
     CopyOnly,
 }
@@ -69,7 +69,13 @@ impl Gpu {
         let need = |row: usize| ((chunk * row) as u64).max(16).next_multiple_of(4);
         let capacity = [need(job.a.1), need(b_row), need(job.out_row)];
         let mut pool = self.pool.lock().unwrap_or_else(|p| p.into_inner());
-        let Pool { sets, belt, built } = &mut *pool;
+        let Pool {
+            sets,
+            belt,
+            built,
+            depth,
+        } = &mut *pool;
+        let depth = (*depth).clamp(1, SETS);
         for slot in sets.iter_mut() {
             let fits = slot.as_ref().is_some_and(|s| {
                 s.capacity
@@ -118,7 +124,7 @@ impl Gpu {
         let mut turn = 0;
         while start < job.n {
             let rows = chunk.min(job.n - start);
-            let set = sets[turn % SETS].as_mut().expect("allocated above");
+            let set = sets[turn % depth].as_mut().expect("allocated above");
             // Read back by the previous turn's wait in steady state; a call with fewer chunks
             // than sets never waits here.
             finish(set, &mut report)?;
@@ -161,24 +167,30 @@ impl Gpu {
                     let groups = (rows as u32).div_ceil(WORKGROUP).clamp(1, groups_cap);
                     pass.dispatch_workgroups(groups, 1, 1);
                 }
-                Work::CopyOnly => encoder.copy_buffer_to_buffer(&set.a, 0, &set.out, 0, out_bytes),
+                Work::CopyOnly => {}
             }
             encoder.copy_buffer_to_buffer(&set.status, 0, &set.readback, 0, 16);
-            encoder.copy_buffer_to_buffer(&set.out, 0, &set.readback, 16, out_bytes);
+            // Without a kernel the input goes straight to the readback: the engine's copies,
+            // none added.
+            let result = match work {
+                Work::Kernel => &set.out,
+                Work::CopyOnly => &set.a,
+            };
+            encoder.copy_buffer_to_buffer(result, 0, &set.readback, 16, out_bytes);
             let index = self.queue.submit([encoder.finish()]);
             belt.recall();
             set.pending = Some((index, start, rows));
             // While this chunk and the one before it run, read back the oldest in flight, which
             // frees the set the next turn takes.
-            if let Some(oldest) = sets[(turn + 1) % SETS].as_mut() {
+            if let Some(oldest) = sets[(turn + 1) % depth].as_mut() {
                 finish(oldest, &mut report)?;
             }
             start += rows;
             turn += 1;
         }
         // The rest in submission order (the sink sees chunks in order).
-        for i in 1..=SETS {
-            if let Some(set) = sets[(turn + i) % SETS].as_mut() {
+        for i in 1..=depth {
+            if let Some(set) = sets[(turn + i) % depth].as_mut() {
                 finish(set, &mut report)?;
             }
         }

@@ -4,9 +4,10 @@
 
 use rayon::prelude::*;
 
-/// Bytes below which one thread copies: under it, waking the pool costs more than the copy
-/// (measured on the 2-core test machine with lavapipe's mapped memory: 1 MiB split in two was
-/// no faster than one thread; see docs/benchmarks.md).
+/// Bytes below which one thread copies: under it, waking the pool costs more than it gains
+/// (`examples/host_copy_speed.rs` on the shared 2-core test machine, lavapipe's mapped memory:
+/// at 256 KiB two threads were half as fast as one, 44 → 22 GB/s; from 512 KiB to 1 MiB twice as
+/// fast; see docs/benchmarks.md). 1 MiB keeps small calls off the pool with a margin.
 pub(crate) const PARALLEL_MIN: usize = 1 << 20;
 /// Bytes of one thread's piece at least.
 const PIECE_MIN: usize = 256 << 10;
@@ -34,8 +35,13 @@ unsafe impl Send for Piece<'_> {}
 
 /// Copies `src` into the mapped `dst` (of the same length), on several threads when large.
 pub(crate) fn copy_in(dst: wgpu::WriteOnly<'_, [u8]>, src: &[u8]) {
+    copy_in_pieces(dst, src, piece(src.len()));
+}
+
+/// [`copy_in`] in pieces of `size` bytes, one rayon task each.
+pub(crate) fn copy_in_pieces(dst: wgpu::WriteOnly<'_, [u8]>, src: &[u8], size: usize) {
     let mut dst = dst;
-    let size = piece(src.len());
+    let size = size.max(1);
     if size >= src.len() {
         dst.copy_from_slice(src);
         return;
@@ -56,8 +62,13 @@ pub(crate) fn copy_in(dst: wgpu::WriteOnly<'_, [u8]>, src: &[u8]) {
 
 /// Copies the mapped `src` into `dst` (of the same length), on several threads when large.
 pub(crate) fn copy_out(dst: &mut [u8], src: &[u8]) {
+    copy_out_pieces(dst, src, piece(src.len()));
+}
+
+/// [`copy_out`] in pieces of `size` bytes, one rayon task each.
+pub(crate) fn copy_out_pieces(dst: &mut [u8], src: &[u8], size: usize) {
     assert_eq!(dst.len(), src.len(), "copy_out: lengths differ");
-    let size = piece(src.len());
+    let size = size.max(1);
     if size >= src.len() {
         dst.copy_from_slice(src);
         return;
@@ -77,7 +88,7 @@ mod tests {
         assert_eq!(piece(PARALLEL_MIN - 1), PARALLEL_MIN - 1);
         for len in [PARALLEL_MIN, PARALLEL_MIN + 3, 7 << 20, (32 << 20) + 12] {
             let p = piece(len);
-            assert!(p % 64 == 0 && p > 0, "{len}: {p}");
+            assert!(p.is_multiple_of(64) && p > 0, "{len}: {p}");
             assert!(
                 len.div_ceil(p) <= rayon::current_num_threads().max(1),
                 "{len}"

@@ -4,9 +4,9 @@
 //! One [`Gpu`] owns the instance's adapter, the device and queue, every pipeline (built once) and
 //! a pool of buffers reused across calls. A call only writes buffers, encodes, submits and reads
 //! back. Inputs of any length are cut into chunks that fit one storage binding (128 MiB on both
-//! Mesa adapters) and at most 32 MiB each; two sets of buffers alternate, so the upload and
-//! dispatch of one chunk overlap the readback of the previous one, and the host memory beyond the
-//! caller's slices stays at two chunks of staging and two of readback.
+//! Mesa adapters) and at most 32 MiB each; three sets of buffers rotate, so a chunk is submitted
+//! before the one two turns older is read back, the host copies split over the rayon threads, and
+//! the host memory beyond the caller's slices stays at three chunks of staging and of readback.
 
 mod context;
 mod dispatch;

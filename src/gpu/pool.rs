@@ -30,6 +30,9 @@ pub(super) struct Pool {
     /// Sets of buffers built by the pooled drivers (elementwise and IMU) since the context was
     /// made.
     pub(super) built: u64,
+    /// Chunks the elementwise driver keeps in flight, 1 to [`SETS`] (measurements set 2 to
+    /// compare with the two-set driver).
+    pub(super) depth: usize,
 }
 
 impl Pool {
@@ -39,6 +42,7 @@ impl Pool {
             sets: Default::default(),
             belt: wgpu::util::StagingBelt::new(device.clone(), CHUNK_BYTES),
             built: 0,
+            depth: SETS,
         }
     }
 }
@@ -49,6 +53,14 @@ impl Gpu {
     /// so a repeated call of the same size leaves it unchanged.
     pub fn pooled_builds(&self) -> u64 {
         self.pool.lock().unwrap_or_else(|p| p.into_inner()).built
+    }
+
+    /// Keeps `chunks` (1 to 3, clamped) chunks of an elementwise call in flight: 3 by default; 2
+    /// is the two-set driver this replaced, for before/after measurements in one process; 1
+    /// waits for each chunk before the next is uploaded.
+    #[doc(hidden)]
+    pub fn set_chunks_in_flight(&self, chunks: usize) {
+        self.pool.lock().unwrap_or_else(|p| p.into_inner()).depth = chunks.clamp(1, SETS);
     }
 
     /// Rows per chunk for rows of these sizes: within one binding and CHUNK_BYTES.

@@ -64,6 +64,17 @@ fn chunks_in_flight_three_at_a_time_give_the_single_chunk_results_bit_for_bit() 
             "{}: compose_each differs across chunks",
             gpu.adapter()
         );
+        // One, two (the driver before) or three chunks in flight: the same bytes.
+        for depth in [1, 2, 3] {
+            gpu.set_chunks_in_flight(depth);
+            let mut got = vec![Vec3::NAN; n];
+            gpu.rotate_each(&q, &v, &mut got).unwrap();
+            assert!(
+                bits(&got) == bits(&want_rotated(whole, &q, &v)),
+                "{}: {depth} in flight",
+                gpu.adapter()
+            );
+        }
         // Fewer chunks than sets (one, two), then many again: no chunk of a call left behind.
         for m in [1, CHUNK, CHUNK + 1, 3 * CHUNK] {
             let mut got = vec![Vec3::NAN; m];

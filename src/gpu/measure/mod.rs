@@ -6,7 +6,7 @@
 //! Two transfer ceilings: [`Gpu::measure_transfer`], one buffer moved up and back by one thread
 //! with a fresh staging buffer per call (what a naive caller gets), and
 //! [`Gpu::measure_transfer_streamed`], the engine's own elementwise driver with the kernel
-//! replaced by a device copy: the same pooled staging and readback, the same rotating chunk
+//! taken out: the same pooled staging and readback, the same rotating chunk
 //! sets with uploads and readbacks in flight at once, the same host threads. An end-to-end
 //! elementwise figure is fairly compared with the second: what the engine could reach if its
 //! kernels took no time.
@@ -115,10 +115,10 @@ impl Gpu {
     }
 
     /// The engine's transfer ceiling: `bytes` (of 16-byte rows) streamed through the
-    /// elementwise driver with the kernel replaced by a device copy, so each chunk is uploaded
-    /// through the pooled staging belt, copied on the device, read back through the pooled
-    /// readback, the uploads of later chunks in flight while earlier ones are read back, on the
-    /// same host threads as the engine. Counts bytes moved each way.
+    /// elementwise driver with the kernel taken out: each chunk uploaded through the pooled
+    /// staging belt into its input buffer and read back from there through the pooled readback,
+    /// the uploads of later chunks in flight while earlier ones are read back, the host copies on
+    /// the same threads as the engine. Counts bytes moved each way.
     ///
     /// # Errors
     /// [`Error::Gpu`] when the device fails, or the bytes read back differ.
@@ -153,6 +153,65 @@ impl Gpu {
             seconds: total / reps.max(1) as f64,
             bytes: 2 * 16 * rows as u64,
         })
+    }
+
+    /// Host copies alone, `bytes` into a mapped upload buffer and `bytes` out of a mapped
+    /// readback buffer (both mapped once, outside the timing), in `pieces` rayon tasks (1: one
+    /// thread, as before the copies were split); returns (into staging, out of readback), each
+    /// counting the bytes once. How the threshold of the split was chosen.
+    ///
+    /// # Errors
+    /// [`Error::Gpu`] when a buffer cannot be mapped.
+    #[doc(hidden)]
+    pub fn measure_host_copies(
+        &self,
+        bytes: u64,
+        reps: u32,
+        pieces: usize,
+    ) -> Result<(Measured, Measured)> {
+        use super::host_copy::{copy_in_pieces, copy_out_pieces};
+        let bytes = bytes.clamp(4, self.report.max_binding).next_multiple_of(4);
+        let len = bytes as usize;
+        let size = len.div_ceil(pieces.max(1)).next_multiple_of(64);
+        let upload = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("measure upload"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: true,
+        });
+        let readback = self.buffer(
+            bytes,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        let index = self.queue.submit([]);
+        let read = self.map_read(readback.slice(..), index)?;
+        let host = vec![0x3cu8; len];
+        let mut back = vec![0u8; len];
+        let mut view = upload
+            .slice(..)
+            .get_mapped_range_mut()
+            .map_err(|e| Error::Gpu(format!("mapping the measuring upload: {e}")))?;
+        let reps = reps.max(1);
+        let time = |f: &mut dyn FnMut()| {
+            f();
+            let start = Instant::now();
+            for _ in 0..reps {
+                f();
+            }
+            start.elapsed().as_secs_f64() / reps as f64
+        };
+        let into = time(&mut || copy_in_pieces(view.slice(..), &host, size));
+        let out = time(&mut || copy_out_pieces(&mut back, &read, size));
+        Ok((
+            Measured {
+                seconds: into,
+                bytes,
+            },
+            Measured {
+                seconds: out,
+                bytes,
+            },
+        ))
     }
 
     /// Upload alone: `bytes` written to a device buffer through the staging belt the engine uses,
