@@ -14,6 +14,7 @@ mod filter;
 mod host_copy;
 mod imu;
 mod imu_many;
+mod imu_pool;
 mod interp;
 pub(crate) mod kernels;
 #[cfg(feature = "measure")]
