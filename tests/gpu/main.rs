@@ -22,6 +22,7 @@ mod records;
 mod scan;
 mod shaders;
 mod steps;
+mod transfers;
 
 use std::sync::OnceLock;
 
