@@ -80,6 +80,14 @@ kernels! {
         write(3, "out", Row::Opaque("f32")),
         write(5, "states", Row::Opaque("vec4<f32>")),
     ];
+    // VQF: driven by src/gpu/vqf.rs; its coefficients in binding 6.
+    Vqf => "vqf.wgsl", Scan, Df32, &[
+        read(1, "samples", Row::Opaque("f32")),
+        write(2, "bases", Row::Opaque("u32")),
+        write(3, "out", Row::Opaque("vec4<f32>")),
+        write(5, "states", Row::Opaque("vec4<f32>")),
+        read(6, "coef", Row::Opaque("f32")),
+    ];
     // Interpolation: driven by src/gpu/interp.rs; a key table, not rows, in binding 6.
     Slerp => "slerp.wgsl", Scan, Common, &[
         read(1, "at", Row::Opaque("vec2<f32>")),

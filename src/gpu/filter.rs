@@ -93,6 +93,7 @@ impl Gpu {
             in_width: if steps.is_some() { 10 } else { 9 },
             out_width: 4,
             state_width: 8,
+            constants: &[],
         };
         let mut words: Vec<f32> = states
             .iter()

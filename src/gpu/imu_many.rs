@@ -133,6 +133,7 @@ impl Gpu {
             in_width: if stepped { 11 } else { 10 },
             out_width: 16,
             state_width: 32,
+            constants: &[],
         };
         let mut out = vec![0.0f32; 16 * total];
         self.per_recording(

@@ -190,6 +190,15 @@ impl Params {
         }
     }
 
+    /// `vqf`: `flags` as shaders/vqf.wgsl says (9D, bias written, the estimations and the
+    /// rejection on); its coefficients travel in binding 6.
+    pub fn vqf(flags: u32) -> Params {
+        Params {
+            flags,
+            ..Default::default()
+        }
+    }
+
     /// The Euler conversions: `flags` = the sequence (bits 0–1, 2–3, 4–5 the axes, bit 6
     /// intrinsic), `s0` = the angle-unit factor, `s1` = the gimbal-lock half-width (rad).
     pub fn euler(seq: crate::EulerSeq, factor: f32, gimbal_eps: f32) -> Params {

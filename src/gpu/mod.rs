@@ -22,6 +22,7 @@ mod ops_broadcast;
 mod pool;
 mod records;
 mod scan;
+mod vqf;
 
 pub use crate::ops::Kernel;
 pub use context::{AdapterReport, Gpu, GpuOptions, device_kind};

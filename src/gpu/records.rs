@@ -41,6 +41,8 @@ pub(super) struct PerRecording<'a> {
     pub in_width: usize,
     pub out_width: usize,
     pub state_width: usize,
+    /// Values every thread reads (binding 6: a kernel's coefficients), or none.
+    pub constants: &'a [f32],
 }
 
 /// Byte sizes of a window's buffers.
@@ -50,6 +52,7 @@ struct Caps {
     out: u64,
     bases: u64,
     states: u64,
+    constants: u64,
 }
 
 impl Caps {
@@ -58,6 +61,7 @@ impl Caps {
             && self.out >= other.out
             && self.bases >= other.bases
             && self.states >= other.states
+            && self.constants >= other.constants
     }
 
     fn max(&self, other: &Caps) -> Caps {
@@ -66,6 +70,7 @@ impl Caps {
             out: self.out.max(other.out),
             bases: self.bases.max(other.bases),
             states: self.states.max(other.states),
+            constants: self.constants.max(other.constants),
         }
     }
 
@@ -98,6 +103,8 @@ struct WindowSet {
 pub(super) struct RecordsBuffers {
     caps: Caps,
     states: wgpu::Buffer,
+    /// Binding 6: the job's constants.
+    constants: wgpu::Buffer,
     sets: [WindowSet; 2],
 }
 
@@ -166,6 +173,7 @@ impl Gpu {
                     out: (4 * ow as u64 * rows).next_multiple_of(16),
                     bases: (4 * (g.steps as u64 + 1)).next_multiple_of(16),
                     states: (4 * (sw * g.len) as u64).next_multiple_of(16),
+                    constants: (4 * job.constants.len() as u64).next_multiple_of(16),
                 }
             })
             .reduce(|a, b| a.max(&b))
@@ -182,6 +190,11 @@ impl Gpu {
         // be left in flight, an upload half mapped), and the next call builds fresh ones.
         let mut taken = pooled.take().expect("allocated above");
         let bufs = &mut taken;
+        if !job.constants.is_empty() {
+            // Staged by the queue ahead of the first window's commands.
+            self.queue
+                .write_buffer(&bufs.constants, 0, bytemuck::cast_slice(job.constants));
+        }
         let mut pending: [Option<Pending>; 2] = [None, None];
         let mut window = 0;
         let mut params = job.params;
@@ -432,9 +445,9 @@ impl Gpu {
         let rw = U::STORAGE | U::COPY_DST | U::COPY_SRC;
         let states = buffer("records states", caps.states, rw, false);
         let status = buffer("records status", 16, rw, false);
-        // Binding 6 of the scan layout, unused here: these kernels read a sample's own step
-        // from its row of samples.
-        let unused_steps = buffer("records unused steps", 16, rw, false);
+        // Binding 6 of the scan layout: a job's constants (the filters read a sample's own
+        // step from its row of samples, not from here).
+        let constants = buffer("records constants", caps.constants, rw, false);
         let set = || {
             let upload_bytes = caps.upload_at()[2] + caps.samples;
             let upload = buffer(
@@ -465,7 +478,7 @@ impl Gpu {
                 (3, &out),
                 (4, &status),
                 (5, &states),
-                (6, &unused_steps),
+                (6, &constants),
             ]
             .into_iter()
             .map(|(binding, b)| wgpu::BindGroupEntry {
@@ -493,6 +506,7 @@ impl Gpu {
             caps,
             sets: [set(), set()],
             states,
+            constants,
         }
     }
 }

@@ -20,6 +20,7 @@ mod records;
 mod scan;
 mod shaders;
 mod steps;
+mod vqf;
 
 use std::sync::OnceLock;
 

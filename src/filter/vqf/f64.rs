@@ -27,3 +27,5 @@ mod step;
 
 pub use state::VqfState;
 pub use step::run;
+/// The coefficients in f64, for the GPU twin (`src/gpu/vqf.rs`), which uploads them.
+pub(crate) use step::{Coeffs, Filter};

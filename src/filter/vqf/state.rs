@@ -121,7 +121,7 @@ impl VqfState {
         p.sqrt() * DEG / 100.0
     }
 
-    pub(super) fn is_finite(&self) -> bool {
+    pub(crate) fn is_finite(&self) -> bool {
         let reals = [
             self.delta,
             self.k_mag_init,

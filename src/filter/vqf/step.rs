@@ -16,11 +16,11 @@ const PI: Real = std::f64::consts::PI as Real;
 
 /// A low-pass filter's coefficients and time constant at one sample time.
 #[derive(Clone, Copy, Debug)]
-struct Filter {
-    b: [f64; 3],
-    a: [f64; 2],
-    tau: Real,
-    ts: Real,
+pub(crate) struct Filter {
+    pub(crate) b: [f64; 3],
+    pub(crate) a: [f64; 2],
+    pub(crate) tau: Real,
+    pub(crate) ts: Real,
 }
 
 impl Filter {
@@ -69,29 +69,29 @@ impl Filter {
 
 /// Everything derived once per call from the configuration, in this precision.
 #[derive(Clone, Copy, Debug)]
-struct Coeffs {
-    p: VqfParams,
-    gyr_ts: Real,
-    acc_ts: Real,
-    mag_ts: Real,
-    acc_lp: Filter,
-    rest_gyr_lp: Filter,
-    rest_acc_lp: Filter,
-    mag_norm_dip_lp: Option<Filter>,
-    k_mag: Real,
-    k_mag_ref: Real,
-    bias_p0: Real,
-    bias_v: Real,
-    bias_motion_w: Real,
-    bias_vertical_w: Real,
-    bias_rest_w: Real,
-    bias_clip: Real,
+pub(crate) struct Coeffs {
+    pub(crate) p: VqfParams,
+    pub(crate) gyr_ts: Real,
+    pub(crate) acc_ts: Real,
+    pub(crate) mag_ts: Real,
+    pub(crate) acc_lp: Filter,
+    pub(crate) rest_gyr_lp: Filter,
+    pub(crate) rest_acc_lp: Filter,
+    pub(crate) mag_norm_dip_lp: Option<Filter>,
+    pub(crate) k_mag: Real,
+    pub(crate) k_mag_ref: Real,
+    pub(crate) bias_p0: Real,
+    pub(crate) bias_v: Real,
+    pub(crate) bias_motion_w: Real,
+    pub(crate) bias_vertical_w: Real,
+    pub(crate) bias_rest_w: Real,
+    pub(crate) bias_clip: Real,
     /// The output's turn from east-north-up into the configured frame.
-    frame: Q,
+    pub(crate) frame: Q,
 }
 
 impl Coeffs {
-    fn of(cfg: &VqfConfig) -> Coeffs {
+    pub(crate) fn of(cfg: &VqfConfig) -> Coeffs {
         let p = cfg.params;
         let bias_v = (0.1f64 * 100.0).powi(2) * cfg.acc_ts / p.bias_forgetting_time;
         let p_motion = (p.bias_sigma_motion * 100.0).powi(2);
