@@ -5,6 +5,7 @@
 use super::{F32, F64};
 use crate::Frame;
 use crate::error::Result;
+use crate::filter::vqf::VqfConfig;
 use crate::filter::{Batch, FilterConfig, FilterState};
 use crate::imu::{ImuConfig, ImuTrack, Orientation, Recording};
 
@@ -161,6 +162,25 @@ impl F32<'_> {
             None => crate::filter::f32::run(cfg, batch, states, out),
         }
     }
+
+    /// Runs VQF over many recordings, continuing each from its state, the bias estimate
+    /// (rad/s) into `bias` if given: see [`crate::filter::vqf`] (on the GPU, [`Gpu::vqf`]).
+    ///
+    /// # Errors
+    /// As [`crate::filter::vqf::f32::run`], plus [`Error::Gpu`].
+    pub fn vqf(
+        &self,
+        cfg: &VqfConfig,
+        batch: &Batch<'_, glam::Vec3>,
+        states: &mut [crate::filter::vqf::f32::VqfState],
+        out: &mut [glam::Quat],
+        bias: Option<&mut [glam::Vec3]>,
+    ) -> Result<()> {
+        match self.gpu {
+            Some(gpu) => gpu.vqf(cfg, batch, states, out, bias),
+            None => crate::filter::vqf::f32::run(cfg, batch, states, out, bias),
+        }
+    }
 }
 
 impl F64 {
@@ -282,5 +302,21 @@ impl F64 {
         out: &mut [glam::DQuat],
     ) -> Result<()> {
         crate::filter::f64::run(cfg, batch, states, out)
+    }
+
+    /// Runs VQF over many recordings, continuing each from its state, the bias estimate
+    /// (rad/s) into `bias` if given: see [`crate::filter::vqf`].
+    ///
+    /// # Errors
+    /// As [`crate::filter::vqf::f64::run`].
+    pub fn vqf(
+        &self,
+        cfg: &VqfConfig,
+        batch: &Batch<'_, glam::DVec3>,
+        states: &mut [crate::filter::vqf::f64::VqfState],
+        out: &mut [glam::DQuat],
+        bias: Option<&mut [glam::DVec3]>,
+    ) -> Result<()> {
+        crate::filter::vqf::f64::run(cfg, batch, states, out, bias)
     }
 }

@@ -619,3 +619,85 @@ fn bad_input_is_refused_as_the_cpu_refuses_it() {
         assert_eq!(two, vec![v32::VqfState::new(&cfg); 2]);
     }
 }
+
+#[test]
+fn the_command_runs_vqf_on_the_gpu_with_backend_gpu() {
+    if devices().is_empty() {
+        return; // SKIPPED, said by devices()
+    }
+    let f = fixture("broad07_head");
+    let n = 3000;
+    let dir = std::env::temp_dir().join(format!("quatflux-gpu-vqf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (log, out) = (dir.join("log.csv"), dir.join("out.csv"));
+    let mut text = String::from("gx,gy,gz,ax,ay,az,mx,my,mz\n");
+    for k in 0..n {
+        let v = [f.gyro[k], f.accel[k], f.mag[k]].map(|v| v.to_array());
+        let row: Vec<String> = v.iter().flatten().map(|x| format!("{x:?}")).collect();
+        text += &(row.join(",") + "\n");
+    }
+    std::fs::write(&log, text).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_quatflux"))
+        .args([
+            "--backend",
+            "gpu",
+            "--precision",
+            "f32",
+            "--chunk-rows",
+            "1000",
+            "imu",
+        ])
+        .args([
+            "--input",
+            log.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args([
+            "--orientation",
+            "vqf",
+            "--bias",
+            "--dt",
+            &format!("{:?}", f.ts),
+        ])
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("GPU: "), "not on the GPU: {err}");
+    let table = std::fs::read_to_string(&out).unwrap();
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..5], ["t", "qx", "qy", "qz", "qw"]);
+    assert_eq!(&header[header.len() - 3..], ["bx", "by", "bz"]);
+    let rows: Vec<Vec<f32>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let q: Vec<Quat> = rows
+        .iter()
+        .map(|r| Quat::from_xyzw(r[1], r[2], r[3], r[4]))
+        .collect();
+    let b: Vec<Vec3> = rows
+        .iter()
+        .map(|r| Vec3::from_slice(&r[r.len() - 3..]))
+        .collect();
+    let cfg = VqfConfig::new(VqfParams::default(), f.ts, EarthFrame::Enu);
+    let (want_q, want_b, _) = cpu64(
+        &cfg,
+        &[0, n],
+        &f.gyro[..n],
+        &f.accel[..n],
+        Some(&f.mag[..n]),
+    );
+    let (dq, db) = worst(&q, &want_q, &b, &want_b);
+    let engine = err
+        .lines()
+        .find(|l| l.contains("GPU: "))
+        .unwrap_or_default();
+    crate::say(&format!(
+        "VQF through the command, chunks of 1,000 rows ({engine}): worst {dq:.2e}°, bias {db:.2e} °/s"
+    ));
+    assert!(dq < ANGLE_BOUND && db < BIAS_BOUND, "{dq}° {db} °/s");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

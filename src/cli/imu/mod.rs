@@ -333,7 +333,7 @@ pub fn imu(ctx: &Context, args: ImuArgs) -> Result<()> {
                 gather(&bufs[i], widths[i], c, &mut quats);
             }
             if let Some(run) = &mut vqf_run {
-                run.push(&gyro, &accel, layout.mag.map(|_| &mag[..]))
+                run.push(&engine, &gyro, &accel, layout.mag.map(|_| &mag[..]))
                     .map_err(|e| locate_imu_error(e, &inputs, &layout))?;
             }
             let given = match &vqf_run {

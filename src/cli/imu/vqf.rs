@@ -122,16 +122,20 @@ impl VqfArgs {
     }
 }
 
-/// A precision VQF runs in: its vector type (the implementor), quaternion and state.
+/// A precision VQF runs in: its vector type (the implementor), quaternion, state and the
+/// library's facade of that precision (f32: the engine `--backend` chose, GPU or CPU).
 pub trait VqfPrecision: Sized + Copy + Default {
     /// The quaternion type.
     type Q: Copy + Default;
     /// The filter's running state.
     type State: Copy;
+    /// The facade that runs it.
+    type Engine<'e>;
     /// The state before the first sample.
     fn start(cfg: &VqfConfig) -> Self::State;
-    /// One recording's chunk through the library's runner.
+    /// One recording's chunk through the facade.
     fn run(
+        engine: &Self::Engine<'_>,
         cfg: &VqfConfig,
         batch: &Batch<'_, Self>,
         state: &mut Self::State,
@@ -143,34 +147,38 @@ pub trait VqfPrecision: Sized + Copy + Default {
 impl VqfPrecision for Vec3 {
     type Q = Quat;
     type State = v32::VqfState;
+    type Engine<'e> = quatflux::F32<'e>;
     fn start(cfg: &VqfConfig) -> Self::State {
         v32::VqfState::new(cfg)
     }
     fn run(
+        engine: &quatflux::F32<'_>,
         cfg: &VqfConfig,
         batch: &Batch<'_, Self>,
         state: &mut Self::State,
         out: &mut [Quat],
         bias: &mut [Vec3],
     ) -> quatflux::Result<()> {
-        v32::run(cfg, batch, std::slice::from_mut(state), out, Some(bias))
+        engine.vqf(cfg, batch, std::slice::from_mut(state), out, Some(bias))
     }
 }
 
 impl VqfPrecision for DVec3 {
     type Q = DQuat;
     type State = v64::VqfState;
+    type Engine<'e> = quatflux::F64;
     fn start(cfg: &VqfConfig) -> Self::State {
         v64::VqfState::new(cfg)
     }
     fn run(
+        engine: &quatflux::F64,
         cfg: &VqfConfig,
         batch: &Batch<'_, Self>,
         state: &mut Self::State,
         out: &mut [DQuat],
         bias: &mut [DVec3],
     ) -> quatflux::Result<()> {
-        v64::run(cfg, batch, std::slice::from_mut(state), out, Some(bias))
+        engine.vqf(cfg, batch, std::slice::from_mut(state), out, Some(bias))
     }
 }
 
@@ -202,8 +210,15 @@ impl<V: VqfPrecision> VqfRun<V> {
         }
     }
 
-    /// Runs the next chunk; a bad sample is reported at its row from the recording's start.
-    pub fn push(&mut self, gyro: &[V], accel: &[V], mag: Option<&[V]>) -> quatflux::Result<()> {
+    /// Runs the next chunk on `engine`; a bad sample is reported at its row from the
+    /// recording's start.
+    pub fn push(
+        &mut self,
+        engine: &V::Engine<'_>,
+        gyro: &[V],
+        accel: &[V],
+        mag: Option<&[V]>,
+    ) -> quatflux::Result<()> {
         let n = accel.len();
         self.quats.clear();
         self.quats.resize(n, V::Q::default());
@@ -216,6 +231,7 @@ impl<V: VqfPrecision> VqfRun<V> {
             mag: if self.use_mag { mag } else { None },
         };
         let r = V::run(
+            engine,
             &self.cfg,
             &batch,
             &mut self.state,
