@@ -701,3 +701,88 @@ fn the_command_runs_vqf_on_the_gpu_with_backend_gpu() {
     assert!(dq < ANGLE_BOUND && db < BIAS_BOUND, "{dq}° {db} °/s");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The speed of the GPU path against the batched CPU path (f32, 9D, defaults), side by side on
+/// the same data: R recordings of N samples in calls of C samples per recording, the states
+/// carried; end to end (upload, kernel, readback) on the GPU, the filter alone on the CPU;
+/// the median of 3 alternating runs. Ignored: run it in release,
+/// `cargo test --release --test gpu vqf_speed -- --ignored --nocapture`;
+/// `QUATFLUX_VQF_SPEED=R,N,C` sets the sizes (default 1000,10000,1000: 10⁷ samples).
+#[test]
+#[ignore = "a timing: run in release (see its docs)"]
+fn vqf_speed_gpu_against_the_batched_cpu() {
+    let sizes: Vec<usize> = std::env::var("QUATFLUX_VQF_SPEED")
+        .unwrap_or_else(|_| "1000,10000,1000".into())
+        .split(',')
+        .map(|v| v.trim().parse().expect("R,N,C"))
+        .collect();
+    let (recordings, samples, chunk) = (sizes[0], sizes[1], sizes[2].min(sizes[1]));
+    let cfg = VqfConfig::new(VqfParams::default(), 0.01, EarthFrame::Enu);
+    // One chunk of a turning sensor per recording (each its own phase), reused for each call.
+    let n = recordings * chunk;
+    let (mut gyro, mut accel, mut mag) = (Vec::new(), Vec::new(), Vec::new());
+    for r in 0..recordings {
+        let phase = r as f32 * 0.37;
+        for k in 0..chunk {
+            let t = k as f32 * 0.01 + phase;
+            let q = Quat::from_euler(glam::EulerRot::ZYX, 0.3 * t, 0.2 * t.sin(), 0.1 * t.cos());
+            gyro.push(Vec3::new(0.1 * t.cos(), 0.2 * t.sin(), 0.3) + Vec3::splat(0.005));
+            accel.push(q.conjugate() * Vec3::new(0.0, 0.0, 9.81));
+            mag.push(q.conjugate() * Vec3::new(0.0, 22.0, -42.0));
+        }
+    }
+    let offsets: Vec<usize> = (0..=recordings).map(|r| r * chunk).collect();
+    let batch = Batch {
+        offsets: &offsets,
+        gyro: &gyro,
+        accel: &accel,
+        mag: Some(&mag),
+    };
+    let calls = samples / chunk;
+    let total = (calls * n) as f64;
+    let mut out = vec![Quat::NAN; n];
+    let mut time = |run: &mut dyn FnMut(&mut [v32::VqfState], &mut [Quat])| {
+        let mut states = vec![v32::VqfState::new(&cfg); recordings];
+        let start = std::time::Instant::now();
+        for _ in 0..calls {
+            run(&mut states, &mut out);
+        }
+        let secs = start.elapsed().as_secs_f64();
+        assert!(out.iter().all(|q| q.is_finite()));
+        (secs, states)
+    };
+    for d in devices() {
+        let gpu = &d.full;
+        let (mut tc, mut tg) = (Vec::new(), Vec::new());
+        let (mut last_c, mut last_g) = (Vec::new(), Vec::new());
+        for _ in 0..3 {
+            let (s, st) = time(&mut |st, out| v32::run(&cfg, &batch, st, out, None).unwrap());
+            tc.push(s);
+            last_c = st;
+            let (s, st) = time(&mut |st, out| gpu.vqf(&cfg, &batch, st, out, None).unwrap());
+            tg.push(s);
+            last_g = st;
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (c, g) = (median(&mut tc), median(&mut tg));
+        println!(
+            "VQF f32 9D, {recordings} recordings × {} samples (calls of {chunk} per recording): CPU batched ({} threads) {c:.2} s = {:.2} M samples/s; GPU {} {g:.2} s = {:.2} M samples/s (end to end); GPU/CPU time {:.2}",
+            calls * chunk,
+            rayon::current_num_threads(),
+            total / c / 1e6,
+            gpu.adapter(),
+            total / g / 1e6,
+            g / c
+        );
+        // The same work done: the final orientations agree.
+        for (x, y) in last_c.iter().zip(&last_g) {
+            assert!(
+                angle_between(x.quat_9d().as_dquat(), y.quat_9d().as_dquat()).to_degrees()
+                    < ANGLE_BOUND
+            );
+        }
+    }
+}
