@@ -113,6 +113,8 @@ pub struct Gpu {
     pub(super) imu_pool: Mutex<Option<imu::ImuBuffers>>,
     pub(super) records: Mutex<Option<super::records::RecordsBuffers>>,
     pub(super) pipelines: Vec<(Kernel, wgpu::ComputePipeline)>,
+    /// The kernels built on first use, not with the context ([`Kernel::LAZY`]).
+    pub(super) lazy: Vec<(Kernel, std::sync::OnceLock<wgpu::ComputePipeline>)>,
     pub(super) pool: Mutex<Pool>,
     pub(super) options: GpuOptions,
     pub(super) device_error: Arc<Mutex<Option<String>>>,
@@ -289,6 +291,7 @@ impl Gpu {
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let pipelines = Kernel::ALL
             .iter()
+            .filter(|k| !Kernel::LAZY.contains(k))
             .map(|&kernel| {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(kernel.file()),
@@ -329,6 +332,10 @@ impl Gpu {
             imu_pool: Mutex::new(None),
             records: Mutex::new(None),
             pipelines,
+            lazy: Kernel::LAZY
+                .iter()
+                .map(|&k| (k, std::sync::OnceLock::new()))
+                .collect(),
             pool: Mutex::new(pool),
             options,
             device_error,
@@ -358,6 +365,33 @@ impl Gpu {
     }
 
     pub(super) fn pipeline(&self, kernel: Kernel) -> &wgpu::ComputePipeline {
+        if let Some((_, lazy)) = self.lazy.iter().find(|(k, _)| *k == kernel) {
+            // A build error reaches the device's error sink, which the call's wait reports.
+            return lazy.get_or_init(|| {
+                let module = self
+                    .device
+                    .create_shader_module(wgpu::ShaderModuleDescriptor {
+                        label: Some(kernel.file()),
+                        source: wgpu::ShaderSource::Wgsl(kernel.module_source().into()),
+                    });
+                let layout = self
+                    .device
+                    .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("quatflux"),
+                        bind_group_layouts: &[Some(&self.scan_layout)],
+                        ..Default::default()
+                    });
+                self.device
+                    .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                        label: Some(kernel.file()),
+                        layout: Some(&layout),
+                        module: &module,
+                        entry_point: Some("main"),
+                        compilation_options: Default::default(),
+                        cache: None,
+                    })
+            });
+        }
         &self
             .pipelines
             .iter()

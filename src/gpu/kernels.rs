@@ -445,6 +445,11 @@ macro_rules! kernels {
 pub(crate) use kernels;
 
 impl Kernel {
+    /// The kernels whose pipeline a context builds on first use rather than when it starts:
+    /// VQF's takes about 40 times filter.wgsl's to build (1 s on lavapipe), which every context
+    /// would otherwise pay. They use the scan layout.
+    pub const LAZY: &'static [Kernel] = &[Kernel::Vqf];
+
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
         let own = match self.prelude() {

@@ -786,3 +786,47 @@ fn vqf_speed_gpu_against_the_batched_cpu() {
         }
     }
 }
+
+/// What the VQF kernel adds to every GPU context's start (each builds all its pipelines once):
+/// the time to build vqf.wgsl's pipeline against filter.wgsl's, on a device of its own, and a
+/// whole context's start. Ignored: a timing (`cargo test --release --test gpu vqf_build_time --
+/// --ignored --nocapture`).
+#[test]
+#[ignore = "a timing"]
+fn vqf_build_time() {
+    use quatflux::gpu::{GpuOptions, Kernel, wgpu};
+    let options = GpuOptions::default();
+    for adapter in Gpu::adapters(&options) {
+        let name = adapter.get_info().name;
+        let (device, _queue) =
+            pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+                required_limits: adapter.limits(),
+                ..Default::default()
+            }))
+            .unwrap();
+        let build = |kernel: Kernel| {
+            let start = std::time::Instant::now();
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: None,
+                source: wgpu::ShaderSource::Wgsl(kernel.module_source().into()),
+            });
+            let _pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: None,
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+            start.elapsed().as_secs_f64() * 1e3
+        };
+        let (filter, vqf) = (build(Kernel::Filter), build(Kernel::Vqf));
+        let start = std::time::Instant::now();
+        let _gpu = Gpu::from_adapter(adapter, options.clone()).unwrap();
+        let context = start.elapsed().as_secs_f64() * 1e3;
+        println!(
+            "{name} ({:?}): pipeline build filter.wgsl {filter:.0} ms, vqf.wgsl {vqf:.0} ms; a whole context {context:.0} ms",
+            _gpu.adapter().backend
+        );
+    }
+}
