@@ -21,6 +21,7 @@ mod scan;
 mod shaders;
 mod steps;
 mod vqf;
+mod vqf_scenarios;
 
 use std::sync::OnceLock;
 
