@@ -190,6 +190,15 @@ impl Params {
         }
     }
 
+    /// `vqf`: `flags` as shaders/vqf.wgsl says (9D, bias written, the estimations and the
+    /// rejection on); its coefficients travel in binding 6.
+    pub fn vqf(flags: u32) -> Params {
+        Params {
+            flags,
+            ..Default::default()
+        }
+    }
+
     /// The Euler conversions: `flags` = the sequence (bits 0–1, 2–3, 4–5 the axes, bit 6
     /// intrinsic), `s0` = the angle-unit factor, `s1` = the gimbal-lock half-width (rad).
     pub fn euler(seq: crate::EulerSeq, factor: f32, gimbal_eps: f32) -> Params {
@@ -436,6 +445,11 @@ macro_rules! kernels {
 pub(crate) use kernels;
 
 impl Kernel {
+    /// The kernels whose pipeline a context builds on first use rather than when it starts:
+    /// VQF's takes about 40 times filter.wgsl's to build (1 s on lavapipe), which every context
+    /// would otherwise pay. They use the scan layout.
+    pub const LAZY: &'static [Kernel] = &[Kernel::Vqf];
+
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
         let own = match self.prelude() {

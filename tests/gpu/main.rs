@@ -23,6 +23,8 @@ mod scan;
 mod shaders;
 mod steps;
 mod transfers;
+mod vqf;
+mod vqf_scenarios;
 
 use std::sync::OnceLock;
 
