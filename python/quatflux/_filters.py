@@ -298,7 +298,8 @@ def vqf(
     defaults; each recording starts at the identity, as the package does. VQF runs at a fixed
     rate: ``dt`` (seconds), or ``times`` evenly spaced (their mean step). ``offsets``: each
     recording's first row, for many recordings in one call (in parallel). float32 sensors give
-    float32; VQF runs on the CPU engine (``backend`` is checked, not used).
+    float32; float32 runs on the GPU where ``backend`` picks it (one recording per thread), float64
+    on the CPU engine.
 
     >>> import numpy as np, quatflux as qf
     >>> r = qf.vqf(np.zeros((100, 3)), [[0.0, 0.0, 9.81]] * 100, dt=0.01)
@@ -322,7 +323,7 @@ def vqf(
             )
     q = np.empty((n, 4), dtype)
     bias = np.empty((n, 3), dtype)
-    mod.vqf(params, g, a, m, bounds, float(dt), frame, q, bias)
+    mod.vqf(params, g, a, m, bounds, float(dt), frame, q, bias, backend)
     return VqfResult(quats_out(q, scalar_first), bias)
 
 

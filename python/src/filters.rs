@@ -141,7 +141,7 @@ macro_rules! bindings {
         /// bias estimates (rad/s) into `bias` (N,3). 6D when `mag` is None.
         #[pyfunction]
         #[allow(clippy::too_many_arguments)]
-        #[pyo3(signature = (params, gyro, accel, mag, offsets, dt, frame, out, bias))]
+        #[pyo3(signature = (params, gyro, accel, mag, offsets, dt, frame, out, bias, backend))]
         pub fn vqf(
             py: Python<'_>,
             params: Option<&Bound<'_, PyDict>>,
@@ -153,6 +153,7 @@ macro_rules! bindings {
             frame: &str,
             out: &Bound<'_, PyAny>,
             bias: &Bound<'_, PyAny>,
+            backend: &str,
         ) -> PyResult<()> {
             let cfg = VqfConfig::new(vqf_params(params)?, dt, earth_frame(frame)?);
             let g = input::<Real>(gyro, "gyro")?;
@@ -166,6 +167,8 @@ macro_rules! bindings {
             let a = rows::<Real, Vec3>(scalars(&a));
             let m = m.as_ref().map(|m| rows::<Real, Vec3>(scalars(m)));
             let recordings = offsets.len().saturating_sub(1);
+            // One recording per GPU thread, as `filter`: `auto` weighs the recordings.
+            let f = facade(backend, recordings)?;
             let mut states = vec![<Real as Precision>::vqf_state(&cfg); recordings];
             py.detach(|| {
                 let batch = Batch {
@@ -176,7 +179,7 @@ macro_rules! bindings {
                 };
                 with_rows_mut(o, |o: &mut [Quat]| {
                     with_rows_mut(b, |b: &mut [Vec3]| {
-                        <Real as Precision>::vqf_run(&cfg, &batch, &mut states, o, b)
+                        f.vqf(&cfg, &batch, &mut states, o, Some(b))
                     })
                 })
             })

@@ -9,6 +9,7 @@ import os
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import require_gpu
 from scipy.spatial.transform import Rotation
 from test_imu import ROOT, SAMPLE, assert_close, run_command, sample
 
@@ -216,6 +217,22 @@ def test_vqf_follows_the_vqf_package(name):
     assert f32.q.dtype == np.float32 and f32.bias.dtype == np.float32
     assert angle_deg(f32.q.astype(float), ref["quat9D"]).max() < 0.2
     assert np.degrees(np.abs(f32.bias - ref["bias"])).max() < 0.02
+
+
+def test_vqf_on_the_gpu_follows_the_package_and_the_cpu_engine():
+    require_gpu()
+    vqf = vqf_package()
+    ts, gyr, acc, mag = vqf_case("broad07_head", 6000)
+    ref = vqf.VQF(ts).updateBatch(gyr, acc, mag)
+    f32 = [x.astype(np.float32) for x in (gyr, acc, mag)]
+    gpu = qf.vqf(*f32, dt=ts, scalar_first=True, backend="gpu")
+    cpu = qf.vqf(*f32, dt=ts, scalar_first=True, backend="cpu")
+    # The issue's bound for f32 and the GPU against the package: 0.2°; the bias as f32 above.
+    assert angle_deg(gpu.q.astype(float), ref["quat9D"]).max() < 0.2
+    assert np.degrees(np.abs(gpu.bias - ref["bias"])).max() < 0.02
+    # The Rust GPU tests' bound against the CPU engine (measured 5e-4°).
+    assert angle_deg(gpu.q.astype(float), cpu.q.astype(float)).max() < 0.01
+    assert not np.array_equal(gpu.q, cpu.q), "the GPU ran (its rounding differs)"
 
 
 def test_vqf_parameters_are_the_packages():
