@@ -179,8 +179,11 @@ mod avx {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn prefetch(p: *const f32, row: usize) {
-        // A prefetch is a hint: past the end it does nothing and never faults.
-        _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(4 * (row + PREFETCH_ROWS)) as *const i8)
+        // Eight rows are two cache lines. A prefetch is a hint: past the end it does nothing
+        // and never faults.
+        let ahead = p.wrapping_add(4 * (row + PREFETCH_ROWS)) as *const i8;
+        _mm_prefetch::<_MM_HINT_T0>(ahead);
+        _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(64));
     }
 
     /// # Safety
