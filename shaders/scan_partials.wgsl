@@ -1,14 +1,15 @@
 // scan_partials (prefix product, pass 2): turns the block totals into exclusive block prefixes
 // that include the orientation before the chunk (carry[0], [1]): partials[b] = carry ⊗ T_0 ⊗ … ⊗
 // T_{b−1} (in the frame's order), all df32 pairs. params.k = number of blocks (at most WG · ITEMS).
-// Dispatch: one workgroup of WG = 256 threads, ITEMS consecutive blocks per thread.
+// Dispatch: one workgroup of WG = 256 threads, ITEMS consecutive blocks per thread (64 KiB at
+// most: read straight from the buffer, not staged).
 // Bindings: scan_common.wgsl.
 @compute @workgroup_size(256)
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
     let lid = lid3.x;
     let blocks = params.k;
     let first = lid * ITEMS;
-    var totals: array<Dq, 8>;
+    var totals: array<Dq, ITEMS>;
     var acc = DQ_IDENTITY;
     for (var j = 0u; j < ITEMS; j++) {
         totals[j] = DQ_IDENTITY;
@@ -17,13 +18,9 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
         }
         acc = combine(acc, totals[j]);
     }
-    let inclusive = workgroup_inclusive(lid, acc);
-    // This thread's exclusive prefix: the inclusive scan of the thread before it.
-    var prefix = load_pair(0u, false);
-    if lid > 0u {
-        prefix = combine(prefix, shared_at(lid - 1u));
-    }
-    workgroupBarrier();
+    var all: Dq;
+    let before = workgroup_exclusive(lid, acc, &all);
+    var prefix = combine(load_pair(0u, false), before);
     for (var j = 0u; j < ITEMS; j++) {
         if first + j < blocks {
             partials[2u * (first + j)] = prefix.hi;
@@ -31,5 +28,4 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
         }
         prefix = combine(prefix, totals[j]);
     }
-    _ = inclusive;
 }

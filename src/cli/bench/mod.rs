@@ -151,26 +151,34 @@ fn median(mut xs: Vec<f64>) -> f64 {
 
 /// The GPU time split of an operation at `n` rows, each part measured alone in this run: the
 /// upload of the inputs, the kernel with its data resident (`None` where no resident kernel
-/// time is measured), the readback; in seconds.
+/// time is measured), the readback; in seconds. For the scan also its fraction of a device copy
+/// of the same bytes (read + written), measured beside it.
 fn gpu_time_split(
     g: &Gpu,
     op: &Op,
     operation: Operation,
     n: usize,
-) -> Result<(f64, Option<f64>, f64)> {
+) -> Result<(f64, Option<f64>, f64, Option<f64>)> {
     // The multi-pass ones resident too (at most one chunk, scaled to n rows).
     let scaled = |m: quatflux::gpu::Measured, row_bytes: u64| {
         m.seconds * n as f64 / (m.bytes / row_bytes).max(1) as f64
     };
+    let mut of_copy = None;
     let kernel = match (op.kernel, operation) {
         (Some((kernel, k)), _) => Some(g.measure_kernel(kernel, n / k, k, 10)?.seconds),
-        (None, Operation::Integrate) => Some(scaled(g.measure_scan_resident(n, 10)?, 40)),
+        (None, Operation::Integrate) => {
+            let scan = g.measure_scan_resident(n, 10)?;
+            // A copy moving the scan's bytes: half of them read, half written.
+            let copy = g.measure_device_copy(scan.bytes / 2, 10)?;
+            of_copy = Some(copy.seconds / scan.seconds);
+            Some(scaled(scan, 40))
+        }
         (None, Operation::Imu) => Some(scaled(g.measure_imu_resident(n, false, 10)?, 76)),
         (None, _) => None,
     };
     let up = g.measure_upload((n * op.bytes.0) as u64, 3)?.seconds;
     let down = g.measure_readback((n * op.bytes.1) as u64, 3)?.seconds;
-    Ok((up, kernel, down))
+    Ok((up, kernel, down, of_copy))
 }
 
 /// Runs `quatflux bench`: the table on stdout, then the plot and the JSON records if asked; a
@@ -254,12 +262,12 @@ pub fn bench(args: &BenchArgs, quiet: bool) -> Result<()> {
                     }
                     _ => ("host copy", copy),
                 };
-                let (upload_s, kernel_s, readback_s) = match device {
+                let (upload_s, kernel_s, readback_s, kernel_of_device_copy) = match device {
                     Some(g) => {
-                        let (up, kernel, down) = gpu_time_split(g, &op, operation, n)?;
-                        (Some(up), kernel, Some(down))
+                        let (up, kernel, down, of_copy) = gpu_time_split(g, &op, operation, n)?;
+                        (Some(up), kernel, Some(down), of_copy)
                     }
-                    None => (None, None, None),
+                    None => (None, None, None, None),
                 };
                 let record = Record {
                     op: name.to_string(),
@@ -276,6 +284,7 @@ pub fn bench(args: &BenchArgs, quiet: bool) -> Result<()> {
                     upload_s,
                     kernel_s,
                     readback_s,
+                    kernel_of_device_copy,
                     device_copy_gb_per_s: device.and(ceilings.map(|c| c.0)),
                     transfer_gb_per_s: device.and(ceilings.map(|c| c.1)),
                 };

@@ -25,6 +25,8 @@ pub struct Record {
     pub upload_s: Option<f64>,
     pub kernel_s: Option<f64>,
     pub readback_s: Option<f64>,
+    /// The resident kernel's bytes per second over a device copy's of the same bytes (the scan).
+    pub kernel_of_device_copy: Option<f64>,
     pub device_copy_gb_per_s: Option<f64>,
     pub transfer_gb_per_s: Option<f64>,
 }
@@ -50,11 +52,17 @@ pub fn print_row(record: &Record, worst: f64) {
         100.0 * record.fraction_of_ceiling,
         match (record.upload_s, record.readback_s) {
             (Some(u), Some(r)) => format!(
-                "; upload {:.3} ms, kernel {}, readback {:.3} ms",
+                "; upload {:.3} ms, kernel {}{}, readback {:.3} ms",
                 u * 1e3,
                 record
                     .kernel_s
                     .map_or("n/a".to_string(), |k| format!("{:.3} ms", k * 1e3)),
+                record
+                    .kernel_of_device_copy
+                    .map_or(String::new(), |f| format!(
+                        " ({:.1}% of device copy)",
+                        100.0 * f
+                    )),
                 r * 1e3
             ),
             _ => String::new(),
