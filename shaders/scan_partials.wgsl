@@ -1,8 +1,7 @@
 // scan_partials (prefix product, pass 2): turns the block totals into exclusive block prefixes
 // that include the orientation before the chunk (carry[0], [1]): partials[b] = carry ⊗ T_0 ⊗ … ⊗
 // T_{b−1} (in the frame's order), all df32 pairs. params.k = number of blocks (at most WG · ITEMS).
-// Dispatch: one workgroup of WG = 256 threads, ITEMS consecutive blocks per thread (64 KiB at
-// most: read straight from the buffer, not staged).
+// Dispatch: one workgroup of WG = 256 threads, ITEMS consecutive blocks per thread.
 // Bindings: scan_common.wgsl.
 @compute @workgroup_size(256)
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
@@ -19,8 +18,7 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
         acc = combine(acc, totals[j]);
     }
     var all: Dq;
-    let before = workgroup_exclusive(lid, acc, &all);
-    var prefix = combine(load_pair(0u, false), before);
+    var prefix = combine(load_pair(0u, false), block_exclusive(lid, acc, &all));
     for (var j = 0u; j < ITEMS; j++) {
         if first + j < blocks {
             partials[2u * (first + j)] = prefix.hi;

@@ -204,7 +204,8 @@ impl Gpu {
     pub fn from_adapter(adapter: wgpu::Adapter, options: GpuOptions) -> Result<Gpu> {
         let info = adapter.get_info();
         let limits = adapter.limits();
-        let wanted = wgpu::Features::TIMESTAMP_QUERY;
+        // Subgroups where the adapter has them: the prefix product's block scan uses them.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::SUBGROUP;
         let features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("quatflux"),
@@ -292,7 +293,11 @@ impl Gpu {
             .map(|&kernel| {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(kernel.file()),
-                    source: wgpu::ShaderSource::Wgsl(kernel.module_source().into()),
+                    source: wgpu::ShaderSource::Wgsl(
+                        kernel
+                            .module_source_for(features.contains(wgpu::Features::SUBGROUP))
+                            .into(),
+                    ),
                 });
                 let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(kernel.file()),

@@ -242,6 +242,12 @@ pub(crate) const DF32: &str = include_str!("../../shaders/df32.wgsl");
 /// The monoid, bindings and workgroup scan the three prefix-product passes share.
 pub(crate) const SCAN_COMMON: &str = include_str!("../../shaders/scan_common.wgsl");
 
+/// The prefix-product passes' block step without subgroup operations (scan_common's Brent–Kung).
+pub(crate) const SCAN_PORTABLE: &str = include_str!("../../shaders/scan_portable.wgsl");
+
+/// The prefix-product passes' block step on subgroup operations (`wgpu::Features::SUBGROUP`).
+pub(crate) const SCAN_SUBGROUP: &str = include_str!("../../shaders/scan_subgroup.wgsl");
+
 /// The bindings and workgroup sum the three trapezoid-sum passes share.
 pub(crate) const SUM_COMMON: &str = include_str!("../../shaders/sum_common.wgsl");
 
@@ -438,11 +444,20 @@ pub(crate) use kernels;
 impl Kernel {
     /// The complete WGSL module: the shared helpers, then the kernel.
     pub fn module_source(self) -> String {
+        self.module_source_for(false)
+    }
+
+    /// [`Kernel::module_source`] for a device with subgroup operations or without: with them,
+    /// the prefix-product passes scan each block on subgroups (naga takes them without an
+    /// `enable` directive, which it does not parse yet, where the device has the feature).
+    pub fn module_source_for(self, subgroups: bool) -> String {
+        let subgroups = subgroups && self.prelude() == Prelude::Scan;
         let own = match self.prelude() {
             Prelude::Common => String::new(),
             Prelude::Reduce => REDUCE.to_string(),
             Prelude::Df32 => DF32.to_string(),
-            Prelude::Scan => format!("{DF32}\n{SCAN_COMMON}"),
+            Prelude::Scan if subgroups => format!("{DF32}\n{SCAN_COMMON}\n{SCAN_SUBGROUP}"),
+            Prelude::Scan => format!("{DF32}\n{SCAN_COMMON}\n{SCAN_PORTABLE}"),
             Prelude::Sum => format!("{DF32}\n{SUM_COMMON}"),
         };
         format!("{COMMON}\n{TRIG}\n{own}\n{}", self.source())

@@ -12,7 +12,10 @@ fn prefix_product_matches_the_f64_sequential_chain_across_blocks_and_chunks() {
     const BLOCK: usize = 2048;
     for d in devices() {
         for (gpu, sizes) in [
-            (&d.small, &[0, 1, 2, 999, 1000, 1001, 3 * 1000 + 17][..]),
+            (
+                &d.small,
+                &[0, 1, 2, 255, 256, 257, 999, 1000, 1001, 3 * 1000 + 17][..],
+            ),
             (
                 &d.full,
                 &[BLOCK - 1, BLOCK, BLOCK + 1, 5 * BLOCK + 3, 100_000][..],
@@ -101,5 +104,26 @@ fn prefix_product_is_deterministic_and_refuses_bad_rows() {
                 row: 0
             }
         );
+    }
+}
+
+#[test]
+fn the_subgroup_block_scan_is_valid_wgsl_for_naga() {
+    // The variant a device with subgroups builds (lavapipe runs it in the tests above, llvmpipe's
+    // GL the portable one); naga checks it here whatever the adapters.
+    use quatflux::gpu::{Kernel, Prelude};
+    for &kernel in Kernel::ALL.iter().filter(|k| k.prelude() == Prelude::Scan) {
+        let source = kernel.module_source_for(true);
+        assert!(source.contains("subgroupShuffleUp"), "{}", kernel.file());
+        let module = naga::front::wgsl::parse_str(&source)
+            .unwrap_or_else(|e| panic!("{}: {}", kernel.file(), e.emit_to_string(&source)));
+        naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::SUBGROUP,
+        )
+        .subgroup_stages(naga::valid::ShaderStages::COMPUTE)
+        .subgroup_operations(naga::valid::SubgroupOperationSet::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{}: {}", kernel.file(), e.emit_to_string(&source)));
     }
 }

@@ -14,6 +14,8 @@ const SHARED_HELPERS: &[&str] = &[
     "reduce.wgsl",
     "df32.wgsl",
     "scan_common.wgsl",
+    "scan_portable.wgsl",
+    "scan_subgroup.wgsl",
     "sum_common.wgsl",
 ];
 
