@@ -28,8 +28,8 @@
 // Each thread reads its ITEMS rows straight from the buffer: staging the block through workgroup
 // memory so that consecutive threads load consecutive words was tried and made the scan 1.7×
 // slower on lavapipe (docs/benchmarks.md), so it waits for a real GPU to be measured on.
-const ITEMS: u32 = 8u;
-const BLOCK: u32 = 2048u; // WG · ITEMS
+const ITEMS: u32 = 16u;
+const BLOCK: u32 = 4096u; // WG · ITEMS
 
 var<workgroup> shared_hi: array<vec4<f32>, 256>;
 var<workgroup> shared_lo: array<vec4<f32>, 256>;

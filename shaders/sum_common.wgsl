@@ -24,8 +24,9 @@
 @group(0) @binding(5) var<storage, read_write> carry: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> steps: array<f32>;
 
-const ITEMS: u32 = 8u;
-const BLOCK: u32 = 2048u;
+// Keep in sync with scan_common.wgsl's (the IMU pipeline counts one set of blocks for both).
+const ITEMS: u32 = 16u;
+const BLOCK: u32 = 4096u;
 
 var<workgroup> shared_hi: array<vec3<f32>, 256>;
 var<workgroup> shared_lo: array<vec3<f32>, 256>;

@@ -6,7 +6,7 @@
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     let lid = lid3.x;
     let first = wid.x * BLOCK + lid * ITEMS;
-    var terms: array<Dv, 8>;
+    var terms: array<Dv, ITEMS>;
     var acc = DV_ZERO;
     for (var j = 0u; j < ITEMS; j++) {
         terms[j] = DV_ZERO;

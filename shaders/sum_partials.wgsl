@@ -1,13 +1,13 @@
 // sum_partials (trapezoid sum, pass 2): block sums into exclusive block prefixes that include
 // the value before the chunk (the df32 carry), all df32 pairs. params.k = number of blocks (at
-// most 2048).
+// most WG · ITEMS).
 // Dispatch: one workgroup of 256 threads, ITEMS consecutive blocks per thread.
 // Bindings: sum_common.wgsl.
 @compute @workgroup_size(256)
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
     let lid = lid3.x;
     let first = lid * ITEMS;
-    var sums: array<Dv, 8>;
+    var sums: array<Dv, ITEMS>;
     var acc = DV_ZERO;
     for (var j = 0u; j < ITEMS; j++) {
         sums[j] = DV_ZERO;

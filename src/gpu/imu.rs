@@ -23,9 +23,11 @@ use crate::cpu::f32 as cpu;
 use crate::error::{Result, check_len};
 use crate::imu::{ImuConfig, ImuTrack, Orientation};
 
-/// Rows per scan block and the largest chunk, as in the prefix product (scan.rs).
-const BLOCK: usize = 2048;
-pub(super) const MAX_CHUNK: usize = 2048 * BLOCK;
+/// Rows per scan block, as in the prefix product (scan.rs; the sums' blocks are the same size).
+const BLOCK: usize = super::scan::BLOCK;
+/// The largest chunk: 4,194,304 rows (the passes could take `MAX_BLOCKS · BLOCK`; this keeps the
+/// pipeline's buffers, 80 bytes a row of readback alone, as they were).
+pub(super) const MAX_CHUNK: usize = 4_194_304;
 impl Gpu {
     /// The IMU pipeline of [`crate::imu::process`] on the GPU, with the same contract; scan,
     /// rotation and sums run in double-f32 on the device.
@@ -436,7 +438,7 @@ impl Gpu {
             },
         );
         // df32 pairs: two vec4 per block total, per carried orientation, per carried sum.
-        let partials = storage("imu partials", 32 * 2048);
+        let partials = storage("imu partials", 32 * super::scan::MAX_BLOCKS as u64);
         let (carry_q, carry_sum, status) = (
             storage("imu carry q", 32),
             storage("imu carry sums", 16 * 16),

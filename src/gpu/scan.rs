@@ -16,10 +16,10 @@ use crate::cpu::f32 as cpu;
 use crate::error::{Result, check_len, check_positive};
 
 /// Elements per thread (`ITEMS` in shaders/scan_common.wgsl).
-const SCAN_ITEMS: usize = 8;
+const SCAN_ITEMS: usize = 16;
 /// Elements per workgroup block.
 pub(super) const BLOCK: usize = WORKGROUP as usize * SCAN_ITEMS;
-/// Blocks whose totals one workgroup scans in pass 2, hence the largest chunk (4,194,304 rows).
+/// Blocks whose totals one workgroup scans in pass 2, hence the largest chunk (16,777,216 rows; the binding limit is often lower).
 pub(super) const MAX_BLOCKS: usize = WORKGROUP as usize * SCAN_ITEMS;
 
 /// The scan's device buffers, kept and reused across calls (grown when a call needs more).

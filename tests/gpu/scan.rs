@@ -9,7 +9,7 @@ use quatflux::cpu::f64 as c64;
 #[test]
 fn prefix_product_matches_the_f64_sequential_chain_across_blocks_and_chunks() {
     use quatflux::Frame;
-    const BLOCK: usize = 2048;
+    const BLOCK: usize = 4096;
     for d in devices() {
         for (gpu, sizes) in [
             (
