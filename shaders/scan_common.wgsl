@@ -5,6 +5,8 @@
 // df32 quaternion (df32.wgsl): an f32 chain rounds the orientation by ~6e-8 rad at each product,
 // which millions of products turn into drift; in df32 the f32 inputs set the error. No workgroup
 // ever waits on another: reduce, scan of the block totals, down-sweep are three dispatches.
+// The passes' block step, `block_exclusive`, follows this file: scan_subgroup.wgsl where the
+// device has subgroup operations, else scan_portable.wgsl (this file's Brent–Kung).
 //
 // params.flags: bit 0 the input is angular rates (packed f32 × 3, turned into increments with
 // dt = (params.s0, params.s1), a df32 step, as they are read), else increments (f32 × 4, x, y, z,

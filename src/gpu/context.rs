@@ -309,9 +309,9 @@ impl Gpu {
                     module: &module,
                     entry_point: Some("main"),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        // The scan and sum passes write each word of their workgroup stage before
-                        // reading it; zeroing 16 KiB per workgroup would cost a pass and a barrier
-                        // (and on GL a 4,096-term constructor that Mesa takes minutes to compile).
+                        // The scan and sum passes write each word of their workgroup memory before
+                        // reading it: zeroing it costs every workgroup a pass and a barrier (on GL
+                        // an array constructor of every element, which Mesa compiles slowly).
                         zero_initialize_workgroup_memory: !matches!(
                             kernel.prelude(),
                             super::kernels::Prelude::Scan | super::kernels::Prelude::Sum
