@@ -5,6 +5,8 @@
 // df32 quaternion (df32.wgsl): an f32 chain rounds the orientation by ~6e-8 rad at each product,
 // which millions of products turn into drift; in df32 the f32 inputs set the error. No workgroup
 // ever waits on another: reduce, scan of the block totals, down-sweep are three dispatches.
+// The passes' block step, `block_exclusive`, follows this file: scan_subgroup.wgsl where the
+// device has subgroup operations, else scan_portable.wgsl (this file's Brent–Kung).
 //
 // params.flags: bit 0 the input is angular rates (packed f32 × 3, turned into increments with
 // dt = (params.s0, params.s1), a df32 step, as they are read), else increments (f32 × 4, x, y, z,
@@ -25,8 +27,11 @@
 @group(0) @binding(6) var<storage, read> steps: array<f32>;
 
 // Elements per thread and per workgroup (keep ITEMS in sync with SCAN_ITEMS in src/gpu/scan.rs).
-const ITEMS: u32 = 8u;
-const BLOCK: u32 = 2048u; // WG · ITEMS
+// Each thread reads its ITEMS rows straight from the buffer: staging the block through workgroup
+// memory so that consecutive threads load consecutive words was tried and made the scan 1.7×
+// slower on lavapipe (docs/benchmarks.md), so it waits for a real GPU to be measured on.
+const ITEMS: u32 = 16u;
+const BLOCK: u32 = 4096u; // WG · ITEMS
 
 var<workgroup> shared_hi: array<vec4<f32>, 256>;
 var<workgroup> shared_lo: array<vec4<f32>, 256>;
@@ -47,6 +52,11 @@ fn load_pair(buffer_index: u32, from_partials: bool) -> Dq {
 
 fn shared_at(i: u32) -> Dq {
     return Dq(shared_hi[i], shared_lo[i]);
+}
+
+fn shared_put(i: u32, q: Dq) {
+    shared_hi[i] = q.hi;
+    shared_lo[i] = q.lo;
 }
 
 // Increment i of the chunk (rates turned into the rotation of |ω|·dt about ω, dt the chunk's
@@ -72,21 +82,35 @@ fn increment(i: u32) -> Dq {
     return Dq(dq, vec4<f32>(0.0));
 }
 
-// Inclusive scan of one value per thread across the workgroup (Hillis–Steele, order kept).
-// Every thread calls it: the barriers are in uniform control flow.
-fn workgroup_inclusive(lid: u32, x: Dq) -> Dq {
-    shared_hi[lid] = x.hi;
-    shared_lo[lid] = x.lo;
+// Exclusive scan of one value per thread across the workgroup, in thread order: the product of
+// the values of threads 0 … lid − 1 (the identity for thread 0); `total` receives all WG values'.
+// Brent–Kung (work-efficient: about 2·WG combines, where Hillis–Steele made WG·log2 WG, as many
+// as the rows themselves; the active threads of each level are the lowest, so whole subgroups
+// idle). Every thread calls it: the barriers are in uniform control flow.
+fn workgroup_exclusive(lid: u32, x: Dq, total: ptr<function, Dq>) -> Dq {
+    shared_put(lid, x);
     workgroupBarrier();
-    for (var offset = 1u; offset < WG; offset <<= 1u) {
-        var v = shared_at(lid);
-        if lid >= offset {
-            v = combine(shared_at(lid - offset), v);
+    // Up-sweep: entry t ends a run of 2d values and becomes their product.
+    for (var d = 1u; d < WG; d <<= 1u) {
+        let t = (lid + 1u) * 2u * d - 1u;
+        if t < WG {
+            shared_put(t, combine(shared_at(t - d), shared_at(t)));
         }
         workgroupBarrier();
-        shared_hi[lid] = v.hi;
-        shared_lo[lid] = v.lo;
+    }
+    // Down-sweep: every entry becomes its inclusive prefix.
+    for (var d = WG / 4u; d >= 1u; d >>= 1u) {
+        let t = (lid + 1u) * 2u * d - 1u;
+        if t + d < WG {
+            shared_put(t + d, combine(shared_at(t), shared_at(t + d)));
+        }
         workgroupBarrier();
     }
-    return shared_at(lid);
+    *total = shared_at(WG - 1u);
+    var prefix = DQ_IDENTITY;
+    if lid > 0u {
+        prefix = shared_at(lid - 1u);
+    }
+    workgroupBarrier();
+    return prefix;
 }

@@ -6,7 +6,7 @@
 fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wid: vec3<u32>) {
     let lid = lid3.x;
     let first = wid.x * BLOCK + lid * ITEMS;
-    var dq: array<Dq, 8>;
+    var dq: array<Dq, ITEMS>;
     var acc = DQ_IDENTITY;
     for (var j = 0u; j < ITEMS; j++) {
         dq[j] = DQ_IDENTITY;
@@ -15,11 +15,8 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wi
         }
         acc = combine(acc, dq[j]);
     }
-    _ = workgroup_inclusive(lid, acc);
-    var q = load_pair(wid.x, true);
-    if lid > 0u {
-        q = combine(q, shared_at(lid - 1u));
-    }
+    var all: Dq;
+    var q = combine(load_pair(wid.x, true), block_exclusive(lid, acc, &all));
     let pairs = (params.flags & 8u) != 0u;
     for (var j = 0u; j < ITEMS; j++) {
         let i = first + j;

@@ -8,7 +8,7 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
     let lid = lid3.x;
     let blocks = params.k;
     let first = lid * ITEMS;
-    var totals: array<Dq, 8>;
+    var totals: array<Dq, ITEMS>;
     var acc = DQ_IDENTITY;
     for (var j = 0u; j < ITEMS; j++) {
         totals[j] = DQ_IDENTITY;
@@ -17,13 +17,8 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
         }
         acc = combine(acc, totals[j]);
     }
-    let inclusive = workgroup_inclusive(lid, acc);
-    // This thread's exclusive prefix: the inclusive scan of the thread before it.
-    var prefix = load_pair(0u, false);
-    if lid > 0u {
-        prefix = combine(prefix, shared_at(lid - 1u));
-    }
-    workgroupBarrier();
+    var all: Dq;
+    var prefix = combine(load_pair(0u, false), block_exclusive(lid, acc, &all));
     for (var j = 0u; j < ITEMS; j++) {
         if first + j < blocks {
             partials[2u * (first + j)] = prefix.hi;
@@ -31,5 +26,4 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>) {
         }
         prefix = combine(prefix, totals[j]);
     }
-    _ = inclusive;
 }

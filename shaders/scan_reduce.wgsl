@@ -11,8 +11,9 @@ fn main(@builtin(local_invocation_id) lid3: vec3<u32>, @builtin(workgroup_id) wi
             acc = combine(acc, increment(first + j));
         }
     }
-    let total = workgroup_inclusive(lid, acc);
-    if lid == WG - 1u {
+    var total: Dq;
+    _ = block_exclusive(lid, acc, &total);
+    if lid == 0u {
         partials[2u * wid.x] = total.hi;
         partials[2u * wid.x + 1u] = total.lo;
     }

@@ -24,8 +24,9 @@
 @group(0) @binding(5) var<storage, read_write> carry: array<vec4<f32>>;
 @group(0) @binding(6) var<storage, read> steps: array<f32>;
 
-const ITEMS: u32 = 8u;
-const BLOCK: u32 = 2048u;
+// Keep in sync with scan_common.wgsl's (the IMU pipeline counts one set of blocks for both).
+const ITEMS: u32 = 16u;
+const BLOCK: u32 = 4096u;
 
 var<workgroup> shared_hi: array<vec3<f32>, 256>;
 var<workgroup> shared_lo: array<vec3<f32>, 256>;
@@ -70,18 +71,30 @@ fn shared_at(i: u32) -> Dv {
     return Dv(shared_hi[i], shared_lo[i]);
 }
 
+fn shared_put(i: u32, v: Dv) {
+    shared_hi[i] = v.hi;
+    shared_lo[i] = v.lo;
+}
+
+// Inclusive sum of one value per thread across the workgroup, threads 0 … lid; afterwards entry t
+// of the shared arrays holds thread t's. Brent–Kung, as scan_common.wgsl's `workgroup_exclusive`
+// (df32 addition is not associative bit for bit either, so the order is kept). Every thread
+// calls it: the barriers are in uniform control flow.
 fn workgroup_inclusive_sum(lid: u32, x: Dv) -> Dv {
-    shared_hi[lid] = x.hi;
-    shared_lo[lid] = x.lo;
+    shared_put(lid, x);
     workgroupBarrier();
-    for (var offset = 1u; offset < WG; offset <<= 1u) {
-        var v = shared_at(lid);
-        if lid >= offset {
-            v = dv_add(shared_at(lid - offset), v);
+    for (var d = 1u; d < WG; d <<= 1u) {
+        let t = (lid + 1u) * 2u * d - 1u;
+        if t < WG {
+            shared_put(t, dv_add(shared_at(t - d), shared_at(t)));
         }
         workgroupBarrier();
-        shared_hi[lid] = v.hi;
-        shared_lo[lid] = v.lo;
+    }
+    for (var d = WG / 4u; d >= 1u; d >>= 1u) {
+        let t = (lid + 1u) * 2u * d - 1u;
+        if t + d < WG {
+            shared_put(t + d, dv_add(shared_at(t), shared_at(t + d)));
+        }
         workgroupBarrier();
     }
     return shared_at(lid);

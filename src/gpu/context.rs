@@ -207,7 +207,8 @@ impl Gpu {
     pub fn from_adapter(adapter: wgpu::Adapter, options: GpuOptions) -> Result<Gpu> {
         let info = adapter.get_info();
         let limits = adapter.limits();
-        let wanted = wgpu::Features::TIMESTAMP_QUERY;
+        // Subgroups where the adapter has them: the prefix product's block scan uses them.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY | wgpu::Features::SUBGROUP;
         let features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("quatflux"),
@@ -296,7 +297,11 @@ impl Gpu {
             .map(|&kernel| {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(kernel.file()),
-                    source: wgpu::ShaderSource::Wgsl(kernel.module_source().into()),
+                    source: wgpu::ShaderSource::Wgsl(
+                        kernel
+                            .module_source_for(features.contains(wgpu::Features::SUBGROUP))
+                            .into(),
+                    ),
                 });
                 let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(kernel.file()),
@@ -307,7 +312,16 @@ impl Gpu {
                     }),
                     module: &module,
                     entry_point: Some("main"),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        // The scan and sum passes write each word of their workgroup memory before
+                        // reading it: zeroing it costs every workgroup a pass and a barrier (on GL
+                        // an array constructor of every element, which Mesa compiles slowly).
+                        zero_initialize_workgroup_memory: !matches!(
+                            kernel.prelude(),
+                            super::kernels::Prelude::Scan | super::kernels::Prelude::Sum
+                        ),
+                        ..Default::default()
+                    },
                     cache: None,
                 });
                 (kernel, pipeline)

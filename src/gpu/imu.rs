@@ -31,9 +31,11 @@ use crate::cpu::f32 as cpu;
 use crate::error::{Result, check_len};
 use crate::imu::{ImuConfig, ImuTrack, Orientation};
 
-/// Rows per scan block and the largest chunk, as in the prefix product (scan.rs).
-const BLOCK: usize = 2048;
-pub(super) const MAX_CHUNK: usize = 2048 * BLOCK;
+/// Rows per scan block, as in the prefix product (scan.rs; the sums' blocks are the same size).
+const BLOCK: usize = super::scan::BLOCK;
+/// The largest chunk: 4,194,304 rows (the passes could take `MAX_BLOCKS · BLOCK`; this keeps the
+/// pipeline's buffers, 80 bytes a row of readback alone, as they were).
+pub(super) const MAX_CHUNK: usize = 4_194_304;
 /// Rows per chunk when streaming: small enough that two readbacks (80 bytes a row) take less
 /// host-visible memory than one chunk of [`MAX_CHUNK`] did, large enough that a submission per
 /// chunk is amortized (80 MiB moved per chunk).

@@ -79,7 +79,7 @@ impl Gpu {
             },
         );
         // df32 pairs: two vec4 per block total, per carried orientation, per carried sum.
-        let partials = storage("imu partials", 32 * 2048);
+        let partials = storage("imu partials", 32 * super::scan::MAX_BLOCKS as u64);
         let (carry_q, carry_sum, status) = (
             storage("imu carry q", 32),
             storage("imu carry sums", 16 * 16),
