@@ -1,13 +1,13 @@
 //! The f32 products' own row loops (AVX, eight rows at a time, with non-temporal stores for
-//! outputs of 32 MiB and more): `inverse`, `relative` in both frames, `compose_each` and
-//! `compose`, at every size around the eight-row body and the parallel chunks, into outputs of
-//! both 32-byte alignments, bit for bit the scalar formulas written out below, and the first bad
-//! row named wherever it sits.
+//! outputs of 32 MiB and more): `inverse`, `relative` in both frames, `compose_each`, `compose`
+//! and `quat_to_matrix`, at every size around the eight-row body and the parallel chunks, into
+//! outputs of every alignment the stores care about, bit for bit the scalar formulas written out
+//! below, and the first bad row named wherever it sits.
 
 mod common;
 
 use common::uniform_dquats;
-use glam::Quat;
+use glam::{Mat3, Quat};
 use quatflux::cpu::f32 as c32;
 use quatflux::{Error, Frame};
 
@@ -62,6 +62,43 @@ fn relative_ref(a: Quat, b: Quat, frame: Frame) -> [f32; 4] {
     p.map(|c| c * inv)
 }
 
+/// The rotation matrix of q/|q|, column-major, operation for operation as the library's formula.
+fn matrix_ref(q: Quat) -> [f32; 9] {
+    let [x, y, z, w] = q.to_array();
+    let s = 2.0 / norm2([x, y, z, w]);
+    let (xx, yy, zz) = (s * x * x, s * y * y, s * z * z);
+    let (xy, xz, yz) = (s * x * y, s * x * z, s * y * z);
+    let (wx, wy, wz) = (s * w * x, s * w * y, s * w * z);
+    [
+        1.0 - (yy + zz),
+        xy + wz,
+        xz - wy,
+        xy - wz,
+        1.0 - (xx + zz),
+        yz + wx,
+        xz + wy,
+        yz - wx,
+        1.0 - (xx + yy),
+    ]
+}
+
+/// Matrices into an output starting `shift` rows into its buffer (a `Mat3` is 4-byte aligned
+/// and 36 bytes long, so shifts 0–3 put row 0 at each 16-byte offset the stores can meet).
+fn check_matrices(n: usize, shift: usize) {
+    let q = quats(n as u64 * 3 + 7, n, 1.7);
+    let mut buf = vec![Mat3::NAN; n + shift];
+    let out = &mut buf[shift..];
+    c32::quat_to_matrix(&q, out).unwrap();
+    for (i, m) in out.iter().enumerate() {
+        let got = m.to_cols_array().map(f32::to_bits);
+        assert_eq!(
+            got,
+            matrix_ref(q[i]).map(f32::to_bits),
+            "matrix n={n} row {i}"
+        );
+    }
+}
+
 fn quats(seed: u64, n: usize, scale: f32) -> Vec<Quat> {
     uniform_dquats(seed, n)
         .iter()
@@ -111,9 +148,22 @@ fn the_products_are_the_scalar_formulas_bit_for_bit_at_every_size_and_alignment(
 }
 
 #[test]
+fn matrices_are_the_scalar_formula_bit_for_bit_at_every_size_and_alignment() {
+    for n in SIZES {
+        for shift in 0..4 {
+            check_matrices(n, shift);
+        }
+    }
+}
+
+#[test]
 fn outputs_stored_non_temporally_are_the_same_bits_at_both_alignments() {
     for shift in [0, 1] {
         check_size(LARGE, shift);
+    }
+    // 32 MiB of matrices, from each 16-byte offset of row 0.
+    for shift in 0..4 {
+        check_matrices((32 << 20) / 36 + 11, shift);
     }
 }
 
@@ -134,6 +184,8 @@ fn the_first_bad_row_is_named_wherever_it_sits_in_the_eight_row_body() {
         }
         assert_eq!(c32::compose_each(&ok, &q, &mut out), Err(zero("right")));
         assert_eq!(c32::compose(&q, &ok, &mut out), Err(zero("left")));
+        let mut m = vec![Mat3::IDENTITY; n];
+        assert_eq!(c32::quat_to_matrix(&q, &mut m), Err(zero("quats")));
     }
 }
 
@@ -151,4 +203,6 @@ fn a_bad_row_far_into_a_non_temporal_output_is_named() {
         Err(inf("to"))
     );
     assert_eq!(c32::compose_each(&q, &ok, &mut out), Err(inf("left")));
+    let mut m = vec![Mat3::IDENTITY; LARGE];
+    assert_eq!(c32::quat_to_matrix(&q, &mut m), Err(inf("quats")));
 }

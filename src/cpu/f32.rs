@@ -104,6 +104,11 @@ fn pair_each<const OP: u8, const NT: bool>(a: &[Quat], b: &[Quat], out: &mut [Qu
     super::simd_quat::pair::<NT>(kind, a, b, out, inverse::pair_portable::<OP>)
 }
 
+/// The row loop of `quat_to_matrix` (AVX here, `simd_matrix.rs`), `NT`: non-temporal stores.
+fn quat_to_matrix_each<const NT: bool>(q: &[Quat], out: &mut [Mat3]) -> bool {
+    super::simd_matrix::quat_to_matrix::<NT>(q, out, matrix::quat_to_matrix_kernel)
+}
+
 /// The portable row loop of `rotate_each` (the SIMD kernel's twin), for tests.
 #[doc(hidden)]
 pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> bool {

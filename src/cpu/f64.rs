@@ -106,6 +106,11 @@ fn pair_each<const OP: u8, const NT: bool>(a: &[Quat], b: &[Quat], out: &mut [Qu
     inverse::pair_portable::<OP>(a, b, out)
 }
 
+/// The row loop of `quat_to_matrix` (the portable one; f32 has an AVX twin).
+fn quat_to_matrix_each<const NT: bool>(q: &[Quat], out: &mut [Mat3]) -> bool {
+    matrix::quat_to_matrix_kernel(q, out)
+}
+
 /// The portable row loop of `rotate_each` (the vectorized kernel's twin), for tests.
 #[doc(hidden)]
 pub fn rotate_each_scalar(quats: &[Quat], vectors: &[Vec3], out: &mut [Vec3]) -> bool {

@@ -6,8 +6,8 @@
 //! loaded as modules of each precision, whose own file names the types, thresholds and helpers
 //! they use. So the f32 and f64 results differ only by rounding. The exceptions are f32
 //! `rotate_each`, whose row loop runs in SSE2 on x86-64 (`simd.rs`), and the f32 inverse,
-//! relative rotation and product of two arrays, in AVX with non-temporal stores for large
-//! outputs (`simd_quat.rs`): bit for bit the same operations.
+//! relative rotation, product of two arrays and `quat_to_matrix`, in AVX with non-temporal
+//! stores for large outputs (`simd_quat.rs`, `simd_matrix.rs`): bit for bit the same operations.
 //!
 //! The row loops are written so that the compiler vectorizes them across rows: the products
 //! and rotations as counted loops over component arrays with software prefetch, the
@@ -25,6 +25,7 @@
 pub mod f32;
 pub mod f64;
 mod simd;
+mod simd_matrix;
 mod simd_quat;
 // The per-group reductions' shared parts (f64, precision-free).
 mod eigen;

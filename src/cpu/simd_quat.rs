@@ -91,7 +91,7 @@ fn spans<const NT: bool>(out: &[Quat], n: usize) -> (usize, usize) {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx {
+pub(super) mod avx {
     use std::arch::x86_64::*;
 
     use glam::Quat;
@@ -162,7 +162,7 @@ mod avx {
     /// `norm_ok` on eight lanes: all-ones where `min ≤ n2 ≤ max` (false for NaN).
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn in_range(n2: __m256) -> __m256 {
+    pub(in crate::cpu) fn in_range(n2: __m256) -> __m256 {
         let lo = _mm256_cmp_ps::<_CMP_GE_OQ>(n2, _mm256_set1_ps(f32::MIN_POSITIVE));
         let hi = _mm256_cmp_ps::<_CMP_LE_OQ>(n2, _mm256_set1_ps(f32::MAX));
         _mm256_and_ps(lo, hi)
@@ -178,7 +178,7 @@ mod avx {
 
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn prefetch(p: *const f32, row: usize) {
+    pub(in crate::cpu) fn prefetch(p: *const f32, row: usize) {
         // Eight rows are two cache lines. A prefetch is a hint: past the end it does nothing
         // and never faults.
         let ahead = p.wrapping_add(4 * (row + PREFETCH_ROWS)) as *const i8;

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use super::check::{CHUNK, avx2_dispatch, check_quat, norm_ok, par_map1, stream};
+use super::check::{CHUNK, avx2_dispatch, check_quat, norm_ok, par_map1, stores_stream, stream};
 use super::product::norm2;
 use super::{Mat3, ORTHOGONAL_TOL, Quat, Real, Vec3, narrow_quat, widen_mat3};
 use crate::error::{Error, Result, check_len};
@@ -29,12 +29,16 @@ pub(super) fn quat_to_matrix_row(q: Quat) -> Mat3 {
 /// Mismatched lengths; a quaternion that is not finite or has zero norm.
 pub fn quat_to_matrix(quats: &[Quat], out: &mut [Mat3]) -> Result<()> {
     check_len("quats", quats.len(), "out", out.len())?;
-    par_map1(quats, out, quat_to_matrix_kernel, |row, q| {
-        check_quat("quats", row, *q)
-    })
+    let diagnose = |row, q: &Quat| check_quat("quats", row, *q);
+    if stores_stream::<Mat3>(out.len()) {
+        par_map1(quats, out, super::quat_to_matrix_each::<true>, diagnose)
+    } else {
+        par_map1(quats, out, super::quat_to_matrix_each::<false>, diagnose)
+    }
 }
 
-avx2_dispatch!(fn quat_to_matrix_kernel(quats: &[Quat], out: &mut [Mat3]) -> bool => quat_to_matrix_kernel_lanes);
+// The portable row loop of [`quat_to_matrix`] (the twin of the precision's `quat_to_matrix_each`).
+avx2_dispatch!(pub(super) fn quat_to_matrix_kernel(quats: &[Quat], out: &mut [Mat3]) -> bool => quat_to_matrix_kernel_lanes);
 
 /// The row loop of [`quat_to_matrix`]: [`quat_to_matrix_row`] on arrays (so that it vectorizes
 /// across rows, with the validation in the same pass); false when a norm is out of range.
