@@ -6,7 +6,8 @@
 // lane l combines the run ending at lane l − d before its own), the subgroup totals in shared
 // memory, the first subgroup scans them S at a time, then each thread joins its subgroup's prefix
 // to its own lanes'. It needs each subgroup to hold S consecutive threads, lane = lid mod S, which
-// WGSL does not promise: a workgroup that finds otherwise takes the Brent–Kung scan.
+// WGSL does not promise, and at least two lanes: a workgroup that finds otherwise takes the
+// Brent–Kung scan.
 var<workgroup> scattered: u32;
 
 fn shuffle_up(q: Dq, d: u32) -> Dq {
@@ -33,7 +34,8 @@ fn block_exclusive(lid: u32, x: Dq, total: ptr<function, Dq>) -> Dq {
         scattered = 0u;
     }
     workgroupBarrier();
-    if lid != base + lane || base % size != 0u || WG % size != 0u {
+    // Subgroups of one thread would need WG + 1 totals in shared memory, which holds WG.
+    if lid != base + lane || base % size != 0u || WG % size != 0u || size < 2u {
         scattered = 1u;
     }
     if workgroupUniformLoad(&scattered) != 0u {

@@ -6,7 +6,7 @@
 //! which left `inverse` at 0.66 and `compose_each` at 0.8 of the copy of the same bytes. Here
 //! four loads of two rows each are transposed in-lane (eight shuffles) into x, y, z, w, and back.
 //! Every kernel performs the same operations in the same order as its portable twin, so the
-//! results are bit-identical (tested in tests/cpu_blocks.rs); the portable twin runs the rows
+//! results are bit-identical (tested in tests/cpu_products.rs); the portable twin runs the rows
 //! after the last multiple of eight, and everything where AVX2 is absent.
 //!
 //! With `NT` (an output too large to stay in cache: `check::stores_stream`) the rows are written

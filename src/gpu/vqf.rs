@@ -105,14 +105,15 @@ impl Gpu {
                 }
             }
         }
-        for (state, w) in states.iter_mut().zip(words.chunks_exact(STATE_WORDS)) {
-            *state = state_from_words(w);
-        }
+        // Checked before the states are taken: on an error no state changes.
         if out.iter().any(|q| !q.is_finite()) {
             return Err(Error::Gpu(format!(
                 "{}: VQF returned non-finite orientations",
                 self.report.name
             )));
+        }
+        for (state, w) in states.iter_mut().zip(words.chunks_exact(STATE_WORDS)) {
+            *state = state_from_words(w);
         }
         Ok(())
     }

@@ -236,7 +236,10 @@ fn chunked_calls_and_windows_continue_a_recording_as_one_call() {
                 "VQF six calls vs one call on {}: {dq:.1e}°, bias {db:.1e} °/s",
                 gpu.adapter()
             ));
-            assert!(dq < ANGLE_BOUND && db < BIAS_BOUND, "{dq}° {db} °/s");
+            // The same arithmetic in the same order (the state round-trips as f32 words): only
+            // the comparison's own rounding (measured 1e-14°), far below what a state partly
+            // lost at a call boundary would give.
+            assert!(dq < 1e-6 && db < 1e-6, "{dq}° {db} °/s");
         }
         // The first half on the CPU (f32), the rest on the GPU: the state is one type.
         let half = n / 2;

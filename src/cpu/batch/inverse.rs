@@ -3,6 +3,7 @@
 
 use super::check::{
     avx2_dispatch, check_quat, check_vec3, finite4, norm_ok, par_map1, par_map2, stores_stream,
+    stream,
 };
 use super::product::hamilton_parts;
 use super::rotate::rotate_parts;
@@ -88,10 +89,17 @@ fn compose_lanes<const ONE_A: bool, const ONE_B: bool>(
     let po: &mut [[Real; 4]] = bytemuck::cast_slice_mut(out);
     let n = pair_rows(pa.len(), ONE_A, pb.len(), ONE_B, po.len());
     let mut ok = true;
-    for i in 0..n {
+    let row = |i: usize| {
         let p = hamilton_parts(pa[if ONE_A { 0 } else { i }], pb[if ONE_B { 0 } else { i }]);
         po[i] = p;
         ok &= norm_ok(p[0] * p[0] + p[1] * p[1] + p[2] * p[2] + p[3] * p[3]);
+    };
+    if ONE_A || ONE_B {
+        (0..n).for_each(row);
+    } else {
+        // Two arrays streamed (with `stream`'s prefetch, as `compose_each` had before it shared
+        // this loop: f64, and f32 without AVX2).
+        stream(n, pa, pb, row);
     }
     ok
 }
