@@ -39,6 +39,7 @@ pub(super) enum Work {
     Kernel,
     /// Input `a` read back as the output (`a`'s rows must be output rows): the engine's
     /// transfers with the kernel taken out, the fair ceiling of `measure`.
+    #[cfg_attr(not(feature = "measure"), allow(dead_code))]
     CopyOnly,
 }
 
