@@ -5,56 +5,14 @@
 
 mod common;
 
-use common::{FIELD_ENU, filter_recording, gaussian_dvec3, heading_error, rng};
+use common::{
+    FIELD_ENU, filter_recording, gaussian_dvec3, heading_error, rng, vqf_fixture as fixture,
+};
 use glam::{DQuat, DVec3, Quat, Vec3};
 use quatflux::Error;
 use quatflux::filter::vqf::{VqfConfig, VqfParams, f32 as v32, f64 as v64};
 use quatflux::filter::{Batch, FilterConfig, FilterKind, FilterState};
 use quatflux::imu::EarthFrame;
-
-/// One fixture: the sample time, the inputs and the package's outputs.
-struct Fixture {
-    ts: f64,
-    gyro: Vec<DVec3>,
-    accel: Vec<DVec3>,
-    mag: Vec<DVec3>,
-    quat_9d: Vec<DQuat>,
-    quat_6d: Vec<DQuat>,
-    bias: Vec<DVec3>,
-}
-
-/// Reads a little-endian float64 NPY matrix: its rows of `cols` values.
-fn read_npy(path: &str, cols: usize) -> Vec<f64> {
-    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    assert_eq!(&bytes[..6], b"\x93NUMPY", "{path}: not NPY");
-    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
-    assert!(header.contains("'<f8'") && header.contains("'fortran_order': False"));
-    assert!(header.contains(&format!(", {cols})")), "{path}: {header}");
-    let data: Vec<f64> = bytes[10 + header_len..]
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
-        .collect();
-    assert_eq!(data.len() % cols, 0);
-    data
-}
-
-fn fixture(name: &str) -> Fixture {
-    let path = format!("{}/tests/data/vqf/{name}.npy", env!("CARGO_MANIFEST_DIR"));
-    let data = read_npy(&path, 21);
-    let rows: Vec<&[f64]> = data.chunks_exact(21).collect();
-    let v = |r: &[f64], c: usize| DVec3::new(r[c], r[c + 1], r[c + 2]);
-    let q = |r: &[f64], c: usize| DQuat::from_xyzw(r[c + 1], r[c + 2], r[c + 3], r[c]);
-    Fixture {
-        ts: rows[0][0],
-        gyro: rows.iter().map(|r| v(r, 1)).collect(),
-        accel: rows.iter().map(|r| v(r, 4)).collect(),
-        mag: rows.iter().map(|r| v(r, 7)).collect(),
-        quat_9d: rows.iter().map(|r| q(r, 10)).collect(),
-        quat_6d: rows.iter().map(|r| q(r, 14)).collect(),
-        bias: rows.iter().map(|r| v(r, 18)).collect(),
-    }
-}
 
 /// The angle between two rotations, degrees (q and −q are one rotation).
 fn angle_deg(a: DQuat, b: DQuat) -> f64 {

@@ -266,3 +266,50 @@ pub fn assert_track_near_f64(
         );
     }
 }
+
+/// One VQF fixture of tests/data/vqf (written by tests/data/make_vqf_fixtures.py): the sample
+/// time, the inputs and the `vqf` package's outputs.
+pub struct VqfFixture {
+    pub ts: f64,
+    pub gyro: Vec<DVec3>,
+    pub accel: Vec<DVec3>,
+    pub mag: Vec<DVec3>,
+    pub quat_9d: Vec<DQuat>,
+    pub quat_6d: Vec<DQuat>,
+    pub bias: Vec<DVec3>,
+}
+
+/// Reads a little-endian float64 NPY matrix: its rows of `cols` values.
+pub fn read_npy_f64(path: &str, cols: usize) -> Vec<f64> {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    assert_eq!(&bytes[..6], b"\x93NUMPY", "{path}: not NPY");
+    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
+    let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
+    assert!(header.contains("'<f8'") && header.contains("'fortran_order': False"));
+    assert!(header.contains(&format!(", {cols})")), "{path}: {header}");
+    let data: Vec<f64> = bytes[10 + header_len..]
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect();
+    assert_eq!(data.len() % cols, 0);
+    data
+}
+
+/// The VQF fixture `name` (21 columns: ts, gyro, accel, mag, quat9D and quat6D scalar-first,
+/// bias).
+pub fn vqf_fixture(name: &str) -> VqfFixture {
+    let path = format!("{}/tests/data/vqf/{name}.npy", env!("CARGO_MANIFEST_DIR"));
+    let data = read_npy_f64(&path, 21);
+    let rows: Vec<&[f64]> = data.chunks_exact(21).collect();
+    let v = |r: &[f64], c: usize| DVec3::new(r[c], r[c + 1], r[c + 2]);
+    let q = |r: &[f64], c: usize| DQuat::from_xyzw(r[c + 1], r[c + 2], r[c + 3], r[c]);
+    VqfFixture {
+        ts: rows[0][0],
+        gyro: rows.iter().map(|r| v(r, 1)).collect(),
+        accel: rows.iter().map(|r| v(r, 4)).collect(),
+        mag: rows.iter().map(|r| v(r, 7)).collect(),
+        quat_9d: rows.iter().map(|r| q(r, 10)).collect(),
+        quat_6d: rows.iter().map(|r| q(r, 14)).collect(),
+        bias: rows.iter().map(|r| v(r, 18)).collect(),
+    }
+}

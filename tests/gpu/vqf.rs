@@ -30,44 +30,12 @@ pub(crate) const ANGLE_BOUND: f64 = 0.2;
 /// more.
 pub(crate) const BIAS_BOUND: f64 = 1e-3;
 
-/// One fixture: the sample time, the inputs (f64, as the package read them).
-pub(crate) struct Fixture {
-    pub(crate) ts: f64,
-    pub(crate) gyro: Vec<DVec3>,
-    pub(crate) accel: Vec<DVec3>,
-    pub(crate) mag: Vec<DVec3>,
-}
+/// A fixture of tests/vqf.rs (the reference here is the f64 CPU, which tests/vqf.rs holds to
+/// the package, so only the inputs are used).
+pub(crate) use crate::common::vqf_fixture as fixture;
 
-/// A fixture of tests/vqf.rs (float64 NPY, 21 columns: ts, gyro, accel, mag, then the
-/// package's outputs, not read here: the reference is the f64 CPU, which tests/vqf.rs holds to
-/// the package).
-pub(crate) fn fixture(name: &str) -> Fixture {
-    let path = format!("{}/tests/data/vqf/{name}.npy", env!("CARGO_MANIFEST_DIR"));
-    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    assert_eq!(&bytes[..6], b"\x93NUMPY", "{path}: not NPY");
-    let header_len = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = std::str::from_utf8(&bytes[10..10 + header_len]).unwrap();
-    assert!(
-        header.contains("'<f8'") && header.contains(", 21)"),
-        "{path}: {header}"
-    );
-    let data: Vec<f64> = bytes[10 + header_len..]
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
-        .collect();
-    let rows: Vec<&[f64]> = data.chunks_exact(21).collect();
-    let v = |r: &[f64], c: usize| DVec3::new(r[c], r[c + 1], r[c + 2]);
-    Fixture {
-        ts: rows[0][0],
-        gyro: rows.iter().map(|r| v(r, 1)).collect(),
-        accel: rows.iter().map(|r| v(r, 4)).collect(),
-        mag: rows.iter().map(|r| v(r, 7)).collect(),
-    }
-}
-
-pub(crate) fn to32(v: &[DVec3]) -> Vec<Vec3> {
-    v.iter().map(|x| x.as_vec3()).collect()
-}
+/// f32 copies of f64 vectors.
+pub(crate) use crate::common::to_f32_vecs as to32;
 
 /// The f64 CPU VQF over packed recordings from their first sample: orientations, biases, final
 /// states.
